@@ -1,0 +1,2 @@
+//! mbopt: mouldboard plough design by simulation.
+pub mod config;
