@@ -5,3 +5,4 @@
 //! `study` does every file I/O and `cli` is the command line. Physics modules never print or touch files.
 pub mod mesh;
 pub mod plot;
+pub mod geometry;
