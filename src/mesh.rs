@@ -70,7 +70,9 @@ impl TriMesh {
 
     /// Total area [m²].
     pub fn area(&self) -> f64 {
-        (0..self.triangles.len()).map(|t| self.triangle_area(t)).sum()
+        (0..self.triangles.len())
+            .map(|t| self.triangle_area(t))
+            .sum()
     }
 
     /// Axis-aligned bounding box (min, max) [m]; `None` for an empty mesh.

@@ -84,13 +84,7 @@ mod tests {
 
     fn paper() -> Directrix {
         let alpha0 = (30f64.to_radians().tan() * 45f64.to_radians().sin()).atan();
-        Directrix::new(
-            45f64.to_radians(),
-            17f64.to_radians(),
-            0.250,
-            alpha0,
-            0.3,
-        )
+        Directrix::new(45f64.to_radians(), 17f64.to_radians(), 0.250, alpha0, 0.3)
     }
 
     #[test]

@@ -52,10 +52,7 @@ pub fn literature(inp: &LiteratureInputs) -> Result<Profile, ProfileError> {
             tip_start.to_degrees()
         )));
     }
-    let b1 = [
-        o11[0] + r1 * tip_start.cos(),
-        o11[1] + r1 * tip_start.sin(),
-    ];
+    let b1 = [o11[0] + r1 * tip_start.cos(), o11[1] + r1 * tip_start.sin()];
     let c = rotate(o, o11, -(PI - delta));
     // O12 = B1 − ρ u, |O12 − C| = ρ  ⇒  ρ = |w|² / (2 w·u), w = B1 − C, u the unit ray O11→B1.
     let u = [tip_start.cos(), tip_start.sin()];
@@ -94,14 +91,8 @@ pub fn literature(inp: &LiteratureInputs) -> Result<Profile, ProfileError> {
         Segment::Line { from: c, to: r },
         Segment::Line { from: r, to: o },
     ];
-    let np = |n: &str, at: P2| NamedPoint {
-        name: n.into(),
-        at,
-    };
-    let mut points = vec![np("O", o), np("A", pa)];
-    if tip_start < PI / 2.0 {
-        points.push(np("B", apex));
-    }
+    let np = |n: &str, at: P2| NamedPoint { name: n.into(), at };
+    let mut points = vec![np("O", o), np("A", pa), np("B", apex)];
     points.extend([
         np("B1", b1),
         np("C", c),

@@ -113,14 +113,16 @@ impl SurfaceSpec {
                 turning_point,
                 tip_start,
             })?,
-            ProfileSpec::Modified { semi_x, semi_z } => modified::modified(&modified::ModifiedInputs {
-                a: self.a,
-                b: self.b,
-                dh: self.dh,
-                eps: self.eps,
-                semi_x,
-                semi_z,
-            })?,
+            ProfileSpec::Modified { semi_x, semi_z } => {
+                modified::modified(&modified::ModifiedInputs {
+                    a: self.a,
+                    b: self.b,
+                    dh: self.dh,
+                    eps: self.eps,
+                    semi_x,
+                    semi_z,
+                })?
+            }
         })
     }
 

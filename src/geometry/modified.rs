@@ -9,7 +9,9 @@
 //!    O after tilting the slice about R by 180° − δ: C = (b + √(b² − a²), a), i.e. s_x = √(b² − a²), s_z = R1 − a.
 //! 4. Line C → E (E = R), then the cutting edge back to O.
 
-use super::profile::{landside_point, polar, NamedPoint, Profile, ProfileError, ProfileKind, Segment};
+use super::profile::{
+    landside_point, polar, NamedPoint, Profile, ProfileError, ProfileKind, Segment,
+};
 use std::f64::consts::PI;
 
 /// Inputs of the modified construction [m, rad]. `None` semi-axes take the defaults through C.
@@ -86,10 +88,7 @@ pub fn modified(inp: &ModifiedInputs) -> Result<Profile, ProfileError> {
         centre[0] + sx * (PI / 4.0).cos(),
         centre[1] + sz * (PI / 4.0).sin(),
     ];
-    let np = |n: &str, at| NamedPoint {
-        name: n.into(),
-        at,
-    };
+    let np = |n: &str, at| NamedPoint { name: n.into(), at };
     let p = Profile {
         kind: ProfileKind::Modified,
         segments,

@@ -9,7 +9,9 @@
 use super::directrix::Directrix;
 use super::profile::P2;
 use crate::mesh::TriMesh;
-use spade::{AngleLimit, ConstrainedDelaunayTriangulation, Point2, RefinementParameters, Triangulation};
+use spade::{
+    AngleLimit, ConstrainedDelaunayTriangulation, Point2, RefinementParameters, Triangulation,
+};
 use std::collections::{HashMap, HashSet};
 
 /// Why a mesh is not acceptable.
@@ -86,11 +88,19 @@ pub fn mesh_region(dir: &Directrix, boundary: &[P2], edge: f64) -> Result<TriMes
 
 /// Validity checks: finite coordinates, no degenerate or flipped triangle, and a single closed boundary loop
 /// through every profile sample (watertight along the profile).
-pub fn check_mesh(dir: &Directrix, mesh: &TriMesh, boundary_points: usize) -> Result<(), MeshError> {
+pub fn check_mesh(
+    dir: &Directrix,
+    mesh: &TriMesh,
+    boundary_points: usize,
+) -> Result<(), MeshError> {
     if mesh.triangles.is_empty() {
         return Err(MeshError::Invalid("no triangles".into()));
     }
-    if let Some(v) = mesh.vertices.iter().find(|v| v.iter().any(|c| !c.is_finite())) {
+    if let Some(v) = mesh
+        .vertices
+        .iter()
+        .find(|v| v.iter().any(|c| !c.is_finite()))
+    {
         return Err(MeshError::Invalid(format!("non-finite vertex {v:?}")));
     }
     let mut edges: HashMap<(u32, u32), u32> = HashMap::new();
@@ -120,9 +130,15 @@ pub fn check_mesh(dir: &Directrix, mesh: &TriMesh, boundary_points: usize) -> Re
         }
     }
     if let Some((e, n)) = edges.iter().find(|(_, &n)| n > 2) {
-        return Err(MeshError::Invalid(format!("edge {e:?} shared by {n} triangles")));
+        return Err(MeshError::Invalid(format!(
+            "edge {e:?} shared by {n} triangles"
+        )));
     }
-    let boundary: Vec<_> = edges.iter().filter(|(_, &n)| n == 1).map(|(e, _)| *e).collect();
+    let boundary: Vec<_> = edges
+        .iter()
+        .filter(|(_, &n)| n == 1)
+        .map(|(e, _)| *e)
+        .collect();
     let mut next: HashMap<u32, Vec<u32>> = HashMap::new();
     for &(u, v) in &boundary {
         next.entry(u).or_default().push(v);

@@ -3,6 +3,8 @@
 //! `charts` holds generic chart kinds (lines, histograms, scatter/Pareto); domain plots (profile, furrow, forces)
 //! build on them or on plotters directly.
 
+pub mod profile;
+
 use std::sync::Once;
 
 /// DejaVu Sans (Bitstream Vera licence, `assets/fonts/DejaVu-LICENSE`), embedded so PNG text renders anywhere.

@@ -1,0 +1,86 @@
+//! `mbopt check`: validate any mbopt file and print what it resolves to, with units.
+
+use crate::config::{self, design::DesignFile, fidelity::FidelityFile, soil::SoilFile, FileKind};
+use anyhow::{Context, Result};
+use std::path::Path;
+
+/// Run `mbopt check`.
+pub fn run(file: &Path) -> Result<()> {
+    match config::detect_kind(file)? {
+        FileKind::Design => {
+            let input = DesignFile::load(file)?;
+            let spec = input.surface_spec();
+            let surface = spec
+                .generate()
+                .with_context(|| {
+                    format!(
+                        "{}: design is not constructible (lengths below are model scale = {} × full scale)",
+                        file.display(),
+                        input.design.scale
+                    )
+                })?;
+            print!(
+                "{}",
+                super::surface::SurfaceSummary::new(file, &input, &spec, &surface).text()
+            );
+        }
+        FileKind::Soil => {
+            let s = SoilFile::load(file)?;
+            let p = &s.particles;
+            let g = p.youngs_modulus_pa / (2.0 * (1.0 + p.poisson_ratio));
+            let r = p.radius_mm * 1e-3;
+            // Rayleigh time T_R = π R sqrt(ρ/G) / (0.1631 ν + 0.8766) (DESIGN.md §3).
+            let t_r = std::f64::consts::PI * r * (p.density_kg_m3 / g).sqrt()
+                / (0.1631 * p.poisson_ratio + 0.8766);
+            println!("soil `{}`", s.name);
+            println!(
+                "particles:  R = {} mm (±{} %)  ρ = {} kg/m³  E = {:e} Pa  ν = {}  → G = {:e} Pa, Rayleigh time T_R = {:.4e} s",
+                p.radius_mm,
+                p.radius_spread * 100.0,
+                p.density_kg_m3,
+                p.youngs_modulus_pa,
+                p.poisson_ratio,
+                g,
+                t_r
+            );
+            let t = &s.tool;
+            println!(
+                "tool:       ρ = {} kg/m³  E = {:e} Pa  ν = {}  yield = {:e} Pa  Archard W = {:e} 1/Pa",
+                t.density_kg_m3, t.youngs_modulus_pa, t.poisson_ratio, t.yield_strength_pa, t.archard_w_per_pa
+            );
+            for (n, pr) in [("soil–soil", &s.soil_soil), ("soil–tool", &s.soil_tool)] {
+                println!(
+                    "{n}:  e = {}  μ = {}  μr = {}  Γ = {} J/m³",
+                    pr.restitution,
+                    pr.friction_coefficient,
+                    pr.rolling_friction_coefficient,
+                    pr.cohesion_energy_density_j_m3
+                );
+            }
+            println!(
+                "models:     rolling = {:?}, lever arm = {:?}",
+                s.models.rolling, s.models.rolling_lever_arm
+            );
+        }
+        FileKind::Fidelity => {
+            let f = FidelityFile::load(file)?.fidelity;
+            println!(
+                "fidelity `{}`: particle radius {} mm, bed {} × {} × {} m, dt = {} T_R, active margin {} m, metrics {:?}",
+                f.name,
+                f.particle_radius_mm,
+                f.bed_length_m,
+                f.bed_width_m,
+                f.bed_depth_m,
+                f.dt_factor,
+                f.active_margin_m,
+                f.metrics
+            );
+        }
+        FileKind::Study => anyhow::bail!(
+            "{}: study files are not supported by this version of mbopt yet",
+            file.display()
+        ),
+    }
+    println!("{}: ok", file.display());
+    Ok(())
+}

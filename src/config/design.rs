@@ -1,0 +1,298 @@
+//! Design files: the wedge, directrix and profile parameters of one mouldboard (full-scale millimetres and
+//! degrees, as in the paper's Table 1), the model scale and the mesh resolution.
+
+use super::validate::Checker;
+use super::{load_toml, ConfigError};
+use crate::geometry::profile::ProfileKind;
+use crate::geometry::{ProfileSpec, SurfaceSpec};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Allowed ranges of the design parameters (full scale). The search bounds of a study must lie inside them.
+pub mod bounds {
+    pub const GAMMA0_DEG: (f64, f64) = (15.0, 50.0);
+    pub const THETA0_DEG: (f64, f64) = (25.0, 65.0);
+    pub const DTHETA_DEG: (f64, f64) = (0.0, 40.0);
+    pub const Q_MM: (f64, f64) = (100.0, 500.0);
+    pub const A_MM: (f64, f64) = (50.0, 300.0);
+    pub const B_MM: (f64, f64) = (100.0, 500.0);
+    /// Paper §2.1.3: "Δh … varies from −25 to 25 mm".
+    pub const DH_MM: (f64, f64) = (-25.0, 25.0);
+    pub const EPS_DEG: (f64, f64) = (0.0, 20.0);
+    pub const ZMAX_MM: (f64, f64) = (20.0, 1000.0);
+    pub const SCALE: (f64, f64) = (0.0, 1.0);
+    pub const TURNING_X_MM: (f64, f64) = (0.0, 600.0);
+    pub const TURNING_Z_MM: (f64, f64) = (-200.0, 200.0);
+    pub const TIP_START_DEG: (f64, f64) = (0.0, 90.0);
+    pub const ELLIPSE_MM: (f64, f64) = (10.0, 600.0);
+    pub const EDGE_MM: (f64, f64) = (0.5, 50.0);
+    pub const AREA_TOL: (f64, f64) = (1e-5, 0.05);
+}
+
+/// `[design]`: the elementary wedge, the directrix and the furrow slice (full scale).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DesignSection {
+    /// A name for outputs.
+    pub name: String,
+    /// Rake angle γ0 [deg].
+    pub gamma0_deg: f64,
+    /// Lateral directional angle θ0 at the cutting edge [deg].
+    pub theta0_deg: f64,
+    /// Increase of θ up the surface, Δθ [deg].
+    pub dtheta_deg: f64,
+    /// Vertex height of the parabolic directrix q [mm].
+    pub q_mm: f64,
+    /// Furrow slice height (working depth) a [mm].
+    pub a_mm: f64,
+    /// Furrow slice width (cut width) b [mm].
+    pub b_mm: f64,
+    /// Δh added to h = √(a² + b²) for the arc radius R1 [mm].
+    pub dh_mm: f64,
+    /// Clearance angle ε between OZ and OA [deg].
+    pub eps_deg: f64,
+    /// Height where θ reaches θ0 + Δθ [mm]; omitted = top of the profile.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub zmax_mm: Option<f64>,
+    /// Model scale (paper's DEM: 0.25).
+    pub scale: f64,
+}
+
+/// `[profile]`: which construction trims the surface, with its choices (full scale).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProfileSection {
+    /// `literature` (Ibrahmi et al. 2017) or `modified` (founding paper).
+    pub kind: ProfileKind,
+    /// Literature: turning point O11, x [mm].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub turning_point_x_mm: Option<f64>,
+    /// Literature: turning point O11, z [mm].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub turning_point_z_mm: Option<f64>,
+    /// Literature: polar angle of B1 about O11 where the tip arc starts [deg] (90 = at the apex).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tip_start_deg: Option<f64>,
+    /// Modified: lateral semi-axis of the tip ellipse [mm]; omitted = √(b² − a²) (through C).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ellipse_x_mm: Option<f64>,
+    /// Modified: vertical semi-axis of the tip ellipse [mm]; omitted = R1 − a (through C).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ellipse_z_mm: Option<f64>,
+}
+
+fn default_edge() -> f64 {
+    4.0
+}
+fn default_tol() -> f64 {
+    1e-3
+}
+
+/// `[mesh]`: triangle size on the model-scale surface.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeshSection {
+    /// Target triangle edge at model scale [mm].
+    #[serde(default = "default_edge")]
+    pub edge_mm: f64,
+    /// Allowed relative difference of mesh area and quadrature; the mesh is refined until it holds.
+    #[serde(default = "default_tol")]
+    pub area_tolerance: f64,
+}
+
+impl Default for MeshSection {
+    fn default() -> Self {
+        MeshSection {
+            edge_mm: default_edge(),
+            area_tolerance: default_tol(),
+        }
+    }
+}
+
+/// A whole design file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DesignFile {
+    pub design: DesignSection,
+    pub profile: ProfileSection,
+    #[serde(default)]
+    pub mesh: MeshSection,
+}
+
+impl DesignFile {
+    /// Load and validate.
+    pub fn load(path: &Path) -> Result<DesignFile, ConfigError> {
+        let f: DesignFile = load_toml(path)?;
+        f.validate(path)?;
+        Ok(f)
+    }
+
+    /// Range and consistency checks (first violation reported).
+    pub fn validate(&self, path: &Path) -> Result<(), ConfigError> {
+        use bounds::*;
+        let d = &self.design;
+        let p = &self.profile;
+        let mut c = Checker::new(path);
+        c.range(
+            "design.gamma0_deg",
+            d.gamma0_deg,
+            GAMMA0_DEG.0,
+            GAMMA0_DEG.1,
+            "deg",
+        )
+        .range(
+            "design.theta0_deg",
+            d.theta0_deg,
+            THETA0_DEG.0,
+            THETA0_DEG.1,
+            "deg",
+        )
+        .range(
+            "design.dtheta_deg",
+            d.dtheta_deg,
+            DTHETA_DEG.0,
+            DTHETA_DEG.1,
+            "deg",
+        )
+        .range("design.q_mm", d.q_mm, Q_MM.0, Q_MM.1, "mm")
+        .range("design.a_mm", d.a_mm, A_MM.0, A_MM.1, "mm")
+        .range("design.b_mm", d.b_mm, B_MM.0, B_MM.1, "mm")
+        .range("design.dh_mm", d.dh_mm, DH_MM.0, DH_MM.1, "mm")
+        .range("design.eps_deg", d.eps_deg, EPS_DEG.0, EPS_DEG.1, "deg")
+        .opt_range("design.zmax_mm", d.zmax_mm, ZMAX_MM.0, ZMAX_MM.1, "mm")
+        .range_open_low("design.scale", d.scale, SCALE.0, SCALE.1, "")
+        .rule(
+            d.theta0_deg + d.dtheta_deg < 90.0,
+            "design.dtheta_deg",
+            format!(
+                "{} (θ0 + Δθ = {})",
+                d.dtheta_deg,
+                d.theta0_deg + d.dtheta_deg
+            ),
+            "θ0 + Δθ must stay below 90°",
+        )
+        .rule(
+            d.a_mm < d.b_mm,
+            "design.a_mm",
+            format!("{}", d.a_mm),
+            "the slice height a must be smaller than its width b (δ = asin(a/b))",
+        )
+        .opt_range(
+            "profile.turning_point_x_mm",
+            p.turning_point_x_mm,
+            TURNING_X_MM.0,
+            TURNING_X_MM.1,
+            "mm",
+        )
+        .opt_range(
+            "profile.turning_point_z_mm",
+            p.turning_point_z_mm,
+            TURNING_Z_MM.0,
+            TURNING_Z_MM.1,
+            "mm",
+        )
+        .opt_range(
+            "profile.tip_start_deg",
+            p.tip_start_deg,
+            TIP_START_DEG.0,
+            TIP_START_DEG.1,
+            "deg",
+        )
+        .opt_range(
+            "profile.ellipse_x_mm",
+            p.ellipse_x_mm,
+            ELLIPSE_MM.0,
+            ELLIPSE_MM.1,
+            "mm",
+        )
+        .opt_range(
+            "profile.ellipse_z_mm",
+            p.ellipse_z_mm,
+            ELLIPSE_MM.0,
+            ELLIPSE_MM.1,
+            "mm",
+        )
+        .range(
+            "mesh.edge_mm",
+            self.mesh.edge_mm,
+            EDGE_MM.0,
+            EDGE_MM.1,
+            "mm",
+        )
+        .range(
+            "mesh.area_tolerance",
+            self.mesh.area_tolerance,
+            AREA_TOL.0,
+            AREA_TOL.1,
+            "",
+        );
+        let (lit_only, mod_only) = (
+            [
+                ("profile.turning_point_x_mm", p.turning_point_x_mm),
+                ("profile.turning_point_z_mm", p.turning_point_z_mm),
+                ("profile.tip_start_deg", p.tip_start_deg),
+            ],
+            [
+                ("profile.ellipse_x_mm", p.ellipse_x_mm),
+                ("profile.ellipse_z_mm", p.ellipse_z_mm),
+            ],
+        );
+        let (wrong, kind): (&[(&str, Option<f64>)], &str) = match p.kind {
+            ProfileKind::Literature => (&mod_only, "modified"),
+            ProfileKind::Modified => (&lit_only, "literature"),
+        };
+        for (field, v) in wrong {
+            c.rule(
+                v.is_none(),
+                field,
+                format!("{}", v.unwrap_or(0.0)),
+                &format!("this field applies to profile kind = \"{kind}\" only; remove it"),
+            );
+        }
+        if p.kind == ProfileKind::Literature {
+            for (field, v) in lit_only {
+                c.rule(
+                    v.is_some(),
+                    field,
+                    "missing".into(),
+                    "required for profile kind = \"literature\"",
+                );
+            }
+        }
+        c.finish()
+    }
+
+    /// SI, model-scale surface specification.
+    pub fn surface_spec(&self) -> SurfaceSpec {
+        let d = &self.design;
+        let p = &self.profile;
+        let s = d.scale * 1e-3; // full-scale mm → model-scale m
+        let profile = match p.kind {
+            ProfileKind::Literature => ProfileSpec::Literature {
+                turning_point: [
+                    p.turning_point_x_mm.unwrap_or(d.b_mm) * s,
+                    p.turning_point_z_mm.unwrap_or(0.0) * s,
+                ],
+                tip_start: p.tip_start_deg.unwrap_or(90.0).to_radians(),
+            },
+            ProfileKind::Modified => ProfileSpec::Modified {
+                semi_x: p.ellipse_x_mm.map(|v| v * s),
+                semi_z: p.ellipse_z_mm.map(|v| v * s),
+            },
+        };
+        SurfaceSpec {
+            gamma0: d.gamma0_deg.to_radians(),
+            theta0: d.theta0_deg.to_radians(),
+            dtheta: d.dtheta_deg.to_radians(),
+            q: d.q_mm * s,
+            a: d.a_mm * s,
+            b: d.b_mm * s,
+            dh: d.dh_mm * s,
+            eps: d.eps_deg.to_radians(),
+            zmax: d.zmax_mm.map(|v| v * s),
+            profile,
+            edge: self.mesh.edge_mm * 1e-3,
+            area_tolerance: self.mesh.area_tolerance,
+        }
+    }
+}

@@ -1,0 +1,204 @@
+//! ParaView output written directly (no libvtk): VTK XML PolyData (`.vtp`) with raw appended binary data,
+//! and `.pvd` collections for time series.
+//!
+//! Format: VTK File Formats, "XML File Formats" (PolyData, AppendedData, header_type UInt64).
+
+use super::write_atomic;
+use std::path::Path;
+
+/// Values of one data array.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Values {
+    F64(Vec<f64>),
+    I64(Vec<i64>),
+}
+
+/// A named point or cell data array with `components` values per entry.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Field {
+    pub name: String,
+    pub components: usize,
+    pub values: Values,
+}
+
+impl Field {
+    pub fn scalar(name: &str, v: Vec<f64>) -> Field {
+        Field {
+            name: name.into(),
+            components: 1,
+            values: Values::F64(v),
+        }
+    }
+    pub fn vector(name: &str, v: &[[f64; 3]]) -> Field {
+        Field {
+            name: name.into(),
+            components: 3,
+            values: Values::F64(v.iter().flatten().copied().collect()),
+        }
+    }
+    pub fn int(name: &str, v: Vec<i64>) -> Field {
+        Field {
+            name: name.into(),
+            components: 1,
+            values: Values::I64(v),
+        }
+    }
+}
+
+/// A polydata piece: points, optional vertex cells (one per point, for particles) and triangles.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PolyData {
+    pub points: Vec<[f64; 3]>,
+    /// Emit one vertex cell per point (particle clouds).
+    pub verts: bool,
+    pub triangles: Vec<[u32; 3]>,
+    pub point_data: Vec<Field>,
+    /// Per-cell data (per triangle, or per vertex cell when `verts`).
+    pub cell_data: Vec<Field>,
+}
+
+fn bytes_f64(v: &[f64]) -> Vec<u8> {
+    v.iter().flat_map(|x| x.to_le_bytes()).collect()
+}
+fn bytes_i64(v: &[i64]) -> Vec<u8> {
+    v.iter().flat_map(|x| x.to_le_bytes()).collect()
+}
+
+/// Write `data` as a `.vtp` file (atomic).
+pub fn write_vtp(path: &Path, data: &PolyData) -> std::io::Result<()> {
+    let n = data.points.len();
+    let mut blocks: Vec<Vec<u8>> = Vec::new();
+    let mut xml = String::new();
+    let mut offset = 0usize;
+    let mut push = |blocks: &mut Vec<Vec<u8>>, bytes: Vec<u8>| -> usize {
+        let at = offset;
+        offset += 8 + bytes.len();
+        blocks.push(bytes);
+        at
+    };
+    let array = |xml: &mut String, ty: &str, name: &str, comps: usize, off: usize| {
+        xml.push_str(&format!(
+            "        <DataArray type=\"{ty}\" Name=\"{name}\" NumberOfComponents=\"{comps}\" format=\"appended\" offset=\"{off}\"/>\n"
+        ));
+    };
+    let nverts = if data.verts { n } else { 0 };
+    xml.push_str(&format!(
+        "    <Piece NumberOfPoints=\"{n}\" NumberOfVerts=\"{nverts}\" NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\"{}\">\n",
+        data.triangles.len()
+    ));
+    for (tag, fields) in [
+        ("PointData", &data.point_data),
+        ("CellData", &data.cell_data),
+    ] {
+        xml.push_str(&format!("      <{tag}>\n"));
+        for f in fields {
+            let (ty, bytes) = match &f.values {
+                Values::F64(v) => ("Float64", bytes_f64(v)),
+                Values::I64(v) => ("Int64", bytes_i64(v)),
+            };
+            let off = push(&mut blocks, bytes);
+            array(&mut xml, ty, &f.name, f.components, off);
+        }
+        xml.push_str(&format!("      </{tag}>\n"));
+    }
+    let pts: Vec<f64> = data.points.iter().flatten().copied().collect();
+    let off = push(&mut blocks, bytes_f64(&pts));
+    xml.push_str("      <Points>\n");
+    array(&mut xml, "Float64", "Points", 3, off);
+    xml.push_str("      </Points>\n");
+    if data.verts {
+        let conn: Vec<i64> = (0..n as i64).collect();
+        let offs: Vec<i64> = (1..=n as i64).collect();
+        let c = push(&mut blocks, bytes_i64(&conn));
+        let o = push(&mut blocks, bytes_i64(&offs));
+        xml.push_str("      <Verts>\n");
+        array(&mut xml, "Int64", "connectivity", 1, c);
+        array(&mut xml, "Int64", "offsets", 1, o);
+        xml.push_str("      </Verts>\n");
+    }
+    if !data.triangles.is_empty() {
+        let conn: Vec<i64> = data.triangles.iter().flatten().map(|&i| i as i64).collect();
+        let offs: Vec<i64> = (1..=data.triangles.len() as i64).map(|k| 3 * k).collect();
+        let c = push(&mut blocks, bytes_i64(&conn));
+        let o = push(&mut blocks, bytes_i64(&offs));
+        xml.push_str("      <Polys>\n");
+        array(&mut xml, "Int64", "connectivity", 1, c);
+        array(&mut xml, "Int64", "offsets", 1, o);
+        xml.push_str("      </Polys>\n");
+    }
+    xml.push_str("    </Piece>\n");
+    write_atomic(path, |w| {
+        w.write_all(
+            b"<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n  <PolyData>\n",
+        )?;
+        w.write_all(xml.as_bytes())?;
+        w.write_all(b"  </PolyData>\n  <AppendedData encoding=\"raw\">\n   _")?;
+        for b in &blocks {
+            w.write_all(&(b.len() as u64).to_le_bytes())?;
+            w.write_all(b)?;
+        }
+        w.write_all(b"\n  </AppendedData>\n</VTKFile>\n")
+    })
+}
+
+/// Write a `.pvd` collection: (time [s], file name relative to the pvd's directory) per frame.
+pub fn write_pvd(path: &Path, frames: &[(f64, String)]) -> std::io::Result<()> {
+    write_atomic(path, |w| {
+        writeln!(w, "<?xml version=\"1.0\"?>")?;
+        writeln!(
+            w,
+            "<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">"
+        )?;
+        writeln!(w, "  <Collection>")?;
+        for (t, f) in frames {
+            writeln!(
+                w,
+                "    <DataSet timestep=\"{t:.9e}\" group=\"\" part=\"0\" file=\"{f}\"/>"
+            )?;
+        }
+        writeln!(w, "  </Collection>")?;
+        writeln!(w, "</VTKFile>")
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Parse the appended block at `offset` back (u64 length header + payload).
+    fn block(bytes: &[u8], offset: usize) -> &[u8] {
+        let base = bytes.windows(4).position(|w| w == b"   _").unwrap() + 4;
+        let len = u64::from_le_bytes(bytes[base + offset..base + offset + 8].try_into().unwrap())
+            as usize;
+        &bytes[base + offset + 8..base + offset + 8 + len]
+    }
+
+    #[test]
+    fn vtp_layout_and_payload() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("a.vtp");
+        let data = PolyData {
+            points: vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.5]],
+            verts: false,
+            triangles: vec![[0, 1, 2]],
+            point_data: vec![Field::scalar("radius", vec![0.1, 0.2, 0.3])],
+            cell_data: vec![Field::int("id", vec![7])],
+        };
+        write_vtp(&p, &data).unwrap();
+        let bytes = std::fs::read(&p).unwrap();
+        let text = String::from_utf8_lossy(&bytes);
+        assert!(text.contains("NumberOfPoints=\"3\"") && text.contains("NumberOfPolys=\"1\""));
+        assert!(text.contains("Name=\"radius\"") && text.contains("Name=\"id\""));
+        // First block is the radius array: 3 f64 values.
+        let b = block(&bytes, 0);
+        let v: Vec<f64> = b
+            .chunks(8)
+            .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
+            .collect();
+        assert_eq!(v, vec![0.1, 0.2, 0.3]);
+        // Second block: cell id 7 as i64 (offset = 8 + 24).
+        let b = block(&bytes, 32);
+        assert_eq!(i64::from_le_bytes(b.try_into().unwrap()), 7);
+        write_pvd(&dir.path().join("s.pvd"), &[(0.0, "a.vtp".into())]).unwrap();
+    }
+}

@@ -1,0 +1,139 @@
+//! Profile plot: the trimming profile in the XOZ plane with its construction points and the soil slice OPQR.
+
+use crate::geometry::profile::Profile;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+
+fn draw<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    p: &Profile,
+    title: &str,
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
+    root.fill(&WHITE).map_err(e)?;
+    let mm = |q: [f64; 2]| (q[0] * 1e3, q[1] * 1e3);
+    let poly: Vec<(f64, f64)> = p
+        .polygon(p.perimeter() / 600.0)
+        .into_iter()
+        .map(mm)
+        .collect();
+    let (mut x0, mut x1, mut z0, mut z1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for &(x, z) in poly
+        .iter()
+        .chain(p.points.iter().map(|q| mm(q.at)).collect::<Vec<_>>().iter())
+    {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        z0 = z0.min(z);
+        z1 = z1.max(z);
+    }
+    // Equal aspect: pad the shorter extent to the plot area's ratio (800×600 drawing minus margins ≈ 1.45).
+    let pad = 0.08 * (x1 - x0).max(z1 - z0);
+    let (mut xr, mut zr) = ((x0 - pad, x1 + pad), (z0 - pad, z1 + pad));
+    let ratio = 1.45;
+    let (w, h) = (xr.1 - xr.0, zr.1 - zr.0);
+    if w / h > ratio {
+        let extra = (w / ratio - h) / 2.0;
+        zr = (zr.0 - extra, zr.1 + extra);
+    } else {
+        let extra = (h * ratio - w) / 2.0;
+        xr = (xr.0 - extra, xr.1 + extra);
+    }
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 20))
+        .margin(15)
+        .x_label_area_size(40)
+        .y_label_area_size(55)
+        .build_cartesian_2d(xr.0..xr.1, zr.0..zr.1)
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc("x, lateral [mm, model scale]")
+        .y_desc("z, height [mm]")
+        .label_style(("sans-serif", 13))
+        .draw()
+        .map_err(e)?;
+    let slice: Vec<(f64, f64)> = p.slice.iter().map(|&q| mm(q)).collect();
+    chart
+        .draw_series(std::iter::once(Polygon::new(
+            slice.clone(),
+            RGBColor(205, 170, 125).mix(0.45),
+        )))
+        .map_err(e)?
+        .label("soil slice OPQR")
+        .legend(|(x, y)| {
+            Rectangle::new(
+                [(x, y - 5), (x + 15, y + 5)],
+                RGBColor(205, 170, 125).filled(),
+            )
+        });
+    let mut closed = poly.clone();
+    closed.push(poly[0]);
+    chart
+        .draw_series(LineSeries::new(closed, BLUE.stroke_width(2)))
+        .map_err(e)?
+        .label(format!("{:?} profile", p.kind).to_lowercase())
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 15, y)], BLUE.stroke_width(2)));
+    // Merge labels of coincident points ("B = B1").
+    let mut labels: Vec<((f64, f64), String)> = Vec::new();
+    for q in &p.points {
+        let at = mm(q.at);
+        if let Some(l) = labels
+            .iter_mut()
+            .find(|(a, _)| (a.0 - at.0).hypot(a.1 - at.1) < 1e-6)
+        {
+            l.1 = format!("{} = {}", l.1, q.name);
+        } else {
+            labels.push((at, q.name.clone()));
+        }
+    }
+    for name in ["P", "Q"] {
+        let i = if name == "P" { 1 } else { 2 };
+        labels.push((slice[i], name.to_string()));
+    }
+    chart
+        .draw_series(labels.iter().map(|(at, name)| {
+            EmptyElement::at(*at)
+                + Circle::new((0, 0), 3, RED.filled())
+                + Text::new(name.clone(), (5, -15), ("sans-serif", 14))
+        }))
+        .map_err(e)?;
+    chart
+        .configure_series_labels()
+        .border_style(BLACK)
+        .background_style(WHITE.mix(0.8))
+        .label_font(("sans-serif", 13))
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(e)?;
+    root.present().map_err(|x| x.to_string())
+}
+
+/// Write `<stem>.svg` and `<stem>.png`.
+pub fn write_profile_plot(stem: &Path, p: &Profile, title: &str) -> Result<(), String> {
+    super::register_font();
+    let svg = stem.with_extension("svg");
+    let png = stem.with_extension("png");
+    // Draw into temporary names and rename, so an interrupted run leaves no half-written plot.
+    let (tsvg, tpng) = (
+        stem.with_extension("tmp.svg"),
+        stem.with_extension("tmp.png"),
+    );
+    draw(
+        SVGBackend::new(&tsvg, (800, 600)).into_drawing_area(),
+        p,
+        title,
+    )?;
+    draw(
+        BitMapBackend::new(&tpng, (800, 600)).into_drawing_area(),
+        p,
+        title,
+    )?;
+    std::fs::rename(&tsvg, &svg).map_err(|e| e.to_string())?;
+    std::fs::rename(&tpng, &png).map_err(|e| e.to_string())?;
+    Ok(())
+}
