@@ -76,10 +76,51 @@ pub fn run(file: &Path) -> Result<()> {
                 f.metrics
             );
         }
-        FileKind::Study => anyhow::bail!(
-            "{}: study files are not supported by this version of mbopt yet",
-            file.display()
-        ),
+        FileKind::Study => {
+            let s = config::study::StudyFile::load(file)?;
+            let st = &s.study;
+            println!(
+                "study `{}`: base {} design, anchors {} and {}, soil {}, fidelity `{}`",
+                st.name,
+                st.base,
+                st.literature_design.display(),
+                st.modified_design.display(),
+                st.soil.display(),
+                st.fidelity
+            );
+            println!(
+                "speeds {:?} m/s, bed seed {}, spread seeds {:?}, budget {} evaluations ({} at once), output {}",
+                st.speeds_m_s,
+                st.seed,
+                st.spread_seeds,
+                st.max_evaluations,
+                st.parallel_evaluations,
+                st.output_dir.display()
+            );
+            for (name, v) in &s.variables {
+                match v.fixed {
+                    Some(x) => println!("  {name} fixed at {x}"),
+                    None => println!(
+                        "  {name} in [{}, {}]",
+                        v.min.unwrap_or(0.0),
+                        v.max.unwrap_or(0.0)
+                    ),
+                }
+            }
+            println!(
+                "objective: inversion index of {:?}, furrows combined by {:?}, speeds by {:?}",
+                s.objective.furrows, s.objective.combine_furrows, s.objective.combine_speeds
+            );
+            for (n, l) in [
+                ("total draft [N]", &s.limits.draft_total_n),
+                ("total wear [mm]", &s.limits.wear_total_mm),
+                ("max von Mises [MPa]", &s.limits.stress_max_mpa),
+            ] {
+                if let Some(l) = l {
+                    println!("limit: {n} ≤ {} (penalty weight {})", l.max, l.weight);
+                }
+            }
+        }
     }
     println!("{}: ok", file.display());
     Ok(())

@@ -5,6 +5,7 @@
 pub mod design;
 pub mod fidelity;
 pub mod soil;
+pub mod study;
 pub mod validate;
 
 use serde::de::DeserializeOwned;

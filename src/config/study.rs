@@ -1,0 +1,233 @@
+//! Study files (`mbopt search`, `mbopt pareto`): design variables with bounds, speeds, objective, limits,
+//! fidelity, seeds, budget and output directory. Paths inside a study are relative to the study file.
+
+use super::design::{bounds, DesignFile};
+use super::validate::Checker;
+use super::{load_toml, ConfigError};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// One design variable: a range to search, or a fixed value.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Variable {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fixed: Option<f64>,
+}
+
+/// The searchable variables (full-scale units as in design files) and their allowed ranges.
+pub const VARIABLES: [(&str, (f64, f64)); 7] = [
+    ("gamma0_deg", bounds::GAMMA0_DEG),
+    ("theta0_deg", bounds::THETA0_DEG),
+    ("dtheta_deg", bounds::DTHETA_DEG),
+    ("q_mm", bounds::Q_MM),
+    ("dh_mm", bounds::DH_MM),
+    ("ellipse_x_mm", bounds::ELLIPSE_MM),
+    ("ellipse_z_mm", bounds::ELLIPSE_MM),
+];
+
+/// How furrow or speed values are combined into one objective.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Combine {
+    Mean,
+    Min,
+}
+
+/// A furrow whose inversion index counts (the right furrow only opens space, paper §3.2).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, PartialOrd, Ord)]
+#[serde(rename_all = "snake_case")]
+pub enum Furrow {
+    Left,
+    Centre,
+}
+
+/// `[objective]`: maximize the inversion index.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Objective {
+    pub furrows: Vec<Furrow>,
+    pub combine_furrows: Combine,
+    pub combine_speeds: Combine,
+}
+
+/// A limit with its penalty weight.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Limit {
+    pub max: f64,
+    pub weight: f64,
+}
+
+/// `[limits]`: constraints on the evaluation metrics (any may be omitted).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct Limits {
+    /// Total draft of the three bottoms, magnitude [N], at the fastest speed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub draft_total_n: Option<Limit>,
+    /// Σ Archard wear depth of the three bottoms [mm].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wear_total_mm: Option<Limit>,
+    /// Largest von Mises stress of any bottom [MPa].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stress_max_mpa: Option<Limit>,
+}
+
+/// `[study]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StudySection {
+    pub name: String,
+    /// Anchor designs (first simplex points); the search varies the design of `base`.
+    pub literature_design: PathBuf,
+    pub modified_design: PathBuf,
+    /// Which anchor's profile kind and fixed fields the searched designs take: "modified" or "literature".
+    pub base: String,
+    pub soil: PathBuf,
+    /// Fidelity preset name (`configs/fidelity/<name>.toml`) or a path to a fidelity file.
+    pub fidelity: String,
+    pub speeds_m_s: Vec<f64>,
+    /// Seed of the shared bed (common random numbers across designs).
+    pub seed: u64,
+    /// Fresh seeds for the spread at the anchors and the final re-evaluation.
+    pub spread_seeds: Vec<u64>,
+    pub max_evaluations: u64,
+    /// Evaluations run at once.
+    #[serde(default = "one")]
+    pub parallel_evaluations: u64,
+    pub output_dir: PathBuf,
+}
+
+fn one() -> u64 {
+    1
+}
+
+/// A whole study file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StudyFile {
+    pub study: StudySection,
+    pub variables: BTreeMap<String, Variable>,
+    pub objective: Objective,
+    #[serde(default)]
+    pub limits: Limits,
+}
+
+impl StudyFile {
+    /// Load, validate, and resolve relative paths against the study file's directory.
+    pub fn load(path: &Path) -> Result<StudyFile, ConfigError> {
+        let mut f: StudyFile = load_toml(path)?;
+        let dir = path.parent().unwrap_or(Path::new("."));
+        for p in [
+            &mut f.study.literature_design,
+            &mut f.study.modified_design,
+            &mut f.study.soil,
+            &mut f.study.output_dir,
+        ] {
+            if p.is_relative() {
+                *p = dir.join(&*p);
+            }
+        }
+        f.validate(path)?;
+        Ok(f)
+    }
+
+    /// Range and consistency checks; the anchor designs and the soil file are loaded and checked too.
+    pub fn validate(&self, path: &Path) -> Result<(), ConfigError> {
+        let s = &self.study;
+        let mut c = Checker::new(path);
+        c.rule(
+            s.base == "modified" || s.base == "literature",
+            "study.base",
+            format!("\"{}\"", s.base),
+            "allowed: \"modified\" or \"literature\"",
+        )
+        .rule(
+            !s.speeds_m_s.is_empty(),
+            "study.speeds_m_s",
+            "[]".into(),
+            "list at least one speed",
+        )
+        .rule(
+            !s.spread_seeds.is_empty(),
+            "study.spread_seeds",
+            "[]".into(),
+            "list at least one fresh seed",
+        )
+        .int_range("study.max_evaluations", s.max_evaluations, 3, 100_000)
+        .int_range(
+            "study.parallel_evaluations",
+            s.parallel_evaluations,
+            1,
+            1024,
+        )
+        .rule(
+            !self.objective.furrows.is_empty(),
+            "objective.furrows",
+            "[]".into(),
+            "list \"left\", \"centre\" or both",
+        );
+        for (i, v) in s.speeds_m_s.iter().enumerate() {
+            c.range(&format!("study.speeds_m_s[{i}]"), *v, 0.1, 3.0, "m/s");
+        }
+        for (name, var) in &self.variables {
+            let Some((_, (lo, hi))) = VARIABLES.iter().find(|(n, _)| n == name) else {
+                c.rule(
+                    false,
+                    &format!("variables.{name}"),
+                    "…".into(),
+                    &format!(
+                        "unknown design variable; allowed: {}",
+                        VARIABLES.map(|v| v.0).join(", ")
+                    ),
+                );
+                continue;
+            };
+            let f = format!("variables.{name}");
+            match (var.min, var.max, var.fixed) {
+                (None, None, Some(x)) => {
+                    c.range(&format!("{f}.fixed"), x, *lo, *hi, "");
+                }
+                (Some(a), Some(b), None) => {
+                    c.range(&format!("{f}.min"), a, *lo, *hi, "")
+                        .range(&format!("{f}.max"), b, *lo, *hi, "")
+                        .rule(
+                            a < b,
+                            &format!("{f}.min"),
+                            format!("{a}"),
+                            "min must be below max",
+                        );
+                }
+                _ => {
+                    c.rule(
+                        false,
+                        &f,
+                        "…".into(),
+                        "give either `min` and `max`, or `fixed`",
+                    );
+                }
+            }
+        }
+        for (name, l) in [
+            ("limits.draft_total_n", &self.limits.draft_total_n),
+            ("limits.wear_total_mm", &self.limits.wear_total_mm),
+            ("limits.stress_max_mpa", &self.limits.stress_max_mpa),
+        ] {
+            if let Some(l) = l {
+                c.range_open_low(&format!("{name}.max"), l.max, 0.0, 1e9, "")
+                    .range(&format!("{name}.weight"), l.weight, 0.0, 1e6, "");
+            }
+        }
+        c.finish()?;
+        DesignFile::load(&s.literature_design)?;
+        DesignFile::load(&s.modified_design)?;
+        super::soil::SoilFile::load(&s.soil)?;
+        Ok(())
+    }
+}
