@@ -1,0 +1,29 @@
+//! Discrete-element engine (DESIGN.md §3): spheres with Hertz–Mindlin + tangential history, rolling
+//! friction (`cdt` / `epsd2`) and linear (`sjkr`) cohesion; plane walls; rigid mesh tools with
+//! prescribed motion and per-triangle load/wear accumulators. No file I/O: checkpoints are bytes and
+//! frames are [`Snapshot`]s; the study layer writes them.
+
+mod checkpoint;
+pub mod cohesion;
+pub mod contact;
+pub mod error;
+pub mod hertz_mindlin;
+pub mod materials;
+pub mod mesh_tool;
+mod neighbour;
+pub mod particles;
+pub mod rolling;
+pub mod simulation;
+pub mod timestep;
+pub mod vec3;
+pub mod walls;
+
+pub use contact::ContactHistory;
+pub use error::{DemError, DemResult};
+pub use materials::{Interaction, Material, MaterialTable, SOIL, STEEL};
+pub use mesh_tool::{trimesh_from_stl, RigidMotion, Tool};
+pub use particles::{ParticleInit, Particles};
+pub use rolling::{LeverArm, RollingModel};
+pub use simulation::{SimConfig, Simulation, Snapshot, ToolSnapshot};
+pub use timestep::{hertz_contact_time, rayleigh_time, StabilityLimits};
+pub use walls::AxisWall;

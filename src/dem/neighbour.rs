@@ -1,0 +1,319 @@
+//! Cell-based neighbour search with a Verlet skin (Allen & Tildesley §5.3): particles are binned into
+//! cubic cells of edge ≥ 2 R_max + skin; a pair enters the list when its gap is below the skin; the list
+//! is rebuilt when a particle has moved more than skin/2 since the last build.
+
+use rayon::prelude::*;
+
+use super::contact::ContactHistory;
+use super::vec3::{norm2, sub, V3};
+
+/// Most cells the grid may hold; beyond this the cell edge grows (memory bound, 4 bytes per cell).
+const MAX_CELLS: usize = 1 << 24;
+
+/// Uniform cell grid over the domain box.
+#[derive(Clone, Debug)]
+pub(crate) struct Grid {
+    lo: V3,
+    inv_h: V3,
+    pub dims: [usize; 3],
+    /// CSR start of each cell in the cell-sorted particle order (len = cells + 1).
+    pub cell_start: Vec<u32>,
+    /// Cell of each particle (after binning).
+    pub cell_of: Vec<u32>,
+}
+
+impl Grid {
+    /// A grid over [lo, hi] with cells of edge at least `h`.
+    pub fn new(lo: V3, hi: V3, h: f64) -> Self {
+        let mut h = h;
+        let dims = loop {
+            let d = [0, 1, 2].map(|k| (((hi[k] - lo[k]) / h).floor() as usize).max(1));
+            if d[0].saturating_mul(d[1]).saturating_mul(d[2]) <= MAX_CELLS {
+                break d;
+            }
+            h *= 1.25;
+        };
+        // Cells fill the box exactly: edge = extent / dims ≥ h on each axis.
+        Self {
+            lo,
+            inv_h: [0, 1, 2].map(|k| dims[k] as f64 / (hi[k] - lo[k])),
+            dims,
+            cell_start: Vec::new(),
+            cell_of: Vec::new(),
+        }
+    }
+
+    #[inline(always)]
+    pub fn coords(&self, x: V3) -> [usize; 3] {
+        [0, 1, 2].map(|k| {
+            let c = ((x[k] - self.lo[k]) * self.inv_h[k]).floor();
+            if c <= 0.0 {
+                0
+            } else {
+                (c as usize).min(self.dims[k] - 1)
+            }
+        })
+    }
+
+    #[inline(always)]
+    pub fn index(&self, c: [usize; 3]) -> usize {
+        (c[2] * self.dims[1] + c[1]) * self.dims[0] + c[0]
+    }
+
+    /// Stable counting sort of particles by cell: returns the permutation (new k ← old perm[k]).
+    pub fn sort_order(&self, pos: &[V3]) -> Vec<u32> {
+        let cells: Vec<u32> = pos
+            .iter()
+            .map(|&x| self.index(self.coords(x)) as u32)
+            .collect();
+        let ncell = self.dims[0] * self.dims[1] * self.dims[2];
+        let mut count = vec![0u32; ncell + 1];
+        for &c in &cells {
+            count[c as usize + 1] += 1;
+        }
+        for k in 0..ncell {
+            count[k + 1] += count[k];
+        }
+        let mut perm = vec![0u32; pos.len()];
+        for (p, &c) in cells.iter().enumerate() {
+            perm[count[c as usize] as usize] = p as u32;
+            count[c as usize] += 1;
+        }
+        perm
+    }
+
+    /// Bins particles already in cell order (after permutation) and fills `cell_start`/`cell_of`.
+    pub fn bin(&mut self, pos: &[V3]) {
+        let ncell = self.dims[0] * self.dims[1] * self.dims[2];
+        self.cell_of = pos
+            .iter()
+            .map(|&x| self.index(self.coords(x)) as u32)
+            .collect();
+        let mut start = vec![0u32; ncell + 1];
+        for &c in &self.cell_of {
+            start[c as usize + 1] += 1;
+        }
+        for k in 0..ncell {
+            start[k + 1] += start[k];
+        }
+        self.cell_start = start;
+    }
+
+    /// Particle index range of the cells overlapping the box [lo, hi], visited in a fixed order.
+    pub fn for_each_in_box(&self, lo: V3, hi: V3, mut f: impl FnMut(usize)) {
+        let a = self.coords(lo);
+        let b = self.coords(hi);
+        for cz in a[2]..=b[2] {
+            for cy in a[1]..=b[1] {
+                let row = self.index([a[0], cy, cz]);
+                let s = self.cell_start[row] as usize;
+                let e = self.cell_start[row + (b[0] - a[0]) + 1] as usize;
+                for p in s..e {
+                    f(p);
+                }
+            }
+        }
+    }
+}
+
+/// Half neighbour list (first index < second index) in CSR order of the first particle.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct PairList {
+    pub i: Vec<u32>,
+    pub j: Vec<u32>,
+    pub hist: Vec<ContactHistory>,
+    /// CSR of pairs by first particle (len n+1).
+    pub first_start: Vec<u32>,
+    /// CSR of pairs by second particle (len n+1) into `second_pairs`.
+    pub second_start: Vec<u32>,
+    pub second_pairs: Vec<u32>,
+}
+
+impl PairList {
+    /// Builds the list from a binned grid (particles in cell order). Pairs of two inactive particles
+    /// are left out. Deterministic: the cells are scanned in a fixed order for each particle.
+    pub fn build(grid: &Grid, pos: &[V3], radius: &[f64], active: &[bool], skin: f64) -> Self {
+        let n = pos.len();
+        let lists: Vec<Vec<u32>> = (0..n)
+            .into_par_iter()
+            .with_min_len(256)
+            .map(|a| {
+                let mut out = Vec::new();
+                let c = grid.coords(pos[a]);
+                let lo = [0, 1, 2].map(|k| c[k].saturating_sub(1));
+                let hi = [0, 1, 2].map(|k| (c[k] + 1).min(grid.dims[k] - 1));
+                for cz in lo[2]..=hi[2] {
+                    for cy in lo[1]..=hi[1] {
+                        let row = grid.index([lo[0], cy, cz]);
+                        let s = grid.cell_start[row] as usize;
+                        let e = grid.cell_start[row + (hi[0] - lo[0]) + 1] as usize;
+                        for b in s.max(a + 1)..e {
+                            if !active[a] && !active[b] {
+                                continue;
+                            }
+                            let cut = radius[a] + radius[b] + skin;
+                            if norm2(sub(pos[b], pos[a])) < cut * cut {
+                                out.push(b as u32);
+                            }
+                        }
+                    }
+                }
+                out
+            })
+            .collect();
+        let total: usize = lists.iter().map(|l| l.len()).sum();
+        let mut i = Vec::with_capacity(total);
+        let mut j = Vec::with_capacity(total);
+        for (a, l) in lists.iter().enumerate() {
+            for &b in l {
+                i.push(a as u32);
+                j.push(b);
+            }
+        }
+        Self::from_parts(n, i, j, vec![ContactHistory::default(); total])
+    }
+
+    /// A list from its pairs (sorted by first index) and histories; rebuilds both CSR indexes.
+    pub fn from_parts(n: usize, i: Vec<u32>, j: Vec<u32>, hist: Vec<ContactHistory>) -> Self {
+        let total = i.len();
+        let mut pl = PairList {
+            i,
+            j,
+            hist,
+            ..Default::default()
+        };
+        let mut first = vec![0u32; n + 1];
+        for &a in &pl.i {
+            first[a as usize + 1] += 1;
+        }
+        for k in 0..n {
+            first[k + 1] += first[k];
+        }
+        pl.first_start = first;
+        let mut count = vec![0u32; n + 1];
+        for &b in &pl.j {
+            count[b as usize + 1] += 1;
+        }
+        for k in 0..n {
+            count[k + 1] += count[k];
+        }
+        pl.second_start = count.clone();
+        pl.second_pairs = vec![0u32; total];
+        for (k, &b) in pl.j.iter().enumerate() {
+            pl.second_pairs[count[b as usize] as usize] = k as u32;
+            count[b as usize] += 1;
+        }
+        pl
+    }
+
+    /// Contact histories keyed by stable ids (lower id first, history oriented from the lower id).
+    pub fn saved_history(&self, ids: &[u32]) -> Vec<(u64, ContactHistory)> {
+        let mut out: Vec<(u64, ContactHistory)> = self
+            .hist
+            .iter()
+            .enumerate()
+            .filter(|(_, h)| **h != ContactHistory::default())
+            .map(|(k, h)| {
+                let (a, b) = (ids[self.i[k] as usize], ids[self.j[k] as usize]);
+                if a < b {
+                    (((a as u64) << 32) | b as u64, *h)
+                } else {
+                    (((b as u64) << 32) | a as u64, negate(h))
+                }
+            })
+            .collect();
+        out.sort_unstable_by_key(|e| e.0);
+        out
+    }
+
+    /// Restores histories saved by [`PairList::saved_history`] onto this (new) list.
+    pub fn restore_history(&mut self, ids: &[u32], saved: &[(u64, ContactHistory)]) {
+        if saved.is_empty() {
+            return;
+        }
+        for k in 0..self.i.len() {
+            let (a, b) = (ids[self.i[k] as usize], ids[self.j[k] as usize]);
+            let (key, flip) = if a < b {
+                (((a as u64) << 32) | b as u64, false)
+            } else {
+                (((b as u64) << 32) | a as u64, true)
+            };
+            if let Ok(pos) = saved.binary_search_by_key(&key, |e| e.0) {
+                let h = saved[pos].1;
+                self.hist[k] = if flip { negate(&h) } else { h };
+            }
+        }
+    }
+
+    /// Bytes held (capacity).
+    pub fn memory_bytes(&self) -> usize {
+        (self.i.capacity() + self.j.capacity() + self.second_pairs.capacity()) * 4
+            + (self.first_start.capacity() + self.second_start.capacity()) * 4
+            + self.hist.capacity() * std::mem::size_of::<ContactHistory>()
+    }
+}
+
+/// Both springs seen from the other body: ξ → −ξ, M → −M.
+fn negate(h: &ContactHistory) -> ContactHistory {
+    ContactHistory {
+        xi: [-h.xi[0], -h.xi[1], -h.xi[2]],
+        mr: [-h.mr[0], -h.mr[1], -h.mr[2]],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    #[test]
+    fn pair_list_matches_brute_force() {
+        // Every pair with gap < skin must be found exactly once, no other pair (brute force O(n²) reference).
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let n = 600;
+        let mut pos: Vec<V3> = (0..n)
+            .map(|_| {
+                [
+                    rng.random::<f64>() * 0.2,
+                    rng.random::<f64>() * 0.1,
+                    rng.random::<f64>() * 0.1,
+                ]
+            })
+            .collect();
+        let radius: Vec<f64> = (0..n)
+            .map(|_| 0.003 + 0.002 * rng.random::<f64>())
+            .collect();
+        let mut active: Vec<bool> = (0..n).map(|k| k % 3 != 0).collect();
+        let skin = 0.002;
+        let mut grid = Grid::new([0.0; 3], [0.2, 0.1, 0.1], 2.0 * 0.005 + skin);
+        let perm = grid.sort_order(&pos);
+        pos = perm.iter().map(|&k| pos[k as usize]).collect();
+        let radius: Vec<f64> = perm.iter().map(|&k| radius[k as usize]).collect();
+        active = perm.iter().map(|&k| active[k as usize]).collect();
+        grid.bin(&pos);
+        let pl = PairList::build(&grid, &pos, &radius, &active, skin);
+        let mut got: Vec<(u32, u32)> = pl.i.iter().zip(&pl.j).map(|(&a, &b)| (a, b)).collect();
+        got.sort();
+        let mut want = Vec::new();
+        for a in 0..n {
+            for b in a + 1..n {
+                let cut = radius[a] + radius[b] + skin;
+                if (active[a] || active[b]) && norm2(sub(pos[b], pos[a])) < cut * cut {
+                    want.push((a as u32, b as u32));
+                }
+            }
+        }
+        assert_eq!(got, want);
+        assert!(want.len() > 100, "test scene too sparse: {}", want.len());
+        // Second-particle CSR lists every pair once.
+        let mut seen = vec![0; pl.i.len()];
+        for b in 0..n {
+            for &k in &pl.second_pairs[pl.second_start[b] as usize..pl.second_start[b + 1] as usize]
+            {
+                assert_eq!(pl.j[k as usize] as usize, b);
+                seen[k as usize] += 1;
+            }
+        }
+        assert!(seen.iter().all(|&s| s == 1));
+    }
+}

@@ -1,0 +1,1488 @@
+//! The engine loop (velocity Verlet, LIGGGHTS `nve/sphere` order): half kick + drift → tool poses →
+//! neighbour rebuild if needed → pair forces (parallel, one slot per pair) → per-particle gather with
+//! walls and meshes (parallel, fixed order) → half kick + blow-up checks → tool accumulators.
+//! Every sum is taken in an order fixed by the data, never by the thread schedule, so results are
+//! bit-identical on any rayon thread count.
+
+use rayon::prelude::*;
+
+use super::checkpoint::{Reader, Writer};
+use super::cohesion::sphere_wall_area;
+use super::contact::{pair_area, resolve, ContactHistory, ContactIn};
+use super::error::{check_positive, DemError, DemResult};
+use super::materials::{Interaction, Material};
+use super::materials::{MaterialTable, PairParams, STEEL};
+use super::mesh_tool::{MeshContact, MeshHit, RigidMotion, Tool};
+use super::neighbour::{Grid, PairList};
+use super::particles::{ParticleInit, Particles};
+use super::rolling::LeverArm;
+use super::rolling::RollingModel;
+use super::timestep::{hertz_contact_time, rayleigh_time, StabilityLimits};
+use super::vec3::{add, axpy, cross, is_finite, norm, norm2, scale, sub, V3};
+use super::walls::AxisWall;
+use crate::mesh::TriMesh;
+
+/// Every setting of a simulation.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SimConfig {
+    /// Time step [s].
+    pub dt: f64,
+    /// Gravity [m/s²].
+    pub gravity: V3,
+    /// Lower corner of the domain [m]; a particle leaving the domain is an error.
+    pub domain_lo: V3,
+    /// Upper corner of the domain [m].
+    pub domain_hi: V3,
+    /// Verlet skin [m]: pairs with a gap below it are listed; the list is rebuilt after skin/2 of motion.
+    pub skin: f64,
+    /// Plane walls.
+    pub walls: Vec<AxisWall>,
+    /// Material index of the walls.
+    pub wall_material: usize,
+    /// Materials and pair interactions.
+    pub materials: MaterialTable,
+    /// Rolling-resistance model.
+    pub rolling: RollingModel,
+    /// Stable-dt and blow-up limits.
+    pub limits: StabilityLimits,
+}
+
+impl SimConfig {
+    /// Paper materials, gravity −9.81 ez, skin 1 mm, no walls (wall material steel), EDEM `cdt` rolling.
+    pub fn new(dt: f64, domain_lo: V3, domain_hi: V3) -> Self {
+        Self {
+            dt,
+            gravity: [0.0, 0.0, -9.81],
+            domain_lo,
+            domain_hi,
+            skin: 0.001,
+            walls: Vec::new(),
+            wall_material: STEEL,
+            materials: MaterialTable::paper(),
+            rolling: RollingModel::default(),
+            limits: StabilityLimits::default(),
+        }
+    }
+
+    fn validate(&self) -> DemResult<()> {
+        check_positive("dt", self.dt)?;
+        check_positive("skin", self.skin)?;
+        if !is_finite(self.gravity) {
+            return Err(DemError::InvalidParameter {
+                name: "gravity",
+                value: norm(self.gravity),
+                allowed: "finite".into(),
+            });
+        }
+        for k in 0..3 {
+            let ext = self.domain_hi[k] - self.domain_lo[k];
+            if !(ext.is_finite() && ext > 0.0) {
+                return Err(DemError::InvalidParameter {
+                    name: "domain extent (hi − lo)",
+                    value: ext,
+                    allowed: "finite and > 0 on every axis".into(),
+                });
+            }
+        }
+        for w in &self.walls {
+            w.validate()?;
+        }
+        self.materials.validate()?;
+        self.materials.check_index(self.wall_material)?;
+        self.limits.validate()
+    }
+}
+
+/// Per-pair force slot (filled in parallel, gathered in a fixed order).
+#[derive(Clone, Copy, Default)]
+struct PairOut {
+    f: V3,
+    ti: V3,
+    tj: V3,
+}
+
+/// One particle's contact with a tool triangle this step (booked into the tool accumulators).
+#[derive(Clone, Copy)]
+struct MeshRecord {
+    tool: u32,
+    tri: u32,
+    /// Force of the particle on the tool [N].
+    force: V3,
+    point: V3,
+    archard: f64,
+}
+
+/// What a ParaView frame needs; particles in stable-id order.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Snapshot {
+    pub time: f64,
+    pub step: u64,
+    pub id: Vec<u32>,
+    pub position: Vec<V3>,
+    pub velocity: Vec<V3>,
+    pub radius: Vec<f64>,
+    pub tag: Vec<u32>,
+    pub active: Vec<bool>,
+    pub tools: Vec<ToolSnapshot>,
+}
+
+/// One tool in its current pose with its per-triangle fields.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ToolSnapshot {
+    pub mesh: TriMesh,
+    /// Σ Fn |Δs_t| per triangle [N m].
+    pub archard: Vec<f64>,
+    /// Mean force per triangle over the accumulated steps [N].
+    pub mean_force: Vec<V3>,
+    /// Contacts per triangle, last step.
+    pub contacts: Vec<u32>,
+}
+
+/// A discrete-element simulation of spheres, plane walls and moving mesh tools.
+///
+/// ```
+/// use mbopt::dem::{ParticleInit, SimConfig, Simulation, AxisWall, SOIL};
+/// let mut cfg = SimConfig::new(2e-6, [0.0; 3], [0.02, 0.02, 0.02]);
+/// cfg.walls = AxisWall::open_box([0.0; 3], [0.02, 0.02, 0.02]);
+/// let mut sim = Simulation::new(cfg).unwrap();
+/// sim.add_particles(&[ParticleInit::at_rest([0.01, 0.01, 0.005], 0.002, SOIL)]).unwrap();
+/// sim.run(2000).unwrap(); // 4 ms of free fall onto the floor
+/// let z = sim.particles().position[0][2];
+/// assert!(z < 0.005 && z > 0.0019);
+/// ```
+#[derive(Clone, Debug)]
+pub struct Simulation {
+    cfg: SimConfig,
+    params: Vec<PairParams>,
+    nmat: usize,
+    p: Particles,
+    /// Per (particle, wall) history, `nw` slots per particle (at least one).
+    wall_hist: Vec<ContactHistory>,
+    mesh_hist: Vec<Vec<MeshContact>>,
+    tools: Vec<Tool>,
+    pairs: PairList,
+    pair_out: Vec<PairOut>,
+    x_ref: Vec<V3>,
+    t_ref: f64,
+    mesh_start: Vec<u32>,
+    mesh_tool: Vec<u32>,
+    mesh_tri: Vec<u32>,
+    mesh_particles: Vec<u32>,
+    index_of_id: Vec<u32>,
+    need_rebuild: bool,
+    step: u64,
+    ke_last: f64,
+    r_max: f64,
+    rebuilds: u64,
+}
+
+impl std::fmt::Debug for PairOut {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "PairOut")
+    }
+}
+impl std::fmt::Debug for MeshRecord {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "MeshRecord")
+    }
+}
+
+impl Simulation {
+    /// A simulation with no particles and no tools.
+    pub fn new(cfg: SimConfig) -> DemResult<Self> {
+        cfg.validate()?;
+        let params = cfg.materials.pair_params();
+        let nmat = cfg.materials.len();
+        Ok(Self {
+            cfg,
+            params,
+            nmat,
+            p: Particles::default(),
+            wall_hist: Vec::new(),
+            mesh_hist: Vec::new(),
+            tools: Vec::new(),
+            pairs: PairList::default(),
+            pair_out: Vec::new(),
+            x_ref: Vec::new(),
+            t_ref: 0.0,
+            mesh_start: vec![0],
+            mesh_tool: Vec::new(),
+            mesh_tri: Vec::new(),
+            mesh_particles: Vec::new(),
+            index_of_id: Vec::new(),
+            need_rebuild: true,
+            step: 0,
+            ke_last: 0.0,
+            r_max: 0.0,
+            rebuilds: 0,
+        })
+    }
+
+    fn nw(&self) -> usize {
+        self.cfg.walls.len().max(1)
+    }
+
+    /// The stable time-step limit for particles of radius `r` and material `m` against every material
+    /// present (particles, walls, tools): min(max_rayleigh_fraction·T_R, T_h / min_steps_per_contact).
+    pub fn stable_dt(&self, radius: f64, material: usize) -> DemResult<(f64, String)> {
+        self.cfg.materials.check_index(material)?;
+        let mats = &self.cfg.materials.materials;
+        let m = &mats[material];
+        let lim = &self.cfg.limits;
+        let tr = rayleigh_time(radius, m.density, m.shear_modulus(), m.poisson_ratio);
+        let mut best = (
+            lim.max_rayleigh_fraction * tr,
+            format!(
+                "{} × Rayleigh time {tr:.4e} s of R = {radius:e} m",
+                lim.max_rayleigh_fraction
+            ),
+        );
+        let mass = m.density * 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3);
+        let mut partners: Vec<(usize, bool)> = self
+            .p
+            .material
+            .iter()
+            .map(|&k| (k as usize, true))
+            .collect();
+        partners.push((material, true));
+        partners.push((self.cfg.wall_material, false));
+        partners.extend(self.tools.iter().map(|t| (t.material, false)));
+        partners.sort_unstable();
+        partners.dedup();
+        for (k, sphere) in partners {
+            let pp = &self.params[material * self.nmat + k];
+            let (m_eff, r_eff) = if sphere {
+                (0.5 * mass, 0.5 * radius)
+            } else {
+                (mass, radius)
+            };
+            let th = hertz_contact_time(m_eff, r_eff, pp.e_star, lim.impact_speed)
+                / lim.min_steps_per_contact;
+            if th < best.0 {
+                best = (
+                    th,
+                    format!(
+                        "Hertz contact time / {} at {} m/s, materials {material}–{k}",
+                        lim.min_steps_per_contact, lim.impact_speed
+                    ),
+                );
+            }
+        }
+        Ok(best)
+    }
+
+    fn check_dt(&self, radius: f64, material: usize) -> DemResult<()> {
+        let (limit, reason) = self.stable_dt(radius, material)?;
+        if self.cfg.dt > limit {
+            return Err(DemError::TimeStepTooLarge {
+                dt: self.cfg.dt,
+                limit,
+                reason,
+            });
+        }
+        Ok(())
+    }
+
+    fn in_domain(&self, x: V3) -> bool {
+        (0..3).all(|k| x[k] >= self.cfg.domain_lo[k] && x[k] <= self.cfg.domain_hi[k])
+    }
+
+    /// Adds particles; returns the stable id of the first (ids are consecutive).
+    pub fn add_particles(&mut self, init: &[ParticleInit]) -> DemResult<u32> {
+        let first = self.p.len() as u32;
+        if self.p.len() + init.len() > u32::MAX as usize / 2 {
+            return Err(DemError::InvalidParameter {
+                name: "particle count",
+                value: (self.p.len() + init.len()) as f64,
+                allowed: "< 2^31".into(),
+            });
+        }
+        // Validate everything before changing anything.
+        let mut checked: Vec<(f64, usize)> = Vec::new();
+        for (k, q) in init.iter().enumerate() {
+            check_positive("particle radius", q.radius)?;
+            self.cfg.materials.check_index(q.material)?;
+            for (name, v) in [
+                ("particle position", q.position),
+                ("particle velocity", q.velocity),
+                ("particle angular_velocity", q.angular_velocity),
+            ] {
+                if !is_finite(v) {
+                    return Err(DemError::InvalidParameter {
+                        name,
+                        value: f64::NAN,
+                        allowed: "finite".into(),
+                    });
+                }
+            }
+            if !self.in_domain(q.position) {
+                return Err(DemError::LeftDomain {
+                    step: self.step,
+                    id: first + k as u32,
+                    x: q.position[0],
+                    y: q.position[1],
+                    z: q.position[2],
+                });
+            }
+            if !checked.contains(&(q.radius, q.material)) {
+                self.check_dt(q.radius, q.material)?;
+                checked.push((q.radius, q.material));
+            }
+        }
+        let nw = self.nw();
+        for (k, q) in init.iter().enumerate() {
+            let m = &self.cfg.materials.materials[q.material];
+            let mass = m.density * 4.0 / 3.0 * std::f64::consts::PI * q.radius.powi(3);
+            let p = &mut self.p;
+            p.id.push(first + k as u32);
+            p.position.push(q.position);
+            p.velocity
+                .push(if q.active { q.velocity } else { [0.0; 3] });
+            p.angular_velocity.push(if q.active {
+                q.angular_velocity
+            } else {
+                [0.0; 3]
+            });
+            p.radius.push(q.radius);
+            p.mass.push(mass);
+            p.inertia.push(0.4 * mass * q.radius * q.radius);
+            p.material.push(q.material as u32);
+            p.tag.push(q.tag);
+            p.active.push(q.active);
+            p.force.push(scale(self.cfg.gravity, mass));
+            p.torque.push([0.0; 3]);
+            self.x_ref.push(q.position);
+            self.mesh_hist.push(Vec::new());
+            self.wall_hist
+                .extend(std::iter::repeat_n(ContactHistory::default(), nw));
+            self.index_of_id.push(self.p.len() as u32 - 1);
+            self.r_max = self.r_max.max(q.radius);
+        }
+        self.need_rebuild = true;
+        Ok(first)
+    }
+
+    /// Adds a rigid tool with prescribed motion (its pose at the current time is `mesh`); returns its index.
+    pub fn add_tool(
+        &mut self,
+        mesh: TriMesh,
+        material: usize,
+        motion: RigidMotion,
+    ) -> DemResult<usize> {
+        self.cfg.materials.check_index(material)?;
+        let tool = Tool::new(mesh, material, motion, self.time())?;
+        let mut radii: Vec<(f64, usize)> = self
+            .p
+            .radius
+            .iter()
+            .zip(&self.p.material)
+            .map(|(&r, &m)| (r, m as usize))
+            .collect();
+        radii.sort_by(|a, b| a.partial_cmp(b).expect("finite radii"));
+        radii.dedup();
+        self.tools.push(tool);
+        for (r, m) in radii {
+            if let Err(e) = self.check_dt(r, m) {
+                self.tools.pop();
+                return Err(e);
+            }
+        }
+        self.need_rebuild = true;
+        Ok(self.tools.len() - 1)
+    }
+
+    /// Current time [s] (step count × dt).
+    pub fn time(&self) -> f64 {
+        self.step as f64 * self.cfg.dt
+    }
+    /// Steps taken.
+    pub fn step_count(&self) -> u64 {
+        self.step
+    }
+    /// Neighbour-list rebuilds so far.
+    pub fn rebuild_count(&self) -> u64 {
+        self.rebuilds
+    }
+    /// The configuration.
+    pub fn config(&self) -> &SimConfig {
+        &self.cfg
+    }
+    /// Particle arrays (internal order, which changes at neighbour rebuilds; use `id` or [`Self::index_of`]).
+    pub fn particles(&self) -> &Particles {
+        &self.p
+    }
+    /// Internal index of the particle with stable id `id`.
+    pub fn index_of(&self, id: u32) -> Option<usize> {
+        self.index_of_id.get(id as usize).map(|&k| k as usize)
+    }
+    /// The tools.
+    pub fn tools(&self) -> &[Tool] {
+        &self.tools
+    }
+    /// Mutable tool access (e.g. to reset accumulators at the start of a measuring window).
+    pub fn tool_mut(&mut self, k: usize) -> Option<&mut Tool> {
+        self.tools.get_mut(k)
+    }
+
+    /// Activates (integrates) or freezes a particle; a frozen particle stops and holds its place.
+    pub fn set_active(&mut self, id: u32, active: bool) -> DemResult<()> {
+        let k = self.index_of(id).ok_or(DemError::UnknownParticle(id))?;
+        if self.p.active[k] != active {
+            self.p.active[k] = active;
+            if !active {
+                self.p.velocity[k] = [0.0; 3];
+                self.p.angular_velocity[k] = [0.0; 3];
+            }
+            self.need_rebuild = true;
+        }
+        Ok(())
+    }
+
+    /// Sets velocity and angular velocity of an active particle.
+    pub fn set_velocity(&mut self, id: u32, v: V3, w: V3) -> DemResult<()> {
+        let k = self.index_of(id).ok_or(DemError::UnknownParticle(id))?;
+        if !(is_finite(v) && is_finite(w)) {
+            return Err(DemError::InvalidParameter {
+                name: "velocity",
+                value: f64::NAN,
+                allowed: "finite".into(),
+            });
+        }
+        if self.p.active[k] {
+            self.p.velocity[k] = v;
+            self.p.angular_velocity[k] = w;
+        }
+        Ok(())
+    }
+
+    /// Translational + rotational kinetic energy of the active particles [J] (fixed-order sum).
+    pub fn kinetic_energy(&self) -> f64 {
+        let p = &self.p;
+        (0..p.len())
+            .map(|k| {
+                0.5 * p.mass[k] * norm2(p.velocity[k])
+                    + 0.5 * p.inertia[k] * norm2(p.angular_velocity[k])
+            })
+            .sum()
+    }
+
+    /// Bytes held by the engine's arrays per particle (particles, histories, pair list, candidates).
+    pub fn memory_bytes(&self) -> usize {
+        self.p.memory_bytes()
+            + self.pairs.memory_bytes()
+            + self.pair_out.capacity() * std::mem::size_of::<PairOut>()
+            + self.wall_hist.capacity() * std::mem::size_of::<ContactHistory>()
+            + self.mesh_hist.capacity() * std::mem::size_of::<Vec<MeshContact>>()
+            + self
+                .mesh_hist
+                .iter()
+                .map(|v| v.capacity() * std::mem::size_of::<MeshContact>())
+                .sum::<usize>()
+            + self.x_ref.capacity() * 24
+            + self.index_of_id.capacity() * 4
+            + (self.mesh_start.capacity() + self.mesh_tool.capacity() + self.mesh_tri.capacity())
+                * 4
+            + self.tools.iter().map(|t| t.memory_bytes()).sum::<usize>()
+    }
+
+    /// Runs `n` steps.
+    pub fn run(&mut self, n: u64) -> DemResult<()> {
+        for _ in 0..n {
+            self.step()?;
+        }
+        Ok(())
+    }
+
+    /// The state for a ParaView frame (particles in stable-id order, tools in their current pose).
+    pub fn snapshot(&self) -> Snapshot {
+        let order: Vec<usize> = self.index_of_id.iter().map(|&k| k as usize).collect();
+        let p = &self.p;
+        Snapshot {
+            time: self.time(),
+            step: self.step,
+            id: order.iter().map(|&k| p.id[k]).collect(),
+            position: order.iter().map(|&k| p.position[k]).collect(),
+            velocity: order.iter().map(|&k| p.velocity[k]).collect(),
+            radius: order.iter().map(|&k| p.radius[k]).collect(),
+            tag: order.iter().map(|&k| p.tag[k]).collect(),
+            active: order.iter().map(|&k| p.active[k]).collect(),
+            tools: self
+                .tools
+                .iter()
+                .map(|t| {
+                    let s = t.accumulated_steps.max(1) as f64;
+                    ToolSnapshot {
+                        mesh: t.current_mesh(),
+                        archard: t.tri_archard.clone(),
+                        mean_force: t.tri_force_sum.iter().map(|&f| scale(f, 1.0 / s)).collect(),
+                        contacts: t.tri_contacts.clone(),
+                    }
+                })
+                .collect(),
+        }
+    }
+
+    /// Sorts particles by cell, rebuilds the pair list (carrying contact histories by stable id) and
+    /// the particle–triangle candidate lists.
+    fn rebuild(&mut self) {
+        let n = self.p.len();
+        let saved = self.pairs.saved_history(&self.p.id);
+        let h = 2.0 * self.r_max + self.cfg.skin;
+        let mut grid = Grid::new(self.cfg.domain_lo, self.cfg.domain_hi, h);
+        let perm = grid.sort_order(&self.p.position);
+        self.p.permute(&perm);
+        let nw = self.nw();
+        let mut wh = Vec::with_capacity(self.wall_hist.len());
+        let mut mh = Vec::with_capacity(n);
+        for &k in &perm {
+            let k = k as usize;
+            wh.extend_from_slice(&self.wall_hist[k * nw..(k + 1) * nw]);
+            mh.push(std::mem::take(&mut self.mesh_hist[k]));
+        }
+        self.wall_hist = wh;
+        self.mesh_hist = mh;
+        for (k, &id) in self.p.id.iter().enumerate() {
+            self.index_of_id[id as usize] = k as u32;
+        }
+        grid.bin(&self.p.position);
+        self.pairs = PairList::build(
+            &grid,
+            &self.p.position,
+            &self.p.radius,
+            &self.p.active,
+            self.cfg.skin,
+        );
+        self.pairs.restore_history(&self.p.id, &saved);
+        self.pair_out.clear();
+        self.pair_out.resize(self.pairs.i.len(), PairOut::default());
+        self.x_ref.clone_from(&self.p.position);
+        self.t_ref = self.time();
+        self.build_mesh_candidates(&grid);
+        self.need_rebuild = false;
+        self.rebuilds += 1;
+    }
+
+    fn build_mesh_candidates(&mut self, grid: &Grid) {
+        let skin = self.cfg.skin;
+        let reach = self.r_max + skin;
+        let (pos, rad, act) = (&self.p.position, &self.p.radius, &self.p.active);
+        let mut cand: Vec<(u32, u32, u32)> = Vec::new();
+        for (ti, tool) in self.tools.iter().enumerate() {
+            let lists: Vec<Vec<(u32, u32, u32)>> = (0..tool.mesh.triangles.len() as u32)
+                .into_par_iter()
+                .with_min_len(64)
+                .map(|t| {
+                    let c = tool.corners(t);
+                    let lo = [0, 1, 2].map(|k| c[0][k].min(c[1][k]).min(c[2][k]) - reach);
+                    let hi = [0, 1, 2].map(|k| c[0][k].max(c[1][k]).max(c[2][k]) + reach);
+                    let mut out = Vec::new();
+                    if (0..3)
+                        .any(|k| hi[k] < self.cfg.domain_lo[k] || lo[k] > self.cfg.domain_hi[k])
+                    {
+                        return out;
+                    }
+                    grid.for_each_in_box(lo, hi, |p| {
+                        if act[p] && tool.distance(pos[p], t) < rad[p] + skin {
+                            out.push((p as u32, ti as u32, t));
+                        }
+                    });
+                    out
+                })
+                .collect();
+            cand.extend(lists.into_iter().flatten());
+        }
+        cand.sort_unstable();
+        let n = self.p.len();
+        self.mesh_start = vec![0u32; n + 1];
+        self.mesh_tool = cand.iter().map(|c| c.1).collect();
+        self.mesh_tri = cand.iter().map(|c| c.2).collect();
+        for c in &cand {
+            self.mesh_start[c.0 as usize + 1] += 1;
+        }
+        for k in 0..n {
+            self.mesh_start[k + 1] += self.mesh_start[k];
+        }
+        self.mesh_particles = (0..n as u32)
+            .filter(|&k| self.mesh_start[k as usize + 1] > self.mesh_start[k as usize])
+            .collect();
+        for k in 0..n {
+            if self.mesh_start[k + 1] == self.mesh_start[k] {
+                self.mesh_hist[k].clear();
+            }
+        }
+    }
+
+    fn partner_name(&self, what: &str) -> String {
+        what.to_string()
+    }
+
+    /// Advances one time step.
+    pub fn step(&mut self) -> DemResult<()> {
+        let dt = self.cfg.dt;
+        let half = 0.5 * dt;
+        // 1. Half kick + drift.
+        let max_d2 = {
+            let p = &mut self.p;
+            let x_ref = &self.x_ref;
+            p.position
+                .par_iter_mut()
+                .zip(p.velocity.par_iter_mut())
+                .zip(p.angular_velocity.par_iter_mut())
+                .enumerate()
+                .with_min_len(1024)
+                .map(|(k, ((x, v), w))| {
+                    if !p.active[k] {
+                        return 0.0;
+                    }
+                    let im = 1.0 / p.mass[k];
+                    *v = axpy(*v, half * im, p.force[k]);
+                    *w = axpy(*w, half / p.inertia[k], p.torque[k]);
+                    *x = axpy(*x, dt, *v);
+                    norm2(sub(*x, x_ref[k]))
+                })
+                .reduce(|| 0.0, f64::max)
+        };
+        self.step += 1;
+        let t = self.time();
+        let mut tool_disp: f64 = 0.0;
+        for tool in &mut self.tools {
+            tool.set_time(t);
+            tool_disp = tool_disp.max(tool.displacement_bound(t - self.t_ref));
+        }
+        let max_d = max_d2.sqrt();
+        if self.need_rebuild || 2.0 * max_d > self.cfg.skin || max_d + tool_disp > self.cfg.skin {
+            self.rebuild();
+        }
+        // 2. Pair forces into per-pair slots.
+        let frac = self.cfg.limits.max_overlap_fraction;
+        let bad_pair = self.pair_forces(frac);
+        if let Some(k) = bad_pair {
+            let (i, j) = (self.pairs.i[k] as usize, self.pairs.j[k] as usize);
+            let d = self.p.radius[i] + self.p.radius[j]
+                - norm(sub(self.p.position[j], self.p.position[i]));
+            return Err(DemError::OverlapBlowUp {
+                step: self.step,
+                id: self.p.id[i],
+                partner: format!("particle id {}", self.p.id[j]),
+                overlap: d,
+                limit: frac * self.p.radius[i].min(self.p.radius[j]),
+            });
+        }
+        // 3. Mesh contacts (parallel over the particles near tools).
+        let mesh_results = self.mesh_forces();
+        // 4. Gather pair slots, gravity and walls per particle.
+        if let Some((k, w, d)) = self.gather(frac) {
+            return Err(DemError::OverlapBlowUp {
+                step: self.step,
+                id: self.p.id[k],
+                partner: self.partner_name(&format!("wall {w}")),
+                overlap: d,
+                limit: frac * self.p.radius[k],
+            });
+        }
+        // 5. Mesh forces onto particles and tool accumulators, in particle order.
+        self.apply_mesh(mesh_results, frac)?;
+        // 6. Half kick and checks.
+        self.final_kick_and_check()
+    }
+
+    fn pair_forces(&mut self, frac: f64) -> Option<usize> {
+        let dt = self.cfg.dt;
+        let rolling = self.cfg.rolling;
+        let p = &self.p;
+        let params = &self.params;
+        let nmat = self.nmat;
+        let (pi, pj) = (&self.pairs.i, &self.pairs.j);
+        self.pairs
+            .hist
+            .par_iter_mut()
+            .zip(self.pair_out.par_iter_mut())
+            .enumerate()
+            .with_min_len(1024)
+            .filter_map(|(k, (h, o))| {
+                let i = pi[k] as usize;
+                let j = pj[k] as usize;
+                let d = sub(p.position[j], p.position[i]);
+                let d2 = norm2(d);
+                let (ri, rj) = (p.radius[i], p.radius[j]);
+                let rs = ri + rj;
+                if d2 >= rs * rs {
+                    *h = ContactHistory::default();
+                    *o = PairOut::default();
+                    return None;
+                }
+                let dist = d2.sqrt();
+                let n = scale(d, 1.0 / dist);
+                let delta = rs - dist;
+                let ci = ri - 0.5 * delta;
+                let cj = rj - 0.5 * delta;
+                let vci = add(p.velocity[i], cross(p.angular_velocity[i], scale(n, ci)));
+                let vcj = add(p.velocity[j], cross(p.angular_velocity[j], scale(n, -cj)));
+                let (mi, mj) = (p.mass[i], p.mass[j]);
+                let m_eff = if !p.active[i] {
+                    mj
+                } else if !p.active[j] {
+                    mi
+                } else {
+                    mi * mj / (mi + mj)
+                };
+                let pp = &params[p.material[i] as usize * nmat + p.material[j] as usize];
+                let c = ContactIn {
+                    n,
+                    delta,
+                    r_eff: ri * rj / rs,
+                    m_eff,
+                    ci,
+                    cj,
+                    v_rel: sub(vcj, vci),
+                    w_rel: sub(p.angular_velocity[i], p.angular_velocity[j]),
+                    area: if pp.cohesion > 0.0 {
+                        pair_area(dist, ri, rj)
+                    } else {
+                        0.0
+                    },
+                };
+                let out = resolve(pp, rolling, dt, &c, h);
+                *o = PairOut {
+                    f: out.f,
+                    ti: out.t_self,
+                    tj: out.t_partner,
+                };
+                (delta > frac * ri.min(rj)).then_some(k)
+            })
+            .min()
+    }
+
+    /// Sums pair slots, gravity and wall contacts into each active particle's force and torque.
+    /// Returns the first (lowest index) wall overlap blow-up: (particle, wall, overlap).
+    fn gather(&mut self, frac: f64) -> Option<(usize, usize, f64)> {
+        let dt = self.cfg.dt;
+        let rolling = self.cfg.rolling;
+        let g = self.cfg.gravity;
+        let nw = self.nw();
+        let walls = &self.cfg.walls;
+        let wall_mat = self.cfg.wall_material;
+        let nmat = self.nmat;
+        let params = &self.params;
+        let pairs = &self.pairs;
+        let out = &self.pair_out;
+        let p = &mut self.p;
+        let (pos, vel, ang, rad, mass, mat, act) = (
+            &p.position,
+            &p.velocity,
+            &p.angular_velocity,
+            &p.radius,
+            &p.mass,
+            &p.material,
+            &p.active,
+        );
+        p.force
+            .par_iter_mut()
+            .zip(p.torque.par_iter_mut())
+            .zip(self.wall_hist.par_chunks_mut(nw))
+            .enumerate()
+            .with_min_len(512)
+            .filter_map(|(a, ((f, t), wh))| {
+                if !act[a] {
+                    *f = [0.0; 3];
+                    *t = [0.0; 3];
+                    return None;
+                }
+                let mut fa = scale(g, mass[a]);
+                let mut ta = [0.0; 3];
+                for o in &out[pairs.first_start[a] as usize..pairs.first_start[a + 1] as usize] {
+                    fa = add(fa, o.f);
+                    ta = add(ta, o.ti);
+                }
+                for &k in &pairs.second_pairs
+                    [pairs.second_start[a] as usize..pairs.second_start[a + 1] as usize]
+                {
+                    let o = &out[k as usize];
+                    fa = sub(fa, o.f);
+                    ta = add(ta, o.tj);
+                }
+                let mut bad = None;
+                let r = rad[a];
+                for (w, wall) in walls.iter().enumerate() {
+                    let dist = wall.distance(pos[a]);
+                    if dist >= r {
+                        wh[w] = ContactHistory::default();
+                        continue;
+                    }
+                    let delta = r - dist;
+                    let n = wall.toward();
+                    let ci = r - 0.5 * delta;
+                    let vci = add(vel[a], cross(ang[a], scale(n, ci)));
+                    let pp = &params[mat[a] as usize * nmat + wall_mat];
+                    let c = ContactIn {
+                        n,
+                        delta,
+                        r_eff: r,
+                        m_eff: mass[a],
+                        ci,
+                        cj: 0.0,
+                        v_rel: scale(vci, -1.0),
+                        w_rel: ang[a],
+                        area: if pp.cohesion > 0.0 {
+                            sphere_wall_area(r, dist)
+                        } else {
+                            0.0
+                        },
+                    };
+                    let o = resolve(pp, rolling, dt, &c, &mut wh[w]);
+                    fa = add(fa, o.f);
+                    ta = add(ta, o.t_self);
+                    if bad.is_none() && delta > frac * r {
+                        bad = Some((a, w, delta));
+                    }
+                }
+                *f = fa;
+                *t = ta;
+                bad
+            })
+            .min_by(|x, y| x.0.cmp(&y.0))
+    }
+
+    /// Per particle near a tool: new histories, force, torque, records, worst overlap.
+    #[allow(clippy::type_complexity)]
+    fn mesh_forces(
+        &mut self,
+    ) -> Vec<(
+        Vec<MeshContact>,
+        V3,
+        V3,
+        Vec<MeshRecord>,
+        Option<(u32, u32, f64)>,
+    )> {
+        if self.mesh_particles.is_empty() {
+            return Vec::new();
+        }
+        let dt = self.cfg.dt;
+        let rolling = self.cfg.rolling;
+        let frac = self.cfg.limits.max_overlap_fraction;
+        let nmat = self.nmat;
+        let params = &self.params;
+        let p = &self.p;
+        let tools = &self.tools;
+        let (ms, mtool, mtri) = (&self.mesh_start, &self.mesh_tool, &self.mesh_tri);
+        let hist = &self.mesh_hist;
+        self.mesh_particles
+            .par_iter()
+            .with_min_len(16)
+            .map_init(
+                || {
+                    (
+                        Vec::<MeshHit>::new(),
+                        Vec::<(u32, MeshHit)>::new(),
+                        Vec::<MeshHit>::new(),
+                    )
+                },
+                |(raw, hits, tmp), &a| {
+                    let a = a as usize;
+                    let c = p.position[a];
+                    let r = p.radius[a];
+                    hits.clear();
+                    let (s, e) = (ms[a] as usize, ms[a + 1] as usize);
+                    let mut k = s;
+                    while k < e {
+                        let tl = mtool[k];
+                        let mut m = k;
+                        while m < e && mtool[m] == tl {
+                            m += 1;
+                        }
+                        tmp.clear();
+                        tools[tl as usize].detect(c, r, &mtri[k..m], raw, tmp);
+                        hits.extend(tmp.iter().map(|h| (tl, *h)));
+                        k = m;
+                    }
+                    let mut new_hist = Vec::with_capacity(hits.len());
+                    let mut records = Vec::with_capacity(hits.len());
+                    let (mut fa, mut ta) = ([0.0; 3], [0.0; 3]);
+                    let mut bad = None;
+                    for &(tl, h) in hits.iter() {
+                        let tool = &tools[tl as usize];
+                        let mut hh = hist[a]
+                            .iter()
+                            .find(|m| m.tool == tl && m.key == h.key)
+                            .map(|m| m.hist)
+                            .unwrap_or_default();
+                        let n = scale(sub(h.q, c), 1.0 / h.dist);
+                        let delta = r - h.dist;
+                        let ci = r - 0.5 * delta;
+                        let vci = add(p.velocity[a], cross(p.angular_velocity[a], scale(n, ci)));
+                        let vt = tool.point_velocity(h.q);
+                        let pp = &params[p.material[a] as usize * nmat + tool.material];
+                        let cin = ContactIn {
+                            n,
+                            delta,
+                            r_eff: r,
+                            m_eff: p.mass[a],
+                            ci,
+                            cj: 0.0,
+                            v_rel: sub(vt, vci),
+                            w_rel: sub(p.angular_velocity[a], tool.motion.angular_velocity),
+                            area: if pp.cohesion > 0.0 {
+                                sphere_wall_area(r, h.dist)
+                            } else {
+                                0.0
+                            },
+                        };
+                        let o = resolve(pp, rolling, dt, &cin, &mut hh);
+                        fa = add(fa, o.f);
+                        ta = add(ta, o.t_self);
+                        new_hist.push(MeshContact {
+                            tool: tl,
+                            key: h.key,
+                            hist: hh,
+                        });
+                        records.push(MeshRecord {
+                            tool: tl,
+                            tri: h.tri,
+                            force: scale(o.f, -1.0),
+                            point: h.q,
+                            archard: o.fn_abs * o.slide,
+                        });
+                        if bad.is_none() && delta > frac * r {
+                            bad = Some((tl, h.tri, delta));
+                        }
+                    }
+                    (new_hist, fa, ta, records, bad)
+                },
+            )
+            .collect()
+    }
+
+    #[allow(clippy::type_complexity)]
+    fn apply_mesh(
+        &mut self,
+        results: Vec<(
+            Vec<MeshContact>,
+            V3,
+            V3,
+            Vec<MeshRecord>,
+            Option<(u32, u32, f64)>,
+        )>,
+        frac: f64,
+    ) -> DemResult<()> {
+        for tool in &mut self.tools {
+            tool.force = [0.0; 3];
+            tool.torque = [0.0; 3];
+            tool.tri_force.iter_mut().for_each(|f| *f = [0.0; 3]);
+            tool.tri_contacts.iter_mut().for_each(|c| *c = 0);
+        }
+        let mut first_bad = None;
+        for (&a, (nh, fa, ta, recs, bad)) in self.mesh_particles.iter().zip(results) {
+            let a = a as usize;
+            self.mesh_hist[a] = nh;
+            self.p.force[a] = add(self.p.force[a], fa);
+            self.p.torque[a] = add(self.p.torque[a], ta);
+            for r in &recs {
+                let tool = &mut self.tools[r.tool as usize];
+                let tri = r.tri as usize;
+                tool.tri_force[tri] = add(tool.tri_force[tri], r.force);
+                tool.tri_contacts[tri] += 1;
+                tool.tri_archard[tri] += r.archard;
+                tool.force = add(tool.force, r.force);
+                tool.torque = add(tool.torque, cross(sub(r.point, tool.pivot_now), r.force));
+            }
+            if first_bad.is_none() {
+                if let Some(b) = bad {
+                    first_bad = Some((a, b));
+                }
+            }
+        }
+        for tool in &mut self.tools {
+            for (s, f) in tool.tri_force_sum.iter_mut().zip(&tool.tri_force) {
+                *s = add(*s, *f);
+            }
+            for (s, &c) in tool.tri_contact_steps.iter_mut().zip(&tool.tri_contacts) {
+                *s += c as u64;
+            }
+            tool.accumulated_steps += 1;
+        }
+        if let Some((a, (tl, tri, d))) = first_bad {
+            return Err(DemError::OverlapBlowUp {
+                step: self.step,
+                id: self.p.id[a],
+                partner: format!("tool {tl} triangle {tri}"),
+                overlap: d,
+                limit: frac * self.p.radius[a],
+            });
+        }
+        Ok(())
+    }
+
+    fn final_kick_and_check(&mut self) -> DemResult<()> {
+        let half = 0.5 * self.cfg.dt;
+        let lim = self.cfg.limits;
+        let (lo, hi) = (self.cfg.domain_lo, self.cfg.domain_hi);
+        let p = &mut self.p;
+        // Error codes: 0 position non-finite, 1 velocity, 2 angular velocity, 3 outside, 4 speed.
+        let bad = p
+            .velocity
+            .par_iter_mut()
+            .zip(p.angular_velocity.par_iter_mut())
+            .enumerate()
+            .with_min_len(1024)
+            .filter_map(|(k, (v, w))| {
+                if !p.active[k] {
+                    return None;
+                }
+                *v = axpy(*v, half / p.mass[k], p.force[k]);
+                *w = axpy(*w, half / p.inertia[k], p.torque[k]);
+                let x = p.position[k];
+                if !is_finite(x) {
+                    return Some((k, 0u8));
+                }
+                if !is_finite(*v) {
+                    return Some((k, 1));
+                }
+                if !is_finite(*w) {
+                    return Some((k, 2));
+                }
+                if (0..3).any(|d| x[d] < lo[d] || x[d] > hi[d]) {
+                    return Some((k, 3));
+                }
+                if norm2(*v) > lim.max_speed * lim.max_speed {
+                    return Some((k, 4));
+                }
+                None
+            })
+            .min_by(|a, b| a.0.cmp(&b.0));
+        let step = self.step;
+        if let Some((k, code)) = bad {
+            let id = p.id[k];
+            let x = p.position[k];
+            return Err(match code {
+                0 => DemError::NonFinite {
+                    step,
+                    id,
+                    quantity: "position",
+                },
+                1 => DemError::NonFinite {
+                    step,
+                    id,
+                    quantity: "velocity",
+                },
+                2 => DemError::NonFinite {
+                    step,
+                    id,
+                    quantity: "angular velocity",
+                },
+                3 => DemError::LeftDomain {
+                    step,
+                    id,
+                    x: x[0],
+                    y: x[1],
+                    z: x[2],
+                },
+                _ => DemError::SpeedBlowUp {
+                    step,
+                    id,
+                    speed: norm(p.velocity[k]),
+                    limit: lim.max_speed,
+                },
+            });
+        }
+        // Kinetic energy in fixed chunks (order-independent of the thread count).
+        let ke: f64 = (0..p.len())
+            .collect::<Vec<usize>>()
+            .par_chunks(4096)
+            .map(|ch| {
+                ch.iter()
+                    .map(|&k| {
+                        0.5 * p.mass[k] * norm2(p.velocity[k])
+                            + 0.5 * p.inertia[k] * norm2(p.angular_velocity[k])
+                    })
+                    .sum::<f64>()
+            })
+            .collect::<Vec<f64>>()
+            .iter()
+            .sum();
+        if ke > lim.ke_floor && ke > lim.ke_jump_factor * self.ke_last + lim.ke_floor {
+            let mut fastest = 0;
+            for k in 0..p.len() {
+                if norm2(p.velocity[k]) > norm2(p.velocity[fastest]) {
+                    fastest = k;
+                }
+            }
+            return Err(DemError::EnergyBlowUp {
+                step,
+                id: p.id[fastest],
+                before: self.ke_last,
+                after: ke,
+            });
+        }
+        self.ke_last = ke;
+        Ok(())
+    }
+}
+
+const MAGIC: u64 = u64::from_le_bytes(*b"MBDEMv01");
+
+fn put_hist(w: &mut Writer, h: &ContactHistory) {
+    w.v3(h.xi);
+    w.v3(h.mr);
+}
+
+fn get_hist(r: &mut Reader) -> DemResult<ContactHistory> {
+    Ok(ContactHistory {
+        xi: r.v3()?,
+        mr: r.v3()?,
+    })
+}
+
+impl Simulation {
+    /// The full state (configuration, particles, contact histories, neighbour lists, tools with their
+    /// accumulators) as bytes; [`Simulation::restore`] continues bit-identically.
+    pub fn checkpoint(&self) -> Vec<u8> {
+        let mut w = Writer::default();
+        w.u64(MAGIC);
+        let c = &self.cfg;
+        w.f64(c.dt);
+        w.v3(c.gravity);
+        w.v3(c.domain_lo);
+        w.v3(c.domain_hi);
+        w.f64(c.skin);
+        w.usize(c.walls.len());
+        for wall in &c.walls {
+            w.usize(wall.axis);
+            w.f64(wall.position);
+            w.f64(wall.side);
+        }
+        w.usize(c.wall_material);
+        let n = c.materials.len();
+        w.usize(n);
+        for m in &c.materials.materials {
+            w.f64(m.density);
+            w.f64(m.youngs_modulus);
+            w.f64(m.poisson_ratio);
+        }
+        for a in 0..n {
+            for b in 0..n {
+                let it = c.materials.interaction(a, b);
+                w.f64(it.restitution);
+                w.f64(it.friction);
+                w.f64(it.rolling_friction);
+                w.f64(it.cohesion_energy_density);
+            }
+        }
+        w.u64(match c.rolling {
+            RollingModel::None => 0,
+            RollingModel::Cdt(LeverArm::ContactDistance) => 1,
+            RollingModel::Cdt(LeverArm::EffectiveRadius) => 2,
+            RollingModel::Epsd2 => 3,
+        });
+        let l = &c.limits;
+        for v in [
+            l.max_rayleigh_fraction,
+            l.min_steps_per_contact,
+            l.impact_speed,
+            l.max_overlap_fraction,
+            l.max_speed,
+            l.ke_jump_factor,
+            l.ke_floor,
+        ] {
+            w.f64(v);
+        }
+        let p = &self.p;
+        w.u32s(&p.id);
+        w.v3s(&p.position);
+        w.v3s(&p.velocity);
+        w.v3s(&p.angular_velocity);
+        w.f64s(&p.radius);
+        w.f64s(&p.mass);
+        w.f64s(&p.inertia);
+        w.u32s(&p.material);
+        w.u32s(&p.tag);
+        w.bools(&p.active);
+        w.v3s(&p.force);
+        w.v3s(&p.torque);
+        w.usize(self.wall_hist.len());
+        self.wall_hist.iter().for_each(|h| put_hist(&mut w, h));
+        w.usize(self.mesh_hist.len());
+        for mh in &self.mesh_hist {
+            w.usize(mh.len());
+            for m in mh {
+                w.u64(m.tool as u64);
+                w.u64(m.key);
+                put_hist(&mut w, &m.hist);
+            }
+        }
+        w.usize(self.tools.len());
+        for t in &self.tools {
+            w.v3s(&t.mesh.vertices);
+            let flat: Vec<u32> = t.mesh.triangles.iter().flatten().copied().collect();
+            w.u32s(&flat);
+            w.usize(t.material);
+            w.v3(t.motion.velocity);
+            w.v3(t.motion.angular_velocity);
+            w.v3(t.motion.pivot);
+            w.f64(t.t0);
+            w.v3(t.force);
+            w.v3(t.torque);
+            w.v3s(&t.tri_force);
+            w.v3s(&t.tri_force_sum);
+            w.f64s(&t.tri_archard);
+            w.u32s(&t.tri_contacts);
+            w.u64s(&t.tri_contact_steps);
+            w.u64(t.accumulated_steps);
+        }
+        w.u32s(&self.pairs.i);
+        w.u32s(&self.pairs.j);
+        self.pairs.hist.iter().for_each(|h| put_hist(&mut w, h));
+        w.v3s(&self.x_ref);
+        w.f64(self.t_ref);
+        w.u32s(&self.mesh_start);
+        w.u32s(&self.mesh_tool);
+        w.u32s(&self.mesh_tri);
+        w.u32s(&self.mesh_particles);
+        w.u32s(&self.index_of_id);
+        w.bool(self.need_rebuild);
+        w.u64(self.step);
+        w.f64(self.ke_last);
+        w.f64(self.r_max);
+        w.u64(self.rebuilds);
+        w.buf
+    }
+
+    /// Rebuilds a simulation from [`Simulation::checkpoint`] bytes.
+    pub fn restore(bytes: &[u8]) -> DemResult<Simulation> {
+        let bad = |m: &str| DemError::Checkpoint(m.to_string());
+        let mut r = Reader::new(bytes);
+        if r.u64()? != MAGIC {
+            return Err(bad("not an mbopt DEM checkpoint (magic)"));
+        }
+        let dt = r.f64()?;
+        let gravity = r.v3()?;
+        let domain_lo = r.v3()?;
+        let domain_hi = r.v3()?;
+        let skin = r.f64()?;
+        let nwall = r.usize()?;
+        let mut walls = Vec::with_capacity(nwall);
+        for _ in 0..nwall {
+            walls.push(AxisWall {
+                axis: r.usize()?,
+                position: r.f64()?,
+                side: r.f64()?,
+            });
+        }
+        let wall_material = r.usize()?;
+        let nm = r.usize()?;
+        let mut mats = Vec::with_capacity(nm);
+        for _ in 0..nm {
+            mats.push(Material {
+                density: r.f64()?,
+                youngs_modulus: r.f64()?,
+                poisson_ratio: r.f64()?,
+            });
+        }
+        let mut its = Vec::with_capacity(nm * nm);
+        for _ in 0..nm * nm {
+            its.push(Interaction {
+                restitution: r.f64()?,
+                friction: r.f64()?,
+                rolling_friction: r.f64()?,
+                cohesion_energy_density: r.f64()?,
+            });
+        }
+        let first = *its.first().ok_or_else(|| bad("no materials"))?;
+        let mut materials = MaterialTable::new(mats, first)?;
+        for a in 0..nm {
+            for b in 0..nm {
+                materials.set_interaction(a, b, its[a * nm + b])?;
+            }
+        }
+        let rolling = match r.u64()? {
+            0 => RollingModel::None,
+            1 => RollingModel::Cdt(LeverArm::ContactDistance),
+            2 => RollingModel::Cdt(LeverArm::EffectiveRadius),
+            3 => RollingModel::Epsd2,
+            v => return Err(DemError::Checkpoint(format!("rolling model code {v}"))),
+        };
+        let limits = StabilityLimits {
+            max_rayleigh_fraction: r.f64()?,
+            min_steps_per_contact: r.f64()?,
+            impact_speed: r.f64()?,
+            max_overlap_fraction: r.f64()?,
+            max_speed: r.f64()?,
+            ke_jump_factor: r.f64()?,
+            ke_floor: r.f64()?,
+        };
+        let cfg = SimConfig {
+            dt,
+            gravity,
+            domain_lo,
+            domain_hi,
+            skin,
+            walls,
+            wall_material,
+            materials,
+            rolling,
+            limits,
+        };
+        let mut sim = Simulation::new(cfg)?;
+        let p = Particles {
+            id: r.u32s()?,
+            position: r.v3s()?,
+            velocity: r.v3s()?,
+            angular_velocity: r.v3s()?,
+            radius: r.f64s()?,
+            mass: r.f64s()?,
+            inertia: r.f64s()?,
+            material: r.u32s()?,
+            tag: r.u32s()?,
+            active: r.bools()?,
+            force: r.v3s()?,
+            torque: r.v3s()?,
+        };
+        let n = p.len();
+        let lens = [
+            p.position.len(),
+            p.velocity.len(),
+            p.angular_velocity.len(),
+            p.radius.len(),
+            p.mass.len(),
+            p.inertia.len(),
+            p.material.len(),
+            p.tag.len(),
+            p.active.len(),
+            p.force.len(),
+            p.torque.len(),
+        ];
+        if lens.iter().any(|&l| l != n) {
+            return Err(bad("particle arrays of different lengths"));
+        }
+        if p.material.iter().any(|&m| m as usize >= nm) {
+            return Err(bad("particle material out of range"));
+        }
+        sim.p = p;
+        let nwh = r.usize()?;
+        if nwh != n * sim.nw() {
+            return Err(bad("wall history length"));
+        }
+        sim.wall_hist = (0..nwh)
+            .map(|_| get_hist(&mut r))
+            .collect::<DemResult<_>>()?;
+        let nmh = r.usize()?;
+        if nmh != n {
+            return Err(bad("mesh history length"));
+        }
+        for _ in 0..nmh {
+            let k = r.usize()?;
+            let mut v = Vec::with_capacity(k);
+            for _ in 0..k {
+                v.push(MeshContact {
+                    tool: r.u32()?,
+                    key: r.u64()?,
+                    hist: get_hist(&mut r)?,
+                });
+            }
+            sim.mesh_hist.push(v);
+        }
+        let ntools = r.usize()?;
+        for _ in 0..ntools {
+            let vertices = r.v3s()?;
+            let flat = r.u32s()?;
+            if flat.len() % 3 != 0 {
+                return Err(bad("triangle list"));
+            }
+            let triangles = flat.chunks(3).map(|c| [c[0], c[1], c[2]]).collect();
+            let material = r.usize()?;
+            sim.cfg.materials.check_index(material)?;
+            let motion = RigidMotion {
+                velocity: r.v3()?,
+                angular_velocity: r.v3()?,
+                pivot: r.v3()?,
+            };
+            let t0 = r.f64()?;
+            let mut t = Tool::new(
+                TriMesh {
+                    vertices,
+                    triangles,
+                },
+                material,
+                motion,
+                t0,
+            )?;
+            t.force = r.v3()?;
+            t.torque = r.v3()?;
+            t.tri_force = r.v3s()?;
+            t.tri_force_sum = r.v3s()?;
+            t.tri_archard = r.f64s()?;
+            t.tri_contacts = r.u32s()?;
+            t.tri_contact_steps = r.u64s()?;
+            t.accumulated_steps = r.u64()?;
+            let nt = t.mesh.triangles.len();
+            if [
+                t.tri_force.len(),
+                t.tri_force_sum.len(),
+                t.tri_archard.len(),
+                t.tri_contacts.len(),
+                t.tri_contact_steps.len(),
+            ]
+            .iter()
+            .any(|&l| l != nt)
+            {
+                return Err(bad("tool accumulator length"));
+            }
+            sim.tools.push(t);
+        }
+        let pi = r.u32s()?;
+        let pj = r.u32s()?;
+        if pi.len() != pj.len()
+            || pi.iter().chain(&pj).any(|&k| k as usize >= n)
+            || pi.windows(2).any(|w| w[0] > w[1])
+        {
+            return Err(bad("pair list"));
+        }
+        let hist = (0..pi.len())
+            .map(|_| get_hist(&mut r))
+            .collect::<DemResult<Vec<_>>>()?;
+        sim.pairs = PairList::from_parts(n, pi, pj, hist);
+        sim.pair_out = vec![PairOut::default(); sim.pairs.i.len()];
+        sim.x_ref = r.v3s()?;
+        sim.t_ref = r.f64()?;
+        sim.mesh_start = r.u32s()?;
+        sim.mesh_tool = r.u32s()?;
+        sim.mesh_tri = r.u32s()?;
+        sim.mesh_particles = r.u32s()?;
+        sim.index_of_id = r.u32s()?;
+        sim.need_rebuild = r.bool()?;
+        sim.step = r.u64()?;
+        sim.ke_last = r.f64()?;
+        sim.r_max = r.f64()?;
+        sim.rebuilds = r.u64()?;
+        let ok_mesh = sim.mesh_start.len() == n + 1
+            && sim.mesh_start.windows(2).all(|w| w[0] <= w[1])
+            && *sim.mesh_start.last().unwrap_or(&0) as usize == sim.mesh_tri.len()
+            && sim.mesh_tool.len() == sim.mesh_tri.len()
+            && sim
+                .mesh_tool
+                .iter()
+                .all(|&t| (t as usize) < sim.tools.len())
+            && sim
+                .mesh_tool
+                .iter()
+                .zip(&sim.mesh_tri)
+                .all(|(&t, &k)| (k as usize) < sim.tools[t as usize].mesh.triangles.len())
+            && sim.mesh_particles.iter().all(|&k| (k as usize) < n);
+        if !ok_mesh
+            || sim.x_ref.len() != n
+            || sim.index_of_id.len() != n
+            || sim.index_of_id.iter().any(|&k| k as usize >= n)
+        {
+            return Err(bad(
+                "neighbour or candidate lists inconsistent with the particles",
+            ));
+        }
+        if !r.finished() {
+            return Err(bad("trailing bytes"));
+        }
+        let t = sim.time();
+        for tool in &mut sim.tools {
+            tool.set_time(t);
+        }
+        Ok(sim)
+    }
+}
