@@ -6,6 +6,7 @@
 pub mod cli;
 pub mod commands;
 pub mod config;
+pub mod dem;
 pub mod geometry;
 pub mod io;
 pub mod mesh;
