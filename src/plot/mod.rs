@@ -5,6 +5,8 @@
 
 use std::sync::Once;
 
+pub mod charts;
+
 /// DejaVu Sans (Bitstream Vera licence, `assets/fonts/DejaVu-LICENSE`), embedded so PNG text renders anywhere.
 static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 static REGISTER: Once = Once::new();
