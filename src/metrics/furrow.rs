@@ -7,8 +7,9 @@
 //! Furrow width rule (ours; the paper only says "the width of the soil taken for the analysis of a particular
 //! furrow is equal to the mean width of the respective furrow"): in each Y slab, a bin is *open* when its
 //! surface lies below `bed_top − depth_fraction·a` (or is empty); the furrow is the run of consecutive open bins
-//! nearest to the furrow's expected centre (the middle of the strip its bottom cut), and its width is the run
-//! length × bin width. With the default depth_fraction = 0.5 the width is read at half the working depth,
+//! that overlaps most with the strip its bottom cut (leftmost on ties; none if no open bin lies in the strip:
+//! the furrow was filled, as the paper's centre bottom fills the right furrow), and its width is the whole run
+//! length × bin width (it may extend beyond the strip; two furrows left open side by side merge into one run). With the default depth_fraction = 0.5 the width is read at half the working depth,
 //! which for a trapezoidal furrow equals its cross-section area / depth, i.e. the width averaged over depth
 //! ("the furrow formed is of variable width"). The mean furrow width averages these widths over the slabs
 //! where a furrow is found (variation along travel). Resolution: each edge is found to within one bin.
@@ -162,34 +163,44 @@ pub struct FurrowWidth {
     pub centre_per_slab_m: Vec<Option<f64>>,
 }
 
-/// Width of the run of open bins nearest to `centre_x`, and the run's centre.
+/// Width and centre of the run of open bins overlapping most with bins whose centres lie in `strip`.
 fn run_width(
     h: &[Option<f64>],
     grid: &ProfileGrid,
     threshold: f64,
-    centre_x: f64,
+    strip: (f64, f64),
 ) -> Option<(f64, f64)> {
     let open = |i: usize| h[i].is_none_or(|v| v < threshold);
-    let bin_of = |x: f64| ((x - grid.x_min_m) / grid.bin_width_m).floor();
-    let c = bin_of(centre_x).clamp(0.0, (h.len() - 1) as f64) as usize;
-    // Nearest open bin to c (left first on ties).
-    let seed = (0..h.len())
-        .filter(|&i| open(i))
-        .min_by_key(|&i| (i.abs_diff(c), i))?;
-    let (mut lo, mut hi) = (seed, seed);
-    while lo > 0 && open(lo - 1) {
-        lo -= 1;
+    let in_strip = |i: usize| {
+        let x = grid.x_min_m + (i as f64 + 0.5) * grid.bin_width_m;
+        x >= strip.0 && x < strip.1
+    };
+    // (overlap, lo, hi) of the best run so far; runs are visited left to right, so ties keep the leftmost.
+    let mut best: Option<(usize, usize, usize)> = None;
+    let mut i = 0;
+    while i < h.len() {
+        if !open(i) {
+            i += 1;
+            continue;
+        }
+        let lo = i;
+        while i + 1 < h.len() && open(i + 1) {
+            i += 1;
+        }
+        let overlap = (lo..=i).filter(|&k| in_strip(k)).count();
+        if overlap > 0 && best.is_none_or(|b| overlap > b.0) {
+            best = Some((overlap, lo, i));
+        }
+        i += 1;
     }
-    while hi + 1 < h.len() && open(hi + 1) {
-        hi += 1;
-    }
+    let (_, lo, hi) = best?;
     let width = (hi - lo + 1) as f64 * grid.bin_width_m;
     let centre = grid.x_min_m + 0.5 * (lo + hi + 1) as f64 * grid.bin_width_m;
     Some((width, centre))
 }
 
-/// Mean width of the furrow expected around lateral position `centre_x_m` (the middle of the strip its
-/// bottom cut) after ploughing, given the undisturbed bed top `bed_top_z_m` and working depth `working_depth_m`.
+/// Mean width of the furrow cut by a bottom whose cut strip is `strip_x_m` = [landside x, landside x + b)
+/// after ploughing, given the undisturbed bed top `bed_top_z_m` and working depth `working_depth_m`.
 pub fn mean_furrow_width(
     positions: &[[f64; 3]],
     radii: &[f64],
@@ -197,12 +208,19 @@ pub fn mean_furrow_width(
     rule: &FurrowRule,
     bed_top_z_m: f64,
     working_depth_m: f64,
-    centre_x_m: f64,
+    strip_x_m: (f64, f64),
 ) -> Result<FurrowWidth, MetricsError> {
     check_particles(positions, radii)?;
     let nbins = grid.check()?;
     in_range("bed_top_z_m", bed_top_z_m, f64::MIN, f64::MAX, "finite")?;
-    in_range("centre_x_m", centre_x_m, f64::MIN, f64::MAX, "finite")?;
+    in_range("strip_x_m.0", strip_x_m.0, f64::MIN, f64::MAX, "finite")?;
+    if !(strip_x_m.1 > strip_x_m.0 && strip_x_m.1.is_finite()) {
+        return Err(MetricsError::OutOfRange {
+            name: "strip_x_m.1",
+            value: strip_x_m.1,
+            allowed: "finite and greater than strip_x_m.0",
+        });
+    }
     if !(working_depth_m > 0.0 && working_depth_m.is_finite()) {
         return Err(MetricsError::OutOfRange {
             name: "working_depth_m",
@@ -232,7 +250,7 @@ pub fn mean_furrow_width(
     for k in 0..slabs {
         let y0 = grid.y_min_m + k as f64 * rule.slab_length_m;
         let h = heights(grid, nbins, positions, radii, y0, y0 + rule.slab_length_m);
-        let found = run_width(&h, grid, threshold, centre_x_m);
+        let found = run_width(&h, grid, threshold, strip_x_m);
         per_slab_m.push(found.map(|f| f.0));
         centre_per_slab_m.push(found.map(|f| f.1));
     }
@@ -310,7 +328,7 @@ mod tests {
             depth_fraction: 0.5,
             slab_length_m: 0.05,
         };
-        let w = mean_furrow_width(&pos, &r, &grid(), &rule, TOP, A, 0.1).unwrap();
+        let w = mean_furrow_width(&pos, &r, &grid(), &rule, TOP, A, (0.07, 0.13)).unwrap();
         assert_eq!(w.per_slab_m.len(), 4);
         // Expected per slab: mean of w_mid over the particle rows y in the slab. Each edge is rounded to the
         // bin grid (up to one 2 mm bin inward per edge), plus the lattice (0.5 mm in x, 1 mm in z × slope 0.4
@@ -366,14 +384,23 @@ mod tests {
             })
             .collect();
         let r = vec![R; pos.len()];
-        let w = mean_furrow_width(&pos, &r, &grid(), &FurrowRule::default(), TOP, A, 0.1).unwrap();
+        let w = mean_furrow_width(
+            &pos,
+            &r,
+            &grid(),
+            &FurrowRule::default(),
+            TOP,
+            A,
+            (0.07, 0.13),
+        )
+        .unwrap();
         assert_eq!(w.mean_m, None);
         let bad = FurrowRule {
             depth_fraction: 0.0,
             ..FurrowRule::default()
         };
         assert!(matches!(
-            mean_furrow_width(&pos, &r, &grid(), &bad, TOP, A, 0.1),
+            mean_furrow_width(&pos, &r, &grid(), &bad, TOP, A, (0.07, 0.13)),
             Err(MetricsError::OutOfRange {
                 name: "depth_fraction",
                 ..

@@ -481,6 +481,12 @@ mod tests {
             "PNG size {}",
             png.len()
         );
+        // For a look at the images: MBOPT_KEEP_CHARTS=DIR cargo test --lib plot::charts
+        if let Ok(keep) = std::env::var("MBOPT_KEEP_CHARTS") {
+            for p in [&f.svg, &f.png] {
+                std::fs::copy(p, Path::new(&keep).join(p.file_name().unwrap())).unwrap();
+            }
+        }
     }
 
     #[test]
