@@ -371,6 +371,17 @@ mod tests {
     }
 
     #[test]
+    fn rule_defaults_match_documentation() {
+        let r: FurrowRule = serde_json::from_str("{}").unwrap();
+        assert_eq!((r.depth_fraction, r.slab_length_m), (0.5, 0.05));
+        let g: ProfileGrid = serde_json::from_str(
+            r#"{"x_min_m": 0.0, "x_max_m": 0.5, "y_min_m": 0.5, "y_max_m": 2.5}"#,
+        )
+        .unwrap();
+        assert_eq!(g.bin_width_m, 0.005);
+    }
+
+    #[test]
     fn filled_furrow_has_no_width_and_bad_rules_are_errors() {
         // A flat bed: nothing is open.
         let pos: Vec<[f64; 3]> = (0..400 * 40)

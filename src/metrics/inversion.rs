@@ -283,6 +283,38 @@ pub fn assign_tracers(
     })
 }
 
+impl Tracers {
+    /// Coordinate `axis` (0 = x, 1 = y, 2 = z) [m] and mass [kg] of every tracer of `layer` at `positions`
+    /// (settled or final, same particle order): the data of the paper's before/after layer histograms.
+    pub fn layer_coordinates(
+        &self,
+        positions: &[[f64; 3]],
+        layer: Layer,
+        axis: usize,
+    ) -> Result<(Vec<f64>, Vec<f64>), MetricsError> {
+        same_len(
+            "Tracers::layer_coordinates",
+            "particle_count",
+            self.particle_count,
+            "positions",
+            positions.len(),
+        )?;
+        if axis > 2 {
+            return Err(MetricsError::OutOfRange {
+                name: "axis",
+                value: axis as f64,
+                allowed: "0 (x), 1 (y) or 2 (z)",
+            });
+        }
+        Ok(self
+            .particles
+            .iter()
+            .filter(|t| t.layer == layer)
+            .map(|t| (positions[t.index][axis], t.mass_kg))
+            .unzip())
+    }
+}
+
 /// Where one traced layer's mass went [kg].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct LayerFate {
@@ -610,6 +642,23 @@ mod tests {
             inversion_index(&tracers(&pos, &m), &nanpos),
             Err(MetricsError::NonFinite { index: 10, .. })
         ));
+    }
+
+    #[test]
+    fn layer_coordinates_and_serde_defaults() {
+        let (pos, m) = bed();
+        let t = tracers(&pos, &m);
+        let (z, w) = t.layer_coordinates(&pos, Layer::Bottom, 2).unwrap();
+        assert_eq!(z.len(), 13 * 50 * 4);
+        assert!(z.iter().all(|z| (0.071875..0.08125).contains(z)));
+        let total: f64 = w.iter().sum();
+        let r = inversion_index(&t, &pos).unwrap();
+        assert!((total - r.bottom.initial_kg).abs() <= 1e-12 * total);
+        assert!(t.layer_coordinates(&pos, Layer::Top, 3).is_err());
+        // Every boundary has a default and unknown names are refused (config typos must not pass silently).
+        let d: InversionRegions = serde_json::from_str("{}").unwrap();
+        assert_eq!(d, InversionRegions::default());
+        assert!(serde_json::from_str::<InversionRegions>(r#"{"layer_interfac": 0.4}"#).is_err());
     }
 
     proptest! {

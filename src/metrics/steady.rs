@@ -345,6 +345,20 @@ pub(crate) mod tests {
     }
 
     #[test]
+    fn serde_defaults_match_documentation() {
+        let r: SteadyWindow = serde_json::from_str(
+            r#"{"bed_entry_m": 0.0, "bed_exit_m": 3.0, "tool_length_m": 0.3}"#,
+        )
+        .unwrap();
+        assert_eq!(r, SteadyWindow::new(0.0, 3.0, 0.3));
+        assert_eq!((r.trim_fraction, r.batches), (0.25, 20));
+        assert!(serde_json::from_str::<SteadyWindow>(
+            r#"{"bed_entry_m": 0.0, "bed_exit_m": 3.0, "tool_length_m": 0.3, "trim": 0.1}"#
+        )
+        .is_err());
+    }
+
+    #[test]
     fn bad_inputs_are_typed_errors() {
         let rule = SteadyWindow::new(ENTRY, EXIT, TOOL);
         let s = [0.0, 1.0, 2.0];

@@ -281,6 +281,18 @@ mod tests {
     }
 
     #[test]
+    fn default_wear_constant_is_the_papers() {
+        let p: ArchardParams = serde_json::from_str("{}").unwrap();
+        assert_eq!(p.wear_constant_per_pa, 1e-8);
+        // Units: 100 N pressed over 3 m of sliding removes W·F·s = 3e-6 m³ = 3000 mm³.
+        let plate = TriMesh::rectangle(0.0, 0.1, 0.0, 0.1, 0.0, 1, 1);
+        let rep = archard_wear(&plate, &[300.0, 0.0], &p).unwrap();
+        assert!((rep.total_volume_mm3 - 3000.0).abs() < 1e-9);
+        // Depth on a 0.005 m² triangle: 3e-6 / 5e-3 = 6e-4 m = 0.6 mm.
+        assert!((rep.max_depth_mm - 0.6).abs() < 1e-12);
+    }
+
+    #[test]
     fn bad_inputs_are_typed_errors() {
         let plate = TriMesh::rectangle(0.0, 1.0, 0.0, 1.0, 0.0, 1, 1);
         let p = ArchardParams::default();
