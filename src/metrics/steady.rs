@@ -16,6 +16,13 @@
 //! (b = samples per batch); it is 1 for white noise and (1+ρ)/(1−ρ) for an AR(1) series. The estimate is
 //! unbiased only for b ≫ τ: `batch_size_ok` reports b ≥ 5τ. Samples must be equally spaced in time (constant
 //! speed, fixed probe interval), which makes them equally spaced in travel too.
+//!
+//! Plateau check: the drift is the mean of the second half of the batch means minus that of the first half,
+//! with standard error s·√(1/h₁ + 1/h₂) (h₁, h₂ batches per half), where s² is the batch means' variance from
+//! successive differences, Σ(ȳ_{k+1} − ȳ_k)²/(2(n_b − 1)) (von Neumann et al. 1941, Ann. Math. Stat. 12, 153),
+//! which a slow trend barely inflates (the plain variance would absorb the trend and hide it). `steady` is
+//! false when |drift| > 3 SE (≈ 0.7 % false alarms on a true plateau): the window still sits on a ramp (wrong
+//! tool length, soil still building up) and its mean is not a steady value.
 
 use serde::{Deserialize, Serialize};
 
@@ -125,6 +132,12 @@ pub struct SteadyStats {
     pub batch_size: usize,
     /// Whether b ≥ 5τ, i.e. the batch-means error is trustworthy.
     pub batch_size_ok: bool,
+    /// Mean of the window's second half minus its first half (batch means), units of the series.
+    pub drift: f64,
+    /// Standard error of `drift`.
+    pub drift_std_error: f64,
+    /// |drift| ≤ 3 drift_std_error: no trend detected, the window is on a plateau.
+    pub steady: bool,
 }
 
 /// Mean and sample variance (n − 1), serial sums in index order.
@@ -188,6 +201,16 @@ pub fn steady_stats(
         .map(|c| c.iter().sum::<f64>() / b as f64)
         .collect();
     let (_, var_batch) = mean_var(&batch_means);
+    let half = rule.batches / 2;
+    let (m1, _) = mean_var(&batch_means[..half]);
+    let (m2, _) = mean_var(&batch_means[half..]);
+    let drift = m2 - m1;
+    let mssd = batch_means
+        .windows(2)
+        .map(|w| (w[1] - w[0]) * (w[1] - w[0]))
+        .sum::<f64>()
+        / (2.0 * (rule.batches - 1) as f64);
+    let drift_std_error = (mssd * (1.0 / half as f64 + 1.0 / (rule.batches - half) as f64)).sqrt();
     let std_error = (var_batch / rule.batches as f64).sqrt();
     let autocorrelation_time = if var > 0.0 {
         b as f64 * var_batch / var
@@ -205,6 +228,9 @@ pub fn steady_stats(
         autocorrelation_time,
         batch_size: b,
         batch_size_ok: b as f64 >= 5.0 * autocorrelation_time,
+        drift,
+        drift_std_error,
+        steady: drift.abs() <= 3.0 * drift_std_error,
     })
 }
 
@@ -296,6 +322,24 @@ pub(crate) mod tests {
         // The sample sd estimates σ; with ~300 effective samples its relative error is ~4 %, allow 15 %.
         assert!((st.std - sigma).abs() < 0.15 * sigma, "std {}", st.std);
         assert!(st.batch_size_ok);
+        assert!(st.steady, "drift {} ± {}", st.drift, st.drift_std_error);
+    }
+
+    #[test]
+    fn window_on_the_ramp_is_flagged() {
+        // Same trace, but a rule that ignores the tool length and trims nothing: the window starts at the bed
+        // entry, on the 0.6 m load ramp. Its first half then averages −80 N against −100 N in the second, a
+        // drift of −20 N; the successive-difference SE (inflated by the ramp's steps to ≈ 3 N) keeps it at
+        // ≈ 6 SE: flagged. The correct rule (previous test) is not.
+        let (s, f) = trace(0.8, 10.0, 7);
+        let rule = SteadyWindow {
+            tool_length_m: 0.0,
+            trim_fraction: 0.0,
+            ..SteadyWindow::new(ENTRY, EXIT, TOOL)
+        };
+        let st = steady_stats(&s, &f, &rule).unwrap();
+        assert!(!st.steady, "drift {} ± {}", st.drift, st.drift_std_error);
+        assert!(st.drift < -5.0);
     }
 
     #[test]
@@ -307,7 +351,7 @@ pub(crate) mod tests {
         let (rho, sigma) = (0.8, 10.0);
         let tau = (1.0 + rho) / (1.0 - rho);
         let rule = SteadyWindow::new(ENTRY, EXIT, TOOL);
-        let (mut hit_bm, mut hit_naive, mut tau_sum) = (0, 0, 0.0);
+        let (mut hit_bm, mut hit_naive, mut tau_sum, mut steady) = (0, 0, 0.0, 0);
         let runs = 400;
         for seed in 0..runs {
             let (s, f) = trace(rho, sigma, 1000 + seed);
@@ -316,6 +360,7 @@ pub(crate) mod tests {
             hit_bm += (err <= 2.093 * st.std_error) as usize;
             hit_naive += (err <= 1.96 * st.naive_std_error) as usize;
             tau_sum += st.autocorrelation_time;
+            steady += st.steady as usize;
         }
         let cov_bm = hit_bm as f64 / runs as f64;
         let cov_naive = hit_naive as f64 / runs as f64;
@@ -324,6 +369,9 @@ pub(crate) mod tests {
             "batch-means coverage {cov_bm}"
         );
         assert!(cov_naive < 0.65, "naive coverage {cov_naive}");
+        // The plateau check at 3 SE (t with ~19 dof) should raise ≈ 1 % false alarms; allow 4 %.
+        let steady = steady as f64 / runs as f64;
+        assert!(steady >= 0.96, "plateau recognised in {steady} of the runs");
         // Mean τ estimate: batch means underestimate τ by ≈ 2ρ/((1−ρ)² b)·… ≈ 10 % at b ≈ 135; allow 20 %.
         let tau_mean = tau_sum / runs as f64;
         assert!(
