@@ -77,7 +77,7 @@ fn synthetic_three_bottom_ploughing() {
     // the left bottom's slice: closed, no width; the scene then falls back to the cut width b.
     assert!((w_left.mean_m.unwrap() - B).abs() < 1e-12);
     assert!(w_left.std_m < 1e-12);
-    let c_left = w_left.centre_per_slab_m[0].unwrap();
+    let c_left = w_left.mean_centre_m.unwrap();
     assert!((c_left - (left_x + 0.5 * B)).abs() < 1e-12);
     assert_eq!(w_centre.mean_m, None);
 

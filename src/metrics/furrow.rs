@@ -161,6 +161,8 @@ pub struct FurrowWidth {
     pub per_slab_m: Vec<Option<f64>>,
     /// Centre of the furrow per slab [m], middle of its open run.
     pub centre_per_slab_m: Vec<Option<f64>>,
+    /// Mean of the slab centres [m] (where to centre the inversion's target slice); `None` if never found.
+    pub mean_centre_m: Option<f64>,
 }
 
 /// Width and centre of the run of open bins overlapping most with bins whose centres lie in `strip`.
@@ -263,11 +265,15 @@ pub fn mean_furrow_width(
         }
         _ => 0.0,
     };
+    let centres: Vec<f64> = centre_per_slab_m.iter().flatten().copied().collect();
+    let mean_centre_m =
+        (!centres.is_empty()).then(|| centres.iter().sum::<f64>() / centres.len() as f64);
     Ok(FurrowWidth {
         mean_m,
         std_m,
         per_slab_m,
         centre_per_slab_m,
+        mean_centre_m,
     })
 }
 
@@ -342,6 +348,7 @@ mod tests {
             let c = w.centre_per_slab_m[k].unwrap();
             assert!((c - 0.1).abs() <= 0.002, "centre {c}"); // symmetric trench: centre within one bin
         }
+        assert!((w.mean_centre_m.unwrap() - 0.1).abs() <= 0.002);
         // Widths grow along travel as built (+5 mm per slab in w_min, beyond the ±5 mm edge rounding only on
         // average): the mean over slabs is within the same bound of the mean of the slab minima.
         let mean_expected: f64 = (0..4)
