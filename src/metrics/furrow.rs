@@ -18,6 +18,9 @@ use serde::{Deserialize, Serialize};
 
 use super::error::{all_finite, all_finite3, in_range, same_len, MetricsError};
 
+/// Most bins (or slabs) a profile may have: guards against a mistyped width allocating without bound.
+const MAX_BINS: usize = 1_000_000;
+
 fn default_bin() -> f64 {
     0.005
 }
@@ -72,7 +75,15 @@ impl ProfileGrid {
                 allowed: "(0, x_max_m − x_min_m]",
             });
         }
-        Ok((span / self.bin_width_m).ceil() as usize)
+        let bins = (span / self.bin_width_m).ceil();
+        if bins > MAX_BINS as f64 {
+            return Err(MetricsError::OutOfRange {
+                name: "bin_width_m",
+                value: self.bin_width_m,
+                allowed: "at least (x_max_m − x_min_m) / 1e6 (at most a million bins)",
+            });
+        }
+        Ok(bins as usize)
     }
 }
 
@@ -238,11 +249,14 @@ pub fn mean_furrow_width(
         });
     }
     let span = grid.y_max_m - grid.y_min_m;
-    if !(rule.slab_length_m > 0.0 && rule.slab_length_m <= span) {
+    if !(rule.slab_length_m > 0.0
+        && rule.slab_length_m <= span
+        && span / rule.slab_length_m <= MAX_BINS as f64)
+    {
         return Err(MetricsError::OutOfRange {
             name: "slab_length_m",
             value: rule.slab_length_m,
-            allowed: "(0, y_max_m − y_min_m]",
+            allowed: "[(y_max_m − y_min_m)/1e6, y_max_m − y_min_m]",
         });
     }
     let threshold = bed_top_z_m - rule.depth_fraction * working_depth_m;

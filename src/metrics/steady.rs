@@ -186,7 +186,7 @@ pub fn steady_stats(
     let last = travel_m.partition_point(|&s| s <= end_m);
     let window = &values[first..last];
     let n = window.len();
-    let need = 2 * rule.batches;
+    let need = rule.batches.saturating_mul(2);
     if n < need {
         return Err(MetricsError::TooFew {
             what: "samples in the steady window (2 per batch)",

@@ -242,11 +242,11 @@ impl Drawable for LineChart {
 impl HistogramChart {
     /// Bin edges and per-data-set bar heights.
     fn bars(&self) -> Result<(Vec<f64>, Vec<Vec<f64>>), ChartError> {
-        if self.bins == 0 {
+        if self.bins == 0 || self.bins > 100_000 {
             return Err(ChartError::OutOfRange {
                 name: "bins",
-                value: 0.0,
-                allowed: "≥ 1",
+                value: self.bins as f64,
+                allowed: "[1, 100000]",
             });
         }
         for d in &self.data {
