@@ -10,4 +10,5 @@ pub mod dem;
 pub mod geometry;
 pub mod io;
 pub mod mesh;
+pub mod metrics;
 pub mod plot;
