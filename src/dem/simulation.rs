@@ -359,6 +359,7 @@ impl Simulation {
             self.r_max = self.r_max.max(q.radius);
         }
         self.need_rebuild = true;
+        self.ke_last = self.kinetic_energy();
         Ok(first)
     }
 
@@ -451,6 +452,7 @@ impl Simulation {
         if self.p.active[k] {
             self.p.velocity[k] = v;
             self.p.angular_velocity[k] = w;
+            self.ke_last = self.kinetic_energy();
         }
         Ok(())
     }

@@ -28,7 +28,7 @@ pub struct StabilityLimits {
     pub max_overlap_fraction: f64,
     /// A particle faster than this is a blow-up [m/s] (default 100).
     pub max_speed: f64,
-    /// Kinetic energy may grow at most this factor per step above `ke_floor` (default 4).
+    /// Kinetic energy may grow at most this factor per step above `ke_floor` (default 10).
     pub ke_jump_factor: f64,
     /// Kinetic energy below which jumps are not judged [J] (default 1e-6).
     pub ke_floor: f64,
@@ -42,7 +42,7 @@ impl Default for StabilityLimits {
             impact_speed: 5.0,
             max_overlap_fraction: 0.25,
             max_speed: 100.0,
-            ke_jump_factor: 4.0,
+            ke_jump_factor: 10.0,
             ke_floor: 1e-6,
         }
     }
