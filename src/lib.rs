@@ -12,3 +12,4 @@ pub mod io;
 pub mod mesh;
 pub mod metrics;
 pub mod plot;
+pub mod scene;

@@ -1,0 +1,247 @@
+//! Soil bed preparation: lattice fill with seeded jitter and radii, settle under gravity in an open box,
+//! trim to the bed depth, settle again. The result (positions and radii) is what the bed cache stores: every
+//! design and speed ploughs the same bed (common random numbers).
+
+use super::materials::material_table;
+use super::SceneError;
+use crate::config::soil::SoilFile;
+use crate::dem::{rayleigh_time, AxisWall, ParticleInit, SimConfig, Simulation, SOIL};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+/// Everything that makes a bed (its cache key is a hash of this).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BedSpec {
+    /// Bed length along travel Y [m].
+    pub length_m: f64,
+    /// Bed width along X [m].
+    pub width_m: f64,
+    /// Bed depth [m]: particle tops are trimmed to it.
+    pub depth_m: f64,
+    /// Mean particle radius [m].
+    pub radius_m: f64,
+    /// Half-width of the uniform radius distribution, relative.
+    pub radius_spread: f64,
+    /// Random seed of jitter and radii.
+    pub seed: u64,
+    /// Time step as a fraction of the Rayleigh time of the smallest particle.
+    pub dt_factor: f64,
+    /// Soil and tool materials.
+    pub soil: SoilFile,
+    /// Bed-algorithm version: bump when the preparation changes, so cached beds are rebuilt.
+    pub algorithm: u32,
+}
+
+/// Current bed-preparation algorithm version.
+pub const BED_ALGORITHM: u32 = 1;
+
+/// A settled bed: particle centres and radii, at rest, tops at or below `depth_m`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Bed {
+    pub spec: BedSpec,
+    pub positions: Vec<[f64; 3]>,
+    pub radii: Vec<f64>,
+    /// Solid volume fraction of the bed below its depth.
+    pub packing_fraction: f64,
+    /// Steps the preparation took.
+    pub steps: u64,
+}
+
+impl BedSpec {
+    /// Time step [s] of a run with this bed's particles.
+    pub fn dt(&self) -> f64 {
+        let p = &self.soil.particles;
+        let g = p.youngs_modulus_pa / (2.0 * (1.0 + p.poisson_ratio));
+        let rmin = self.radius_m * (1.0 - self.radius_spread);
+        self.dt_factor * rayleigh_time(rmin, p.density_kg_m3, g, p.poisson_ratio)
+    }
+
+    fn check(&self) -> Result<(), SceneError> {
+        let bad = |what: &str, v: f64, allowed: &str| {
+            Err(SceneError::Invalid(format!(
+                "bed {what} = {v} is not allowed: {allowed}"
+            )))
+        };
+        if !(self.radius_m > 0.0 && self.radius_m < self.depth_m / 3.0) {
+            return bad("radius_m", self.radius_m, "0 < radius < depth / 3");
+        }
+        if !(0.0..=0.5).contains(&self.radius_spread) {
+            return bad("radius_spread", self.radius_spread, "0 … 0.5");
+        }
+        for (n, v) in [
+            ("length_m", self.length_m),
+            ("width_m", self.width_m),
+            ("depth_m", self.depth_m),
+        ] {
+            if !(v.is_finite() && v > 6.0 * self.radius_m) {
+                return bad(n, v, "more than 6 particle radii");
+            }
+        }
+        Ok(())
+    }
+
+    /// Simulation settings of a bed of this spec in its box, walls on the floor and all four sides, room
+    /// above for `headroom_m`.
+    pub fn sim_config(&self, headroom_m: f64) -> Result<SimConfig, SceneError> {
+        let (materials, rolling) = material_table(&self.soil)?;
+        let lo = [-0.5, -0.5, -0.05];
+        let hi = [self.width_m + 0.5, self.length_m + 0.5, self.depth_m + headroom_m];
+        let mut cfg = SimConfig::new(self.dt(), lo, hi);
+        cfg.materials = materials;
+        cfg.rolling = rolling;
+        cfg.skin = 0.4 * self.radius_m;
+        cfg.walls = AxisWall::open_box([0.0, 0.0, 0.0], [self.width_m, self.length_m, 0.0]);
+        cfg.wall_material = crate::dem::STEEL;
+        // The blow-up detector ignores kinetic-energy jumps below this floor. A restarted bed starts at rest
+        // and relaxes its residual overlaps: scale the floor to the energy of lowering a bed-sized mass of
+        // soil by a tenth of a radius (a real blow-up is orders of magnitude above it).
+        let p = &self.soil.particles;
+        let bed_mass = 0.6 * self.width_m * self.length_m * self.depth_m * p.density_kg_m3;
+        cfg.limits.ke_floor = cfg.limits.ke_floor.max(bed_mass * 9.81 * 0.1 * self.radius_m);
+        Ok(cfg)
+    }
+}
+
+/// Lattice layers and fill height [m] so that the particles' solid volume is 0.68 × the bed volume: more than
+/// a random close packing (0.64) holds, so the trimmed bed reaches its full depth.
+fn fill_layers(spec: &BedSpec) -> (usize, usize, usize, f64) {
+    let rmax = spec.radius_m * (1.0 + spec.radius_spread);
+    let a = 2.2 * rmax;
+    let nx = ((spec.width_m - 2.0 * rmax) / a).floor() as usize;
+    let ny = ((spec.length_m - 2.0 * rmax) / a).floor() as usize;
+    // Mean of r³ for r uniform in R(1 ± s): R³ (1 + s²).
+    let v_mean = 4.0 / 3.0 * std::f64::consts::PI * spec.radius_m.powi(3) * (1.0 + spec.radius_spread.powi(2));
+    let needed = 0.68 * spec.width_m * spec.length_m * spec.depth_m / v_mean;
+    let nz = (needed / (nx * ny) as f64).ceil().max(1.0) as usize;
+    (nx, ny, nz, 2.4 * rmax + nz as f64 * a)
+}
+
+/// Lattice fill of the box with jitter and radii drawn from the seed.
+fn lattice(spec: &BedSpec) -> Vec<ParticleInit> {
+    let mut rng = ChaCha8Rng::seed_from_u64(spec.seed);
+    let rmax = spec.radius_m * (1.0 + spec.radius_spread);
+    let a = 2.2 * rmax;
+    let (nx, ny, nz, _) = fill_layers(spec);
+    let jitter = 0.1 * spec.radius_m;
+    let mut out = Vec::with_capacity(nx * ny * nz);
+    for k in 0..nz {
+        for j in 0..ny {
+            for i in 0..nx {
+                let r = spec.radius_m * (1.0 + spec.radius_spread * rng.random_range(-1.0..=1.0));
+                let mut x = [
+                    1.2 * rmax + i as f64 * a,
+                    1.2 * rmax + j as f64 * a,
+                    1.2 * rmax + k as f64 * a,
+                ];
+                for c in x.iter_mut() {
+                    *c += rng.random_range(-jitter..=jitter);
+                }
+                out.push(ParticleInit::at_rest(x, r, SOIL));
+            }
+        }
+    }
+    out
+}
+
+/// Run until the RMS particle speed is below `v_rest` (checked every `every` steps) or `t_max` passes.
+fn settle(sim: &mut Simulation, v_rest: f64, t_max: f64, progress: &mut dyn FnMut(f64)) -> Result<(), SceneError> {
+    let every = 200u64;
+    let t0 = sim.time();
+    loop {
+        sim.run(every)?;
+        let v = &sim.particles().velocity;
+        let vrms = (v.iter().map(|v| v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sum::<f64>()
+            / v.len().max(1) as f64)
+            .sqrt();
+        let t = sim.time() - t0;
+        progress((t / t_max).min(1.0));
+        if (t > 0.1 && vrms < v_rest) || t > t_max {
+            return Ok(());
+        }
+    }
+}
+
+/// Prepare a bed: fill a 2.2 R simple-cubic lattice with more solid than the bed holds, settle, trim every
+/// particle whose top is above the depth, settle again. `progress` gets 0…1.
+pub fn prepare(spec: &BedSpec, progress: &mut dyn FnMut(f64)) -> Result<Bed, SceneError> {
+    spec.check()?;
+    let fill = fill_layers(spec).3;
+    let mut sim = Simulation::new(spec.sim_config(fill + 0.2)?)?;
+    sim.add_particles(&lattice(spec))?;
+    // Free fall of the fill takes sqrt(2 · 0.6 fill / g); allow ample time for the pile to come to rest.
+    let t_fall = (2.0 * fill / 9.81).sqrt();
+    settle(&mut sim, 0.005, 3.0 * t_fall + 0.2, &mut |f| progress(0.7 * f))?;
+    let snap = sim.snapshot();
+    let keep: Vec<ParticleInit> = snap
+        .position
+        .iter()
+        .zip(&snap.radius)
+        .filter(|(x, r)| x[2] + **r <= spec.depth_m)
+        .map(|(x, r)| ParticleInit::at_rest(*x, *r, SOIL))
+        .collect();
+    let mut sim2 = Simulation::new(spec.sim_config(0.2)?)?;
+    sim2.add_particles(&keep)?;
+    settle(&mut sim2, 0.002, 0.3, &mut |f| progress(0.7 + 0.3 * f))?;
+    let snap = sim2.snapshot();
+    let packing_fraction = interior_packing(spec, &snap.position, &snap.radius);
+    Ok(Bed {
+        spec: spec.clone(),
+        positions: snap.position,
+        radii: snap.radius,
+        packing_fraction,
+        steps: sim.step_count() + sim2.step_count(),
+    })
+}
+
+/// Solid fraction of the bed interior, two mean diameters away from the walls, the floor and the top: the
+/// volume of every sphere centred there over the interior volume (unbiased for a homogeneous packing).
+pub fn interior_packing(spec: &BedSpec, positions: &[[f64; 3]], radii: &[f64]) -> f64 {
+    let m = 4.0 * spec.radius_m;
+    let lo = [m, m, m];
+    let hi = [spec.width_m - m, spec.length_m - m, spec.depth_m - m];
+    let vol: f64 = positions
+        .iter()
+        .zip(radii)
+        .filter(|(x, _)| (0..3).all(|k| x[k] >= lo[k] && x[k] < hi[k]))
+        .map(|(_, r)| 4.0 / 3.0 * std::f64::consts::PI * r.powi(3))
+        .sum();
+    vol / ((hi[0] - lo[0]) * (hi[1] - lo[1]) * (hi[2] - lo[2]))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn small_bed_settles_to_a_random_packing() {
+        // 0.12 × 0.12 × 0.06 m of R = 5 mm spheres (~300 particles): the settled solid fraction of a
+        // poured, frictional, cohesive monodisperse packing lies in the loose-to-random range 0.5–0.64
+        // (walls lower it a few per cent in a box only 12 diameters wide).
+        let spec = BedSpec {
+            length_m: 0.12,
+            width_m: 0.12,
+            depth_m: 0.06,
+            radius_m: 0.005,
+            radius_spread: 0.1,
+            seed: 7,
+            dt_factor: 0.2,
+            soil: SoilFile::paper(),
+            algorithm: BED_ALGORITHM,
+        };
+        let bed = prepare(&spec, &mut |_| {}).unwrap();
+        eprintln!("{} particles, interior packing {:.4}, {} steps", bed.positions.len(), bed.packing_fraction, bed.steps);
+        assert!(bed.positions.len() > 150, "{} particles", bed.positions.len());
+        assert!(
+            (0.5..0.66).contains(&bed.packing_fraction),
+            "packing {}",
+            bed.packing_fraction
+        );
+        for (x, r) in bed.positions.iter().zip(&bed.radii) {
+            assert!(x[2] + r <= spec.depth_m + 1e-3 && x[2] - r >= -1e-3);
+        }
+        // Same seed, same bed, bit for bit.
+        let again = prepare(&spec, &mut |_| {}).unwrap();
+        assert_eq!(again.positions, bed.positions);
+    }
+}

@@ -1,0 +1,142 @@
+//! Reduce a ploughing run to the paper's metrics (DESIGN.md §3–§5): forces per bottom over the steady window,
+//! Archard wear per bottom, mean furrow widths, and the inversion index of the left and centre furrows.
+//!
+//! Rules (each a named value here, documented where the paper is silent):
+//! - steady window: `metrics::steady::SteadyWindow` on each bottom's own front travel, the middle half of the
+//!   stretch where it is fully in the soil (paper: "average forces are calculated for the middle region of the
+//!   total travel");
+//! - traced stretch for furrows and inversion: the first three quarters of the left bottom's steady window
+//!   (`TRACED_FRACTION`), so the soil it throws has landed before the run ends;
+//! - target slice of a furrow: starts at the bottom's landside, width = its mean furrow width, or the cut width
+//!   b when the next bottom's slice has filled it (paper: "the width of the target slice is equal to the mean
+//!   width of furrow formed W1 and W2").
+
+use super::bed::Bed;
+use super::plough::{steady_window, PloughRun, PloughSpec};
+use super::SceneError;
+use crate::metrics::forces::{ForceSeries, ForceSource, ForceStats};
+use crate::metrics::furrow::{mean_furrow_width, FurrowRule, ProfileGrid};
+use crate::metrics::inversion::{
+    assign_tracers, plough_inversion, InversionRegions, PloughInversion, TargetSlice,
+};
+use crate::metrics::wear::{archard_wear, ArchardParams};
+use serde::{Deserialize, Serialize};
+
+/// Fraction of the left bottom's steady window traced for furrows and inversion.
+pub const TRACED_FRACTION: f64 = 0.75;
+
+/// One bottom's metrics.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct BottomMetrics {
+    pub name: String,
+    pub landside_x_m: f64,
+    /// Lateral, draft, vertical: mean ± std and batch-means standard error over the steady window [N].
+    pub force: ForceStats,
+    /// Σ Archard depth over triangles [mm] (the paper's "total wear").
+    pub wear_total_depth_mm: f64,
+    pub wear_volume_mm3: f64,
+    pub wear_max_depth_mm: f64,
+    /// Mean width of the furrow it leaves open [m]; `None` when the next bottom filled it.
+    pub furrow_width_m: Option<f64>,
+}
+
+/// Everything one ploughing evaluation measures.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct PloughMetrics {
+    /// Right, centre, left.
+    pub bottoms: Vec<BottomMetrics>,
+    pub inversion: PloughInversion,
+    /// Σ |mean draft| of the three bottoms [N].
+    pub draft_total_n: f64,
+    /// Σ wear depth of the three bottoms [mm].
+    pub wear_total_mm: f64,
+    /// Traced travel stretch [m].
+    pub traced_y_m: (f64, f64),
+    /// Target slice widths used for the left and centre furrows [m].
+    pub slice_width_left_m: f64,
+    pub slice_width_centre_m: f64,
+}
+
+/// Compute the metrics of `run` on `bed`.
+pub fn evaluate(
+    bed: &Bed,
+    spec: &PloughSpec,
+    run: &PloughRun,
+    archard: &ArchardParams,
+) -> Result<PloughMetrics, SceneError> {
+    let bs = &bed.spec;
+    let a = spec.working_depth_m;
+    let b = spec.cut_width_m;
+    let left = &run.bottoms[2];
+    let (w0, w1) = steady_window(left.final_travel_m, run.tool_length_m).bounds()?;
+    let traced = (w0, w0 + TRACED_FRACTION * (w1 - w0));
+    let grid = ProfileGrid {
+        x_min_m: 0.0,
+        x_max_m: bs.width_m,
+        y_min_m: traced.0,
+        y_max_m: traced.1,
+        // At least 1.25 particle diameters (finer bins see the gaps between particles).
+        bin_width_m: (2.5 * bs.radius_m).max(0.005),
+    };
+    // Furrow widths are read on slabs along travel; at least two slabs in the traced stretch.
+    let mut rule = FurrowRule::default();
+    rule.slab_length_m = rule.slab_length_m.min(0.5 * (traced.1 - traced.0));
+    let mut bottoms = Vec::new();
+    for t in &run.bottoms {
+        let series = ForceSeries::from_vectors(&t.travel_m, &t.force_n, ForceSource::SoilOnTool)?;
+        let force = series.steady(&steady_window(t.final_travel_m, run.tool_length_m))?;
+        let wear = archard_wear(&spec.tool, &t.tri_archard, archard)?;
+        let furrow = mean_furrow_width(
+            &run.final_positions,
+            &bed.radii,
+            &grid,
+            &rule,
+            bs.depth_m,
+            a,
+            (t.landside_x_m, t.landside_x_m + b),
+        )?;
+        bottoms.push(BottomMetrics {
+            name: t.name.clone(),
+            landside_x_m: t.landside_x_m,
+            force,
+            wear_total_depth_mm: wear.total_depth_mm,
+            wear_volume_mm3: wear.total_volume_mm3,
+            wear_max_depth_mm: wear.max_depth_mm,
+            furrow_width_m: furrow.mean_m,
+        });
+    }
+    let masses: Vec<f64> = bed
+        .radii
+        .iter()
+        .map(|r| bs.soil.particles.density_kg_m3 * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3))
+        .collect();
+    let regions = InversionRegions::default();
+    let slice = |k: usize| -> (TargetSlice, f64) {
+        let w = bottoms[k].furrow_width_m.unwrap_or(b);
+        (
+            TargetSlice {
+                x_left_m: run.bottoms[k].landside_x_m,
+                width_m: w,
+                bed_top_z_m: bs.depth_m,
+                working_depth_m: a,
+                y_min_m: traced.0,
+                y_max_m: traced.1,
+            },
+            w,
+        )
+    };
+    let (sl, wl) = slice(2);
+    let (sc, wc) = slice(1);
+    let tl = assign_tracers(&bed.positions, &masses, &sl, &regions)?;
+    let tc = assign_tracers(&bed.positions, &masses, &sc, &regions)?;
+    let inversion = plough_inversion(&tl, &tc, &run.final_positions)?;
+    Ok(PloughMetrics {
+        draft_total_n: bottoms.iter().map(|m| m.force.draft.mean.abs()).sum(),
+        wear_total_mm: bottoms.iter().map(|m| m.wear_total_depth_mm).sum(),
+        bottoms,
+        inversion,
+        traced_y_m: traced,
+        slice_width_left_m: wl,
+        slice_width_centre_m: wc,
+    })
+}

@@ -1,0 +1,19 @@
+//! The ploughing scene (DESIGN.md §4): a settled soil bed, three bottoms of one design in series moving at
+//! speed v, and the probes the metrics need. Physics only; the study layer (`commands`) does the file I/O
+//! (bed cache, results).
+
+pub mod bed;
+pub mod evaluate;
+pub mod materials;
+pub mod plough;
+
+/// Errors of scene construction and runs.
+#[derive(Debug, thiserror::Error)]
+pub enum SceneError {
+    #[error(transparent)]
+    Dem(#[from] crate::dem::DemError),
+    #[error(transparent)]
+    Metrics(#[from] crate::metrics::MetricsError),
+    #[error("{0}")]
+    Invalid(String),
+}

@@ -1,0 +1,299 @@
+//! Three bottoms in series ploughing a settled bed (DESIGN.md §4).
+//!
+//! Placement (model scale, bed frame: x across, y along travel, z up, floor z = 0, top z = depth):
+//! the right bottom leads and throws its slice to +X; the centre and left bottoms follow, each one cut width
+//! b to the left (−X) and `setback_m` behind, so each throws its slice into the furrow the one ahead opened.
+//! By default the three cut strips are centred across the bed. Every bottom's cutting edge runs at the
+//! working depth a below the bed top. The tools start with their front `start_gap_m` outside the bed and
+//! stop when the leading front is `end_clearance_m` before the far wall. Metrics are read well behind the
+//! last bottom (its steady window ends `setback` + a quarter of its stretch before it stops), where the
+//! thrown soil has landed.
+//!
+//! Active region (`active_margin_m` > 0): a particle outside every tool's lateral span ± margin, or more than
+//! the margin ahead of the leading front, is held at rest (it still supports its neighbours). Once activated
+//! it stays active, so thrown soil comes to rest under physics.
+
+use super::bed::Bed;
+use super::SceneError;
+use crate::dem::{AxisWall, ParticleInit, RigidMotion, Simulation, SOIL, STEEL};
+use crate::mesh::TriMesh;
+use serde::{Deserialize, Serialize};
+
+/// Names of the three bottoms, in placement order.
+pub const BOTTOMS: [&str; 3] = ["right", "centre", "left"];
+
+/// Scene layout parameters (model scale, SI). Defaults are documented on each field.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Layout {
+    /// Landside x of the left bottom's share point [m]; `None` centres the three strips on the bed.
+    pub left_landside_x_m: Option<f64>,
+    /// Distance along travel between consecutive bottoms [m] (default 0.16 m at 1/4 scale: just more than
+    /// the 0.15 m length of one bottom, so consecutive bottoms do not overlap along travel).
+    pub setback_m: f64,
+    /// Gap between the leading front and the bed start at t = 0 [m] (default 0.02).
+    pub start_gap_m: f64,
+    /// The leading front stops this far before the far wall [m] (default 0.1).
+    pub end_clearance_m: f64,
+    /// Active-region margin [m]; 0 moves every particle.
+    pub active_margin_m: f64,
+    /// Force samples are means over this many steps (default 50).
+    pub sample_steps: u64,
+}
+
+impl Default for Layout {
+    fn default() -> Self {
+        Layout {
+            left_landside_x_m: None,
+            setback_m: 0.16,
+            start_gap_m: 0.02,
+            end_clearance_m: 0.1,
+            active_margin_m: 0.0,
+            sample_steps: 50,
+        }
+    }
+}
+
+/// One ploughing run's inputs.
+#[derive(Clone, Debug)]
+pub struct PloughSpec {
+    /// Mouldboard mesh in its design frame (share point O at x = 0, cutting edge at z = 0), model scale.
+    pub tool: TriMesh,
+    /// Working depth a [m] (model scale).
+    pub working_depth_m: f64,
+    /// Cut width b [m] (model scale).
+    pub cut_width_m: f64,
+    /// Travel speed [m/s].
+    pub speed_m_s: f64,
+    pub layout: Layout,
+}
+
+/// Probe record of one bottom.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+pub struct BottomTrace {
+    pub name: String,
+    /// Landside x of its share point [m] (its cut strip is [x, x + b)).
+    pub landside_x_m: f64,
+    /// Travel of its front into the bed (front y) at each sample [m].
+    pub travel_m: Vec<f64>,
+    /// Mean force of soil on the bottom over each sample [N].
+    pub force_n: Vec<[f64; 3]>,
+    /// Front y where it stopped [m].
+    pub final_travel_m: f64,
+    /// Per-triangle Archard sum Σ Fn |Δs_t| over the whole run [N m].
+    pub tri_archard: Vec<f64>,
+    /// Per-triangle mean force of soil on the tool over its steady window [N].
+    pub tri_force_window: Vec<[f64; 3]>,
+    /// Its mesh in the bed frame at the end of the run.
+    #[serde(skip)]
+    pub final_mesh: TriMesh,
+}
+
+/// A ploughing run's outputs.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct PloughRun {
+    pub bottoms: Vec<BottomTrace>,
+    /// Particle positions after ploughing, in bed order (the same order as `Bed::positions`).
+    pub final_positions: Vec<[f64; 3]>,
+    pub steps: u64,
+    pub dt_s: f64,
+    /// Σ over steps of active particles (the cost the active region saves).
+    pub active_particle_steps: u64,
+    /// Length of one bottom along travel [m].
+    pub tool_length_m: f64,
+}
+
+fn bbox(m: &TriMesh) -> ([f64; 3], [f64; 3]) {
+    m.bounding_box().unwrap_or(([0.0; 3], [0.0; 3]))
+}
+
+/// Steady window of one bottom (travel bounds of its front): used both for forces and for the per-triangle
+/// load of the stress model.
+pub fn steady_window(final_travel_m: f64, tool_length_m: f64) -> crate::metrics::steady::SteadyWindow {
+    crate::metrics::steady::SteadyWindow::new(0.0, final_travel_m, tool_length_m)
+}
+
+/// Plough `bed` with three bottoms; `progress` gets the fraction done.
+pub fn run(bed: &Bed, spec: &PloughSpec, progress: &mut dyn FnMut(f64)) -> Result<PloughRun, SceneError> {
+    let b = spec.cut_width_m;
+    let lay = &spec.layout;
+    let bs = &bed.spec;
+    if !(spec.speed_m_s > 0.0 && spec.speed_m_s.is_finite()) {
+        return Err(SceneError::Invalid(format!(
+            "speed {} m/s must be positive",
+            spec.speed_m_s
+        )));
+    }
+    if spec.working_depth_m >= bs.depth_m {
+        return Err(SceneError::Invalid(format!(
+            "working depth {:.4} m must be less than the bed depth {:.4} m",
+            spec.working_depth_m, bs.depth_m
+        )));
+    }
+    let (lo, hi) = bbox(&spec.tool);
+    let tool_length = hi[1] - lo[1];
+    let left_x = lay
+        .left_landside_x_m
+        .unwrap_or(0.5 * bs.width_m - 1.5 * b);
+    let z_edge = bs.depth_m - spec.working_depth_m;
+    // Bottom k (0 right, 1 centre, 2 left): landside x, front y at t = 0.
+    let place: Vec<(f64, f64)> = (0..3)
+        .map(|k| {
+            let x = left_x + (2 - k) as f64 * b;
+            let y_front = -lay.start_gap_m - k as f64 * lay.setback_m;
+            (x, y_front)
+        })
+        .collect();
+    for (k, &(x, _)) in place.iter().enumerate() {
+        if x + lo[0] < 0.0 || x + hi[0] > bs.width_m {
+            return Err(SceneError::Invalid(format!(
+                "the {} bottom spans x = {:.3} … {:.3} m, outside the {:.3} m wide bed",
+                BOTTOMS[k],
+                x + lo[0],
+                x + hi[0],
+                bs.width_m
+            )));
+        }
+    }
+    let travel_total = bs.length_m - lay.end_clearance_m + lay.start_gap_m;
+    let dt = bs.dt();
+    let steps_move = (travel_total / spec.speed_m_s / dt).ceil() as u64;
+    // Ploughing box: no wall at the start face (the tools enter there), headroom for thrown soil.
+    let mut cfg = bs.sim_config(0.35)?;
+    cfg.walls.retain(|w| !(w.axis == 1 && w.position == 0.0));
+    cfg.domain_lo[1] = -lay.start_gap_m - 2.0 * lay.setback_m - tool_length - 0.1;
+    cfg.walls.push(AxisWall::new(2, 0.0, true));
+    cfg.walls.dedup();
+    let mut sim = Simulation::new(cfg)?;
+    let margin = lay.active_margin_m;
+    let tools_x = (left_x + lo[0] - margin, left_x + 2.0 * b + hi[0] + margin);
+    let init: Vec<ParticleInit> = bed
+        .positions
+        .iter()
+        .zip(&bed.radii)
+        .enumerate()
+        .map(|(i, (x, r))| ParticleInit {
+            tag: i as u32,
+            active: margin <= 0.0,
+            ..ParticleInit::at_rest(*x, *r, SOIL)
+        })
+        .collect();
+    let first = sim.add_particles(&init)?;
+    // Candidates for activation: inside the lateral span, ordered by y.
+    let mut pending: Vec<(f64, u32)> = if margin > 0.0 {
+        bed.positions
+            .iter()
+            .enumerate()
+            .filter(|(_, x)| x[0] >= tools_x.0 && x[0] <= tools_x.1)
+            .map(|(i, x)| (x[1], first + i as u32))
+            .collect()
+    } else {
+        Vec::new()
+    };
+    pending.sort_by(|a, c| a.0.total_cmp(&c.0).then(a.1.cmp(&c.1)));
+    let mut next_pending = 0usize;
+    for &(x, y_front) in &place {
+        let mesh = spec.tool.translated([x, y_front - hi[1], z_edge]);
+        sim.add_tool(
+            mesh,
+            STEEL,
+            RigidMotion {
+                velocity: [0.0, spec.speed_m_s, 0.0],
+                ..RigidMotion::default()
+            },
+        )?;
+    }
+    let ntri = spec.tool.triangles.len();
+    let mut traces: Vec<BottomTrace> = (0..3)
+        .map(|k| BottomTrace {
+            name: BOTTOMS[k].into(),
+            landside_x_m: place[k].0,
+            final_travel_m: place[k].1 + travel_total,
+            ..BottomTrace::default()
+        })
+        .collect();
+    // Steady windows in each bottom's own travel; snapshot the per-triangle force sums at their ends.
+    let windows: Vec<(f64, f64)> = traces
+        .iter()
+        .map(|t| {
+            steady_window(t.final_travel_m, tool_length)
+                .bounds()
+                .unwrap_or((f64::INFINITY, f64::INFINITY))
+        })
+        .collect();
+    let mut win_start: Vec<Option<(Vec<[f64; 3]>, u64)>> = vec![None; 3];
+    let mut win_end: Vec<Option<(Vec<[f64; 3]>, u64)>> = vec![None; 3];
+    let sample = lay.sample_steps.max(1);
+    let mut active_steps = 0u64;
+    let mut n_active = if margin > 0.0 { 0u64 } else { bed.positions.len() as u64 };
+    let activation_every = ((margin / 3.0 / spec.speed_m_s / dt).ceil() as u64).max(sample);
+    let total = steps_move;
+    let mut step = 0u64;
+    while step < steps_move {
+        if margin > 0.0 && step % activation_every == 0 {
+            // Activate everything that the leading front will reach within the next activation period.
+            let front = place[0].1 + sim.time() * spec.speed_m_s;
+            let reach = front + margin + activation_every as f64 * dt * spec.speed_m_s;
+            while next_pending < pending.len() && pending[next_pending].0 <= reach {
+                sim.set_active(pending[next_pending].1, true)?;
+                next_pending += 1;
+                n_active += 1;
+            }
+        }
+        let n = sample.min(steps_move - step);
+        let mut fsum = [[0.0f64; 3]; 3];
+        for _ in 0..n {
+            sim.step()?;
+            for (k, t) in sim.tools().iter().enumerate() {
+                for c in 0..3 {
+                    fsum[k][c] += t.force[c];
+                }
+            }
+        }
+        step += n;
+        active_steps += n * n_active;
+        let t_mid = sim.time() - 0.5 * n as f64 * dt;
+        for k in 0..3 {
+            let travel = place[k].1 + t_mid * spec.speed_m_s;
+            traces[k].travel_m.push(travel);
+            traces[k].force_n.push(fsum[k].map(|f| f / n as f64));
+            let now = place[k].1 + sim.time() * spec.speed_m_s;
+            let tool = &sim.tools()[k];
+            let snap = || (tool.tri_force_sum.clone(), tool.accumulated_steps);
+            if win_start[k].is_none() && now >= windows[k].0 {
+                win_start[k] = Some(snap());
+            }
+            if win_end[k].is_none() && now >= windows[k].1 {
+                win_end[k] = Some(snap());
+            }
+        }
+        progress(step as f64 / total as f64);
+    }
+    for k in 0..3 {
+        let tool = &sim.tools()[k];
+        let end = win_end[k]
+            .take()
+            .unwrap_or_else(|| (tool.tri_force_sum.clone(), tool.accumulated_steps));
+        let start = win_start[k].take().unwrap_or((vec![[0.0; 3]; ntri], 0));
+        let steps = (end.1 - start.1).max(1) as f64;
+        traces[k].tri_force_window = (0..ntri)
+            .map(|t| [0, 1, 2].map(|c| (end.0[t][c] - start.0[t][c]) / steps))
+            .collect();
+    }
+    let snap = sim.snapshot();
+    for k in 0..3 {
+        let tool = &sim.tools()[k];
+        traces[k].tri_archard = tool.tri_archard.clone();
+        traces[k].final_mesh = tool.current_mesh();
+    }
+    // Snapshot is in stable-id order; ids were assigned in bed order from `first`.
+    let final_positions = snap.position[first as usize..first as usize + bed.positions.len()].to_vec();
+    Ok(PloughRun {
+        bottoms: traces,
+        final_positions,
+        steps: sim.step_count(),
+        dt_s: dt,
+        active_particle_steps: active_steps,
+        tool_length_m: tool_length,
+    })
+}
