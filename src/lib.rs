@@ -3,5 +3,6 @@
 //! Layout follows the data flow of DESIGN.md §1: `geometry` builds the tool surface, `dem` moves soil,
 //! `metrics` reduces probes to forces, inversion and wear, `fea` computes stress, `optimize` searches,
 //! `study` does every file I/O and `cli` is the command line. Physics modules never print or touch files.
+pub mod fea;
 pub mod mesh;
 pub mod plot;
