@@ -277,6 +277,105 @@ impl SupportSpec {
     }
 }
 
+/// Checks that the supports stop every rigid-body motion of every connected part of the mesh.
+///
+/// For each connected component (triangles sharing vertices) the six rigid modes
+/// u = c + ω × (x − x̄), θ = ω, restricted to the fixed DOFs, must have full rank 6: the Gram
+/// matrix G = Σ rᵢ rᵢᵀ over the fixed DOFs (lengths scaled by the component size) is positive
+/// definite, smallest/largest eigenvalue > 1e-10. Catches e.g. a single pinned node, or nodes
+/// pinned on one straight line (rotation about it free), before the factorisation.
+pub fn check_rigid_modes(mesh: &TriMesh, supports: &Supports) -> Result<(), FeaError> {
+    let nv = mesh.vertices.len();
+    // union-find over vertices joined by triangles
+    let mut parent: Vec<usize> = (0..nv).collect();
+    fn find(p: &mut [usize], mut i: usize) -> usize {
+        while p[i] != i {
+            p[i] = p[p[i]];
+            i = p[i];
+        }
+        i
+    }
+    let mut used = vec![false; nv];
+    for tri in &mesh.triangles {
+        let a = find(&mut parent, tri[0] as usize);
+        for &v in &tri[1..] {
+            let b = find(&mut parent, v as usize);
+            parent[b] = a;
+        }
+        for &v in tri {
+            used[v as usize] = true;
+        }
+    }
+    let mut roots: Vec<usize> = Vec::new();
+    let mut comp = vec![usize::MAX; nv];
+    for v in 0..nv {
+        if used[v] {
+            let r = find(&mut parent, v);
+            let k = match roots.iter().position(|&x| x == r) {
+                Some(k) => k,
+                None => {
+                    roots.push(r);
+                    roots.len() - 1
+                }
+            };
+            comp[v] = k;
+        }
+    }
+    for k in 0..roots.len() {
+        let nodes: Vec<usize> = (0..nv).filter(|&v| comp[v] == k).collect();
+        let n = nodes.len() as f64;
+        let mut c = [0.0; 3];
+        for &v in &nodes {
+            for a in 0..3 {
+                c[a] += mesh.vertices[v][a] / n;
+            }
+        }
+        let scale = nodes
+            .iter()
+            .map(|&v| {
+                (0..3)
+                    .map(|a| (mesh.vertices[v][a] - c[a]).powi(2))
+                    .sum::<f64>()
+                    .sqrt()
+            })
+            .fold(0.0, f64::max)
+            .max(f64::MIN_POSITIVE);
+        let mut g = nalgebra::Matrix6::<f64>::zeros();
+        for &v in &nodes {
+            let x: [f64; 3] = std::array::from_fn(|a| (mesh.vertices[v][a] - c[a]) / scale);
+            // rows: DOF (u, v, w, θx, θy, θz); columns: modes (cx, cy, cz, ωx, ωy, ωz)
+            let mut r = nalgebra::Matrix6::<f64>::zeros();
+            for a in 0..3 {
+                r[(a, a)] = 1.0;
+                r[(3 + a, 3 + a)] = 1.0;
+            }
+            // ω × x: (ωy z − ωz y, ωz x − ωx z, ωx y − ωy x)
+            r[(0, 4)] = x[2];
+            r[(0, 5)] = -x[1];
+            r[(1, 5)] = x[0];
+            r[(1, 3)] = -x[2];
+            r[(2, 3)] = x[1];
+            r[(2, 4)] = -x[0];
+            for d in 0..6 {
+                if supports.fixed[v][d] {
+                    let row = r.row(d).transpose();
+                    g += row * row.transpose();
+                }
+            }
+        }
+        let eig = g.symmetric_eigen().eigenvalues;
+        let max = eig.max();
+        let free = eig.iter().filter(|&&e| !(e > 1e-10 * max)).count();
+        if free > 0 {
+            return Err(FeaError::Unsupported {
+                vertex: nodes[0],
+                free_modes: if max > 0.0 { free } else { 6 },
+            });
+        }
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -335,6 +434,47 @@ mod tests {
             .unwrap_err()
             .to_string()
             .contains("near plane"));
+    }
+
+    #[test]
+    fn rigid_mode_check_finds_free_motions() {
+        let m = TriMesh::rectangle(0.0, 1.0, 0.0, 1.0, 0.0, 4, 4);
+        let mut s = Supports::free(m.vertices.len());
+        s.fix_nodes(&[0], Fixity::Pinned).unwrap();
+        // one pinned node: the three rotations about it are free
+        assert_eq!(
+            check_rigid_modes(&m, &s),
+            Err(FeaError::Unsupported {
+                vertex: 0,
+                free_modes: 3
+            })
+        );
+        // pinned along the line y = 0: the rotation about that line is still free
+        s.fix_where(&m, Fixity::Pinned, |p| p[1] == 0.0);
+        assert!(matches!(
+            check_rigid_modes(&m, &s),
+            Err(FeaError::Unsupported { free_modes: 1, .. })
+        ));
+        // a single clamped node is enough for a rigid body
+        let mut s = Supports::free(m.vertices.len());
+        s.fix_nodes(&[7], Fixity::Clamped).unwrap();
+        assert_eq!(check_rigid_modes(&m, &s), Ok(()));
+        // two disconnected plates, only one supported
+        let mut two = m.clone();
+        let off = two.vertices.len() as u32;
+        let b = m.translated([3.0, 0.0, 0.0]);
+        two.vertices.extend(b.vertices);
+        two.triangles.extend(
+            b.triangles
+                .iter()
+                .map(|t| [t[0] + off, t[1] + off, t[2] + off]),
+        );
+        let mut s = Supports::free(two.vertices.len());
+        s.fix_nodes(&[7], Fixity::Clamped).unwrap();
+        assert!(matches!(
+            check_rigid_modes(&two, &s),
+            Err(FeaError::Unsupported { free_modes: 6, .. })
+        ));
     }
 
     #[test]

@@ -104,6 +104,17 @@ pub enum FeaError {
         /// Which rule.
         rule: &'static str,
     },
+    /// The supports leave a rigid-body motion of a connected part free.
+    #[error(
+        "the mesh part containing vertex {vertex} can still move as a rigid body \
+         ({free_modes} of 6 rigid-body modes unrestrained): support more nodes or DOFs"
+    )]
+    Unsupported {
+        /// A vertex of that part.
+        vertex: usize,
+        /// Number of unrestrained rigid-body modes (1–6).
+        free_modes: usize,
+    },
     /// The stiffness matrix is singular: the supports leave a rigid-body motion or mechanism free.
     #[error(
         "the shell is insufficiently supported (stiffness matrix singular): fix more DOFs or nodes"
@@ -201,6 +212,7 @@ impl<'a> ShellModel<'a> {
                 expected: mesh.vertices.len(),
             });
         }
+        boundary::check_rigid_modes(mesh, supports)?;
         let t0 = Instant::now();
         let frames = assembly::element_frames(mesh)?;
         let elements = assembly::element_stiffnesses(&frames, &material, &section);
