@@ -212,9 +212,9 @@ impl<'a> ShellModel<'a> {
                 expected: mesh.vertices.len(),
             });
         }
-        boundary::check_rigid_modes(mesh, supports)?;
         let t0 = Instant::now();
-        let frames = assembly::element_frames(mesh)?;
+        let frames = assembly::element_frames(mesh)?; // validates the mesh first
+        boundary::check_rigid_modes(mesh, supports)?;
         let elements = assembly::element_stiffnesses(&frames, &material, &section);
         let dofs = DofMap::new(mesh, supports);
         if dofs.n_free == 0 {
