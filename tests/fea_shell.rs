@@ -265,3 +265,40 @@ fn bad_inputs_give_typed_errors() {
     assert_eq!(o.supports, SupportSpec::default());
     assert!(serde_json::from_str::<FeaOptions>(r#"{"thickness": 0.003}"#).is_err());
 }
+
+/// Mesh convergence of the design peak (outside the mount margin) on the frog-mounted curved
+/// sheet under uniform pressure (a load independent of the mesh): successive differences on
+/// 8×5 … 128×80 cells must shrink and the last step change by under 5 % (measured 2.9 %: 13.29 →
+/// 13.68 MPa). The raw peak is not required to converge: it sits on a corner of the rigid clamp,
+/// where plate theory is singular (measured 12.7 → 37.3 MPa over the same meshes).
+#[test]
+fn design_peak_converges_on_the_curved_sheet() {
+    let peaks: Vec<(f64, f64)> = [1, 2, 4, 8, 16]
+        .iter()
+        .map(|&k| {
+            let mut m = TriMesh::rectangle(0.0, 0.0625, 0.0, 0.0375, 0.0, 8 * k, 5 * k);
+            for v in &mut m.vertices {
+                let (x, z) = (v[0], v[1]);
+                *v = [
+                    x,
+                    0.3 * (z - 0.0625).powi(2) / 0.0625 - x * (0.8 + 4.0 * z),
+                    z,
+                ];
+            }
+            let r = analyse(
+                &m,
+                &TriangleLoads::uniform_pressure(&m, 5e3),
+                &FeaOptions::default(),
+            )
+            .unwrap();
+            (r.design_peak.unwrap().von_mises_pa, r.peak.von_mises_pa)
+        })
+        .collect();
+    eprintln!("curved sheet (design, raw) peaks: {peaks:?}");
+    let d: Vec<f64> = peaks.windows(2).map(|w| (w[1].0 - w[0].0).abs()).collect();
+    for k in 1..d.len() {
+        assert!(d[k] < d[k - 1], "{peaks:?}");
+    }
+    let last = peaks[peaks.len() - 1].0;
+    assert!(d[d.len() - 1] < 0.05 * last, "{peaks:?}");
+}

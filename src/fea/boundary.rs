@@ -326,8 +326,8 @@ pub fn check_rigid_modes(mesh: &TriMesh, supports: &Supports) -> Result<(), FeaE
         let n = nodes.len() as f64;
         let mut c = [0.0; 3];
         for &v in &nodes {
-            for a in 0..3 {
-                c[a] += mesh.vertices[v][a] / n;
+            for (ca, xa) in c.iter_mut().zip(mesh.vertices[v]) {
+                *ca += xa / n;
             }
         }
         let scale = nodes
@@ -365,7 +365,10 @@ pub fn check_rigid_modes(mesh: &TriMesh, supports: &Supports) -> Result<(), FeaE
         }
         let eig = g.symmetric_eigen().eigenvalues;
         let max = eig.max();
-        let free = eig.iter().filter(|&&e| !(e > 1e-10 * max)).count();
+        let free = eig
+            .iter()
+            .filter(|&&e| e.is_nan() || e <= 1e-10 * max)
+            .count();
         if free > 0 {
             return Err(FeaError::Unsupported {
                 vertex: nodes[0],

@@ -126,7 +126,7 @@ pub enum FeaError {
 }
 
 /// Everything the stress model needs besides the mesh and the loads.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct FeaOptions {
     /// Plate material (default structural steel).
@@ -135,6 +135,27 @@ pub struct FeaOptions {
     pub section: ShellSection,
     /// Mounting (default: the frog mount, [`FrogMount`]).
     pub supports: SupportSpec,
+    /// Band around the supports excluded from the design peak [m] (default
+    /// [`DEFAULT_MOUNT_MARGIN_M`]; see [`StressResult::design_peak`]).
+    pub mount_margin_m: f64,
+}
+
+/// Default width of the band around the supports that the design peak ignores: 4 mm = 2 × the
+/// default thickness. An ideally rigid clamp whose boundary has corners inside the sheet makes the
+/// plate stress singular there (Williams 1952, plate corners), so the raw peak grows without
+/// bound under refinement; real bolted joints spread that load over a few plate thicknesses
+/// (Saint-Venant), beyond which the stress is mesh-converged and representative.
+pub const DEFAULT_MOUNT_MARGIN_M: f64 = 4e-3;
+
+impl Default for FeaOptions {
+    fn default() -> Self {
+        FeaOptions {
+            material: ShellMaterial::default(),
+            section: ShellSection::default(),
+            supports: SupportSpec::default(),
+            mount_margin_m: DEFAULT_MOUNT_MARGIN_M,
+        }
+    }
 }
 
 /// Wall-clock cost of one analysis [s].
@@ -155,9 +176,15 @@ pub struct SolveTiming {
 pub struct StressResult {
     /// Per-triangle fibre stresses.
     pub field: FibreStressField,
-    /// Largest von Mises stress over both fibres and where.
+    /// Largest von Mises stress over both fibres and where (raw: includes the clamp edge, where
+    /// a rigid clamp makes it mesh-dependent).
     pub peak: PeakStress,
-    /// Yield / peak von Mises; `None` if the plate is unstressed.
+    /// Largest von Mises over the triangles whose centroid is farther than the mount margin from
+    /// every supported node: the mesh-converged value to report and constrain (`None` if the
+    /// margin covers the whole mesh).
+    pub design_peak: Option<PeakStress>,
+    /// Yield / design-peak von Mises (the raw peak if there is no design peak); `None` if the
+    /// plate is unstressed.
     pub safety_factor: Option<f64>,
     /// Nodal displacements (u, v, w [m], θx, θy, θz [rad]), global frame; zero at supports.
     pub displacement: Vec<[f64; 6]>,
@@ -188,6 +215,8 @@ pub struct ShellModel<'a> {
     stiffness: SparseColMat<usize, f64>,
     cholesky: solve::Cholesky,
     n_supported: usize,
+    support_distance: Vec<f64>,
+    mount_margin_m: f64,
     assembly_s: f64,
     factorisation_s: f64,
 }
@@ -224,6 +253,12 @@ impl<'a> ShellModel<'a> {
         let t1 = Instant::now();
         let cholesky = solve::Cholesky::new(&stiffness)?;
         let t2 = Instant::now();
+        let supported: Vec<bool> = supports
+            .fixed
+            .iter()
+            .map(|f| f.iter().any(|&b| b))
+            .collect();
+        let support_distance = stress::distance_to_supports(mesh, &supported);
         Ok(ShellModel {
             mesh,
             material,
@@ -234,9 +269,24 @@ impl<'a> ShellModel<'a> {
             stiffness,
             cholesky,
             n_supported: supports.n_supported(),
+            support_distance,
+            mount_margin_m: DEFAULT_MOUNT_MARGIN_M,
             assembly_s: (t1 - t0).as_secs_f64(),
             factorisation_s: (t2 - t1).as_secs_f64(),
         })
+    }
+
+    /// Sets the band around the supports that the design peak ignores [m], ≥ 0.
+    pub fn set_mount_margin(&mut self, margin_m: f64) -> Result<(), FeaError> {
+        if !(margin_m.is_finite() && margin_m >= 0.0) {
+            return Err(FeaError::OutOfRange {
+                name: "mount_margin_m",
+                value: margin_m,
+                allowed: ">= 0 m and finite",
+            });
+        }
+        self.mount_margin_m = margin_m;
+        Ok(())
     }
 
     /// Solves for per-triangle loads (transferred by [`load::nodal_loads`]).
@@ -293,6 +343,9 @@ impl<'a> ShellModel<'a> {
             &displacement,
         );
         let peak = field.peak(self.mesh);
+        let design_peak = field.peak_where(self.mesh, |t| {
+            self.support_distance[t] > self.mount_margin_m
+        });
         let (reaction_force_n, reaction_moment_nm) = self.reactions(&displacement, nodal);
         let max_displacement_m = displacement
             .iter()
@@ -300,9 +353,13 @@ impl<'a> ShellModel<'a> {
             .fold(0.0, f64::max);
         let t2 = Instant::now();
         Ok(StressResult {
-            safety_factor: stress::safety_factor(&self.material, peak.von_mises_pa),
+            safety_factor: stress::safety_factor(
+                &self.material,
+                design_peak.unwrap_or(peak).von_mises_pa,
+            ),
             field,
             peak,
+            design_peak,
             displacement,
             max_displacement_m,
             reaction_force_n,
@@ -367,5 +424,7 @@ pub fn analyse(
     options: &FeaOptions,
 ) -> Result<StressResult, FeaError> {
     let supports = options.supports.resolve(mesh)?;
-    ShellModel::new(mesh, options.material, options.section, &supports)?.solve_loads(loads)
+    let mut model = ShellModel::new(mesh, options.material, options.section, &supports)?;
+    model.set_mount_margin(options.mount_margin_m)?;
+    model.solve_loads(loads)
 }

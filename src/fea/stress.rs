@@ -76,24 +76,33 @@ pub fn stress_field(
 impl FibreStressField {
     /// The peak von Mises over both fibres (first triangle wins a tie; sequential, deterministic).
     pub fn peak(&self, mesh: &TriMesh) -> PeakStress {
-        let mut best = PeakStress {
+        self.peak_where(mesh, |_| true).unwrap_or(PeakStress {
             von_mises_pa: 0.0,
             triangle: 0,
             point_m: mesh.triangle_centroid(0),
             fibre: Fibre::Top,
-        };
-        for t in 0..self.von_mises_top_pa.len() {
+        })
+    }
+
+    /// The peak von Mises over the triangles for which `include(t)` holds; `None` if none does.
+    pub fn peak_where(
+        &self,
+        mesh: &TriMesh,
+        include: impl Fn(usize) -> bool,
+    ) -> Option<PeakStress> {
+        let mut best: Option<PeakStress> = None;
+        for t in (0..self.von_mises_top_pa.len()).filter(|&t| include(t)) {
             for (v, fibre) in [
                 (self.von_mises_top_pa[t], Fibre::Top),
                 (self.von_mises_bottom_pa[t], Fibre::Bottom),
             ] {
-                if v > best.von_mises_pa {
-                    best = PeakStress {
+                if best.is_none_or(|b| v > b.von_mises_pa) {
+                    best = Some(PeakStress {
                         von_mises_pa: v,
                         triangle: t,
                         point_m: mesh.triangle_centroid(t),
                         fibre,
-                    };
+                    });
                 }
             }
         }
@@ -108,6 +117,26 @@ impl FibreStressField {
             .map(|(a, b)| a.max(*b))
             .collect()
     }
+}
+
+/// Distance from each triangle centroid to the nearest supported node [m] (∞ without supports).
+pub fn distance_to_supports(mesh: &TriMesh, supported: &[bool]) -> Vec<f64> {
+    let nodes: Vec<[f64; 3]> = (0..mesh.vertices.len())
+        .filter(|&v| supported[v])
+        .map(|v| mesh.vertices[v])
+        .collect();
+    (0..mesh.triangles.len())
+        .into_par_iter()
+        .map(|t| {
+            let c = mesh.triangle_centroid(t);
+            nodes
+                .iter()
+                .map(|p| {
+                    ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2)).sqrt()
+                })
+                .fold(f64::INFINITY, f64::min)
+        })
+        .collect()
 }
 
 /// Safety factor against yield, yield / peak von Mises; `None` for an unstressed plate.
