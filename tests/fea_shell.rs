@@ -2,8 +2,8 @@
 //! frog-mounted shell under a random DEM-like load, determinism across thread counts, errors.
 
 use mbopt::fea::{
-    analyse, FeaError, FeaOptions, Fixity, ShellMaterial, ShellModel, ShellSection, SupportSpec,
-    Supports, TriangleLoads,
+    analyse, FeaError, FeaOptions, Fixity, Membrane, ShellMaterial, ShellModel, ShellSection,
+    SupportSpec, Supports, TriangleLoads,
 };
 use mbopt::mesh::TriMesh;
 use rand::{Rng, SeedableRng};
@@ -54,9 +54,17 @@ fn boundary_edges(m: &TriMesh) -> Vec<(usize, usize)> {
 /// constant stress state (σxx, σyy, τxy), statically determinate supports. The CST must reproduce
 /// the constant stress in every triangle and the linear displacement field exactly, and the
 /// drilling rotation must equal the rigid rotation; tolerance 1e-8 relative (rounding after
-/// a sparse solve with condition number ~1e6).
+/// a sparse solve with condition number ~1e6). Both membrane elements; for Allman's the
+/// consistent edge load of a uniform traction T includes corner moments ∓ t L² (T·n)/12
+/// (Simpson's rule on its quadratic edge displacement).
 #[test]
 fn membrane_patch_test_is_passed_exactly() {
+    for membrane in [Membrane::Cst, Membrane::Allman] {
+        patch_test(membrane);
+    }
+}
+
+fn patch_test(membrane: Membrane) {
     let (lx, ly, t) = (0.1, 0.06, 2e-3);
     let mesh = irregular_rectangle(lx, ly, 6, 5, 3);
     let mat = ShellMaterial::default();
@@ -70,6 +78,12 @@ fn membrane_patch_test_is_passed_exactly() {
         for node in [a, b] {
             f[node][0] += 0.5 * t * tr[0];
             f[node][1] += 0.5 * t * tr[1];
+        }
+        if membrane == Membrane::Allman {
+            // T·n L = tr·(dy, −dx); moment t L² (T·n)/12 = t L (tr·(dy, −dx)) / 12
+            let tn_l2 = tr[0] * dy - tr[1] * dx;
+            f[b][5] += t * tn_l2 / 12.0;
+            f[a][5] -= t * tn_l2 / 12.0;
         }
     }
     let mut s = Supports::free(mesh.vertices.len());
@@ -90,6 +104,7 @@ fn membrane_patch_test_is_passed_exactly() {
         mat,
         ShellSection {
             thickness_m: t,
+            membrane,
             ..Default::default()
         },
         &s,

@@ -6,6 +6,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::membrane::Membrane;
 use super::FeaError;
 
 /// Isotropic linear-elastic material of the plate.
@@ -42,16 +43,19 @@ pub const DEFAULT_THICKNESS_M: f64 = 2.0e-3;
 /// Default drilling-stiffness factor α (see [`ShellSection::drilling_factor`]).
 pub const DEFAULT_DRILLING_FACTOR: f64 = 1.0e-3;
 
-/// Cross-section of the shell: thickness and the drilling penalty.
+/// Cross-section of the shell: thickness, membrane element and the drilling penalty.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct ShellSection {
     /// Plate thickness t [m] (default [`DEFAULT_THICKNESS_M`]).
     pub thickness_m: f64,
+    /// Membrane element (default Allman's triangle with vertex rotations).
+    pub membrane: Membrane,
     /// Drilling penalty α: the rotation about the element normal is tied to the in-plane rotation
-    /// ω = ½(∂v/∂x − ∂u/∂y) with energy ½ α G t Σᵢ (A/3)(θzᵢ − ω)² (Hughes & Brezzi 1989 penalty,
-    /// nodal quadrature). Small α only removes the singularity of the drilling DOF; it must stay
-    /// ≪ 1 to avoid membrane locking with the constant-strain membrane (default 1e-3).
+    /// ω = ½(∂v/∂x − ∂u/∂y) with energy ½ α G t Σᵢ (A/3)(θzᵢ − ω)² (CST, nodal quadrature) or
+    /// ½ α G t A (θ̄ − ω_c)² (Allman, centroid) (Hughes & Brezzi 1989 penalty). Small α only
+    /// removes the singular or spurious drilling mode; it must stay ≪ 1 to avoid membrane locking
+    /// with the CST (default 1e-3).
     pub drilling_factor: f64,
 }
 
@@ -59,6 +63,7 @@ impl Default for ShellSection {
     fn default() -> Self {
         ShellSection {
             thickness_m: DEFAULT_THICKNESS_M,
+            membrane: Membrane::default(),
             drilling_factor: DEFAULT_DRILLING_FACTOR,
         }
     }

@@ -28,6 +28,7 @@ use serde::{Deserialize, Serialize};
 pub use boundary::{Fixity, FrogMount, SupportSpec, Supports};
 pub use load::TriangleLoads;
 pub use material::{ShellMaterial, ShellSection, DEFAULT_THICKNESS_M};
+pub use membrane::Membrane;
 pub use stress::{Fibre, FibreStressField, PeakStress};
 
 use crate::mesh::TriMesh;
@@ -339,7 +340,7 @@ impl<'a> ShellModel<'a> {
             self.mesh,
             &self.frames,
             &self.material,
-            self.section.thickness_m,
+            &self.section,
             &displacement,
         );
         let peak = field.peak(self.mesh);

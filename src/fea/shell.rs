@@ -71,7 +71,8 @@ pub fn bending_matrix(mat: &ShellMaterial, t: f64) -> SMatrix<f64, 3, 3> {
 /// Element stiffness in the local frame (18 × 18).
 pub fn local_stiffness(frame: &LocalFrame, mat: &ShellMaterial, sec: &ShellSection) -> Mat18 {
     let t = sec.thickness_m;
-    let km = membrane::stiffness(
+    let km = membrane::stiffness_of(
+        sec.membrane,
         &frame.xy,
         &mat.plane_stress(),
         t,
@@ -104,22 +105,22 @@ pub fn global_stiffness(frame: &LocalFrame, mat: &ShellMaterial, sec: &ShellSect
 pub fn fibre_stresses(
     frame: &LocalFrame,
     mat: &ShellMaterial,
-    t: f64,
+    sec: &ShellSection,
     d: &Vec18,
     xi: f64,
     eta: f64,
 ) -> ([f64; 3], [f64; 3]) {
     let q = frame.transform() * d;
-    let mut qm = SVector::<f64, 6>::zeros();
+    let t = sec.thickness_m;
+    let mut qm = SVector::<f64, 9>::zeros();
     let mut qb = SVector::<f64, 9>::zeros();
     for i in 0..3 {
-        qm[2 * i] = q[6 * i];
-        qm[2 * i + 1] = q[6 * i + 1];
         for a in 0..3 {
+            qm[3 * i + a] = q[6 * i + MEMBRANE[a]];
             qb[3 * i + a] = q[6 * i + PLATE[a]];
         }
     }
-    let eps = membrane::strain_matrix(&frame.xy) * qm;
+    let eps = membrane::strain_rows(sec.membrane, &frame.xy, [1.0 - xi - eta, xi, eta]) * qm;
     let kappa = dkt::curvature_matrix(&frame.xy, xi, eta) * qb;
     let dm = mat.plane_stress();
     let sig = |z: f64| {
@@ -166,7 +167,22 @@ mod tests {
     fn element_has_six_rigid_body_modes() {
         let p = [[0.01, 0.02, -0.03], [0.05, 0.01, 0.02], [0.0, 0.06, 0.04]];
         let frame = LocalFrame::new(&p).unwrap();
-        let k = global_stiffness(&frame, &ShellMaterial::default(), &ShellSection::default());
+        for membrane in [
+            super::membrane::Membrane::Allman,
+            super::membrane::Membrane::Cst,
+        ] {
+            let sec = ShellSection {
+                membrane,
+                ..Default::default()
+            };
+            rigid_modes(
+                &p,
+                &global_stiffness(&frame, &ShellMaterial::default(), &sec),
+            );
+        }
+    }
+
+    fn rigid_modes(p: &[[f64; 3]; 3], k: &Mat18) {
         assert!((k - k.transpose()).amax() < 1e-9 * k.amax());
         let eig = k.symmetric_eigen().eigenvalues;
         let max = eig.amax();

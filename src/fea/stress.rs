@@ -7,7 +7,7 @@
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::material::ShellMaterial;
+use super::material::{ShellMaterial, ShellSection};
 use super::shell::{fibre_stresses, to_global_tensor, von_mises, LocalFrame, Vec18};
 use crate::mesh::TriMesh;
 
@@ -52,7 +52,7 @@ pub fn stress_field(
     mesh: &TriMesh,
     frames: &[LocalFrame],
     mat: &ShellMaterial,
-    thickness_m: f64,
+    sec: &ShellSection,
     displacement: &[[f64; 6]],
 ) -> FibreStressField {
     let per: Vec<([f64; 3], [f64; 3], &LocalFrame)> = mesh
@@ -61,7 +61,7 @@ pub fn stress_field(
         .zip(frames.par_iter())
         .map(|(tri, frame)| {
             let d = Vec18::from_fn(|a, _| displacement[tri[a / 6] as usize][a % 6]);
-            let (top, bot) = fibre_stresses(frame, mat, thickness_m, &d, 1.0 / 3.0, 1.0 / 3.0);
+            let (top, bot) = fibre_stresses(frame, mat, sec, &d, 1.0 / 3.0, 1.0 / 3.0);
             (top, bot, frame)
         })
         .collect();
