@@ -317,3 +317,74 @@ fn design_peak_converges_on_the_curved_sheet() {
     let last = peaks[peaks.len() - 1].0;
     assert!(d[d.len() - 1] < 0.05 * last, "{peaks:?}");
 }
+
+fn curved_sheet(k: usize) -> TriMesh {
+    let mut m = TriMesh::rectangle(0.0, 0.0625, 0.0, 0.0375, 0.0, 8 * k, 5 * k);
+    for v in &mut m.vertices {
+        let (x, z) = (v[0], v[1]);
+        *v = [
+            x,
+            0.3 * (z - 0.0625).powi(2) / 0.0625 - x * (0.8 + 4.0 * z),
+            z,
+        ];
+    }
+    m
+}
+
+/// The drilling penalty only removes a spurious mode: on the curved sheet the design peak and
+/// the largest displacement change by under 0.5 % for α from 1e-4 to 1e-2 (measured 0.1 %).
+#[test]
+fn drilling_penalty_does_not_change_the_answer() {
+    let m = curved_sheet(3);
+    let loads = TriangleLoads::uniform_pressure(&m, 5e3);
+    let run = |a: f64| {
+        let o = FeaOptions {
+            section: ShellSection {
+                drilling_factor: a,
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        let r = analyse(&m, &loads, &o).unwrap();
+        (r.design_peak.unwrap().von_mises_pa, r.max_displacement_m)
+    };
+    let base = run(1e-3);
+    for a in [1e-4, 1e-2] {
+        let r = run(a);
+        assert!((r.0 / base.0 - 1.0).abs() < 5e-3, "{a}: {r:?} vs {base:?}");
+        assert!((r.1 / base.1 - 1.0).abs() < 5e-3, "{a}: {r:?} vs {base:?}");
+    }
+}
+
+/// Changing the thickness of an assembled model (numeric refactorisation on the kept symbolic
+/// one) gives bit-for-bit the result of a fresh model; and halving the thickness raises the peak
+/// by a factor between the pure-membrane 2 (σ ∝ 1/t) and the pure-bending 4 (σ ∝ 1/t²), the
+/// curved sheet carrying the pressure partly by membrane action (measured 2.85).
+#[test]
+fn section_update_reuses_the_factorisation() {
+    let m = curved_sheet(2);
+    let loads = TriangleLoads::uniform_pressure(&m, 5e3);
+    let supports = SupportSpec::default().resolve(&m).unwrap();
+    let thin = ShellSection {
+        thickness_m: 1e-3,
+        ..Default::default()
+    };
+    let mut model = ShellModel::new(
+        &m,
+        ShellMaterial::default(),
+        ShellSection::default(),
+        &supports,
+    )
+    .unwrap();
+    let thick = model.solve_loads(&loads).unwrap();
+    model.set_section(thin).unwrap();
+    let updated = model.solve_loads(&loads).unwrap();
+    let fresh = ShellModel::new(&m, ShellMaterial::default(), thin, &supports)
+        .unwrap()
+        .solve_loads(&loads)
+        .unwrap();
+    assert_eq!(updated.field, fresh.field);
+    assert_eq!(updated.displacement, fresh.displacement);
+    let ratio = updated.design_peak.unwrap().von_mises_pa / thick.design_peak.unwrap().von_mises_pa;
+    assert!(ratio > 2.0 && ratio < 4.0, "{ratio}");
+}

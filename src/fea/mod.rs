@@ -277,6 +277,21 @@ impl<'a> ShellModel<'a> {
         })
     }
 
+    /// Replaces the section (thickness, membrane, drilling) and refactors numerically, reusing
+    /// the symbolic factorisation (same mesh and supports, so the same sparsity pattern).
+    pub fn set_section(&mut self, section: ShellSection) -> Result<(), FeaError> {
+        section.validate()?;
+        let t0 = Instant::now();
+        self.elements = assembly::element_stiffnesses(&self.frames, &self.material, &section);
+        self.stiffness = assembly::assemble(self.mesh, &self.dofs, &self.elements)?;
+        let t1 = Instant::now();
+        self.cholesky.refactor(&self.stiffness)?;
+        self.section = section;
+        self.assembly_s = (t1 - t0).as_secs_f64();
+        self.factorisation_s = t1.elapsed().as_secs_f64();
+        Ok(())
+    }
+
     /// Sets the band around the supports that the design peak ignores [m], ≥ 0.
     pub fn set_mount_margin(&mut self, margin_m: f64) -> Result<(), FeaError> {
         if !(margin_m.is_finite() && margin_m >= 0.0) {
