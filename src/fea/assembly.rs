@@ -1,7 +1,7 @@
 //! Global stiffness assembly: element matrices of [`super::shell`] summed into a sparse symmetric
 //! matrix over the free DOFs (supported DOFs eliminated, K_ff u_f = f_f).
 
-use faer::sparse::{SparseColMat, Triplet};
+use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 use rayon::prelude::*;
 
 use super::boundary::Supports;
@@ -93,15 +93,55 @@ pub fn element_stiffnesses(
         .collect()
 }
 
-/// Lower triangle of K_ff as a compressed sparse column matrix. Triplets are emitted in triangle
-/// order and duplicates summed by faer in a fixed order, so the matrix is bit-identical on any
-/// thread count.
+/// Lower triangle of K_ff as a compressed sparse column matrix.
+///
+/// The pattern comes from the node adjacency (nodes sharing a triangle, 6 × 6 blocks); free DOFs
+/// are numbered node-major, so the rows of each column are sorted by construction. Element
+/// matrices are added in triangle order, so the values are bit-identical on any thread count.
 pub fn assemble(
     mesh: &TriMesh,
     dofs: &DofMap,
     elements: &[Mat18],
 ) -> Result<SparseColMat<usize, f64>, FeaError> {
-    let mut trip = Vec::with_capacity(elements.len() * 171);
+    let nv = mesh.vertices.len();
+    let mut adj: Vec<Vec<u32>> = vec![Vec::new(); nv];
+    for tri in &mesh.triangles {
+        for &a in tri {
+            adj[a as usize].extend_from_slice(tri);
+        }
+    }
+    for a in &mut adj {
+        a.sort_unstable();
+        a.dedup();
+    }
+    let mut col_ptr = Vec::with_capacity(dofs.n_free + 1);
+    col_ptr.push(0usize);
+    let mut row_idx = Vec::new();
+    for (node, nbs) in adj.iter().enumerate() {
+        for k in 0..6 {
+            let c = dofs.index[6 * node + k];
+            if c == FIXED {
+                continue;
+            }
+            for &nb in nbs {
+                for kk in 0..6 {
+                    let r = dofs.index[6 * nb as usize + kk];
+                    if r != FIXED && r >= c {
+                        row_idx.push(r);
+                    }
+                }
+            }
+            col_ptr.push(row_idx.len());
+        }
+    }
+    if col_ptr.len() != dofs.n_free + 1 {
+        return Err(FeaError::Factorisation(format!(
+            "DOF numbering is not node-major ({} columns for {} free DOFs)",
+            col_ptr.len() - 1,
+            dofs.n_free
+        )));
+    }
+    let mut val = vec![0.0; row_idx.len()];
     for (tri, ke) in mesh.triangles.iter().zip(elements) {
         let idx = dofs.element(tri);
         for b in 0..18 {
@@ -109,16 +149,21 @@ pub fn assemble(
             if c == FIXED {
                 continue;
             }
+            let (lo, hi) = (col_ptr[c], col_ptr[c + 1]);
+            let rows = &row_idx[lo..hi];
             for a in 0..18 {
                 let r = idx[a];
                 if r != FIXED && r >= c {
-                    trip.push(Triplet::new(r, c, ke[(a, b)]));
+                    if let Ok(p) = rows.binary_search(&r) {
+                        val[lo + p] += ke[(a, b)];
+                    }
                 }
             }
         }
     }
-    SparseColMat::try_new_from_triplets(dofs.n_free, dofs.n_free, &trip)
-        .map_err(|e| FeaError::Factorisation(format!("sparse matrix creation: {e:?}")))
+    let symbolic =
+        SymbolicSparseColMat::new_checked(dofs.n_free, dofs.n_free, col_ptr, None, row_idx);
+    Ok(SparseColMat::new(symbolic, val))
 }
 
 /// y = K x for the symmetric matrix stored as its lower triangle.

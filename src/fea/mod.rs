@@ -1,14 +1,19 @@
 //! Shell finite-element stress model of a plough bottom under its DEM soil load (DESIGN.md §6).
 //!
 //! Linear-elastic flat-shell triangles on the tool's own [`TriMesh`] (same vertex and triangle
-//! numbering, so per-triangle fields line up with the DEM accumulators): CST membrane with a
-//! drilling penalty ([`membrane`]) + DKT plate bending ([`dkt`]), rotated per triangle
-//! ([`shell`]), 6 DOF per node. Supports from [`boundary`] (default: the frog mount), per-triangle
-//! loads transferred with exact force and moment balance ([`load`]), sparse Cholesky ([`solve`]),
-//! centroid fibre stresses and von Mises ([`stress`]).
+//! numbering, so per-triangle fields line up with the DEM accumulators): a membrane with vertex
+//! rotations (Allman 1984, default; or CST) with a drilling penalty ([`membrane`]) + DKT plate
+//! bending ([`dkt`]), rotated per triangle ([`shell`]), 6 DOF per node. Supports from
+//! [`boundary`] (default: the frog mount), per-triangle loads transferred with exact force and
+//! moment balance ([`load`]), sparse Cholesky ([`solve`]), centroid fibre stresses and von Mises
+//! ([`stress`]). "Top" fibre = the side each triangle's normal points to.
 //!
 //! One call: [`analyse`]. Several load cases on one design: [`ShellModel::new`] once, then
 //! [`ShellModel::solve_loads`] per case (the factorisation is reused).
+//!
+//! Verified (tests/fea_*.rs): cantilever strip vs beam theory, simply supported plate vs Navier,
+//! Scordelis–Lo roof vs MacNeal & Harder, membrane patch test, mesh convergence, element rigid
+//! modes, load and reaction balance, rotation invariance, thread-count determinism.
 
 pub mod assembly;
 pub mod boundary;
@@ -98,6 +103,14 @@ pub enum FeaError {
         node: usize,
         /// Number of vertices.
         n_vertices: usize,
+    },
+    /// A support mask of the wrong length.
+    #[error("the support mask has {got} nodes, the mesh {expected} vertices")]
+    SupportCount {
+        /// Nodes in the mask.
+        got: usize,
+        /// Vertices in the mesh.
+        expected: usize,
     },
     /// A support rule selected no node.
     #[error("the support rule '{rule}' selects no node of the mesh")]
@@ -237,7 +250,7 @@ impl<'a> ShellModel<'a> {
         material.validate()?;
         section.validate()?;
         if supports.fixed.len() != mesh.vertices.len() {
-            return Err(FeaError::LoadCount {
+            return Err(FeaError::SupportCount {
                 got: supports.fixed.len(),
                 expected: mesh.vertices.len(),
             });
@@ -248,18 +261,20 @@ impl<'a> ShellModel<'a> {
         let elements = assembly::element_stiffnesses(&frames, &material, &section);
         let dofs = DofMap::new(mesh, supports);
         if dofs.n_free == 0 {
-            return Err(FeaError::Factorisation("every DOF is fixed".into()));
+            return Err(FeaError::EmptySupport {
+                rule: "free DOFs (every DOF is fixed)",
+            });
         }
         let stiffness = assembly::assemble(mesh, &dofs, &elements)?;
-        let t1 = Instant::now();
-        let cholesky = solve::Cholesky::new(&stiffness)?;
-        let t2 = Instant::now();
         let supported: Vec<bool> = supports
             .fixed
             .iter()
             .map(|f| f.iter().any(|&b| b))
             .collect();
         let support_distance = stress::distance_to_supports(mesh, &supported);
+        let t1 = Instant::now();
+        let cholesky = solve::Cholesky::new(&stiffness)?;
+        let t2 = Instant::now();
         Ok(ShellModel {
             mesh,
             material,

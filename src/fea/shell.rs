@@ -93,10 +93,20 @@ pub fn local_stiffness(frame: &LocalFrame, mat: &ShellMaterial, sec: &ShellSecti
     k
 }
 
-/// Element stiffness in the global frame (18 × 18), K = Tᵀ K_local T.
+/// Element stiffness in the global frame (18 × 18), K = Tᵀ K_local T, computed block by block
+/// (Rᵀ K_ij R for each 3 × 3 block, T being block-diagonal).
 pub fn global_stiffness(frame: &LocalFrame, mat: &ShellMaterial, sec: &ShellSection) -> Mat18 {
-    let t = frame.transform();
-    t.transpose() * local_stiffness(frame, mat, sec) * t
+    let kl = local_stiffness(frame, mat, sec);
+    let (r, rt) = (frame.r, frame.r.transpose());
+    let mut kg = Mat18::zeros();
+    for bi in 0..6 {
+        for bj in 0..6 {
+            let blk: Matrix3<f64> = kl.fixed_view::<3, 3>(3 * bi, 3 * bj).into_owned();
+            kg.fixed_view_mut::<3, 3>(3 * bi, 3 * bj)
+                .copy_from(&(rt * blk * r));
+        }
+    }
+    kg
 }
 
 /// In-plane stresses (σxx, σyy, τxy) [Pa] in the local frame at the top (+t/2 along e₃) and bottom
@@ -202,6 +212,17 @@ mod tests {
             }
         }
         assert!((k * d).amax() < 1e-10 * max * d.amax());
+    }
+
+    #[test]
+    fn blockwise_transform_equals_full_product() {
+        let p = [[0.0, 0.0, 0.0], [0.03, 0.01, 0.02], [0.005, 0.04, -0.01]];
+        let f = LocalFrame::new(&p).unwrap();
+        let (m, s) = (ShellMaterial::default(), ShellSection::default());
+        let t = f.transform();
+        let full = t.transpose() * local_stiffness(&f, &m, &s) * t;
+        let k = global_stiffness(&f, &m, &s);
+        assert!((full - k).amax() < 1e-12 * k.amax());
     }
 
     #[test]
