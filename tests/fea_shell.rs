@@ -211,6 +211,9 @@ fn frog_mounted_curved_shell_is_in_equilibrium() {
     let j = serde_json::to_string(&r).unwrap();
     let back: mbopt::fea::StressResult = serde_json::from_str(&j).unwrap();
     assert_eq!(back.peak, r.peak);
+    let sum = r.summary();
+    assert_eq!(sum.design_peak, r.design_peak);
+    assert!(serde_json::to_string(&sum).unwrap().len() < 1000);
 }
 
 /// Same inputs, 1 and 3 rayon threads: bit-identical fields, displacements and reactions.

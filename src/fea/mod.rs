@@ -218,6 +218,37 @@ pub struct StressResult {
     pub timing: SolveTiming,
 }
 
+/// The scalar part of a [`StressResult`] (for evaluation records; no per-triangle fields).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StressSummary {
+    /// Raw peak von Mises (see [`StressResult::peak`]).
+    pub peak: PeakStress,
+    /// Peak outside the mount margin (see [`StressResult::design_peak`]).
+    pub design_peak: Option<PeakStress>,
+    /// Yield / design peak.
+    pub safety_factor: Option<f64>,
+    /// Largest translation [m].
+    pub max_displacement_m: f64,
+    /// Free DOFs.
+    pub n_free_dofs: usize,
+    /// Cost split.
+    pub timing: SolveTiming,
+}
+
+impl StressResult {
+    /// The scalar summary.
+    pub fn summary(&self) -> StressSummary {
+        StressSummary {
+            peak: self.peak,
+            design_peak: self.design_peak,
+            safety_factor: self.safety_factor,
+            max_displacement_m: self.max_displacement_m,
+            n_free_dofs: self.n_free_dofs,
+            timing: self.timing,
+        }
+    }
+}
+
 /// An assembled and factored shell model, ready for any number of load cases.
 pub struct ShellModel<'a> {
     mesh: &'a TriMesh,
