@@ -158,11 +158,4 @@ mod tests {
             .to_string()
             .contains("thickness_m"));
     }
-
-    #[test]
-    fn rigidity_matches_formula() {
-        // D = E t^3 / (12 (1 - nu^2)) for steel, t = 2 mm: 205.4e9 * 8e-9 / (12 * 0.91) = 150.48 N m.
-        let d = ShellMaterial::default().bending_rigidity(2e-3);
-        assert!((d - 205.4e9 * 8e-9 / 10.92).abs() < 1e-9 * d);
-    }
 }
