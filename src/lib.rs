@@ -7,6 +7,7 @@ pub mod cli;
 pub mod commands;
 pub mod config;
 pub mod dem;
+pub mod fea;
 pub mod geometry;
 pub mod io;
 pub mod mesh;
