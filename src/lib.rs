@@ -4,4 +4,6 @@
 //! `metrics` reduces probes to forces, inversion and wear, `fea` computes stress, `optimize` searches,
 //! `study` does every file I/O and `cli` is the command line. Physics modules never print or touch files.
 pub mod mesh;
+pub mod optimize;
 pub mod plot;
+pub mod study;

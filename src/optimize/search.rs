@@ -1,0 +1,810 @@
+//! The search driver: evaluation bookkeeping (history, memo, budget, pre-check), the first
+//! simplex around the anchors, and the rounds of Nelder–Mead phases interleaved with
+//! trust-region sub-steps.
+//!
+//! Every candidate is first mapped into the feasible set of the box and the linear constraints
+//! (Euclidean projection, [`DesignSpace::project`]); Nelder–Mead sees the extended cost
+//! `cost(P(u)) + λ‖u − P(u)‖²`, whose minimizers are those of `cost` on the feasible set. A
+//! design that fails the geometric pre-check costs `failure_cost` and never reaches the
+//! evaluator. The same candidate (bit-identical physical vector) is evaluated once. Every choice
+//! depends only on the outcomes, in a fixed order, so a search is deterministic given them.
+
+use std::collections::{BTreeMap, HashMap};
+
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use super::evaluator::{EvalError, Evaluator, Outcome, Penalty, PenaltyError};
+use super::nelder_mead::{run_phase, simplex_around, PhaseEnd};
+use super::space::{DesignSpace, SpaceError};
+use super::trust_qp::{fit_linear_model, trust_step, LinearModel, TrustNorm, TrustProblem};
+
+/// Geometric pre-check on a physical design vector: `Err(reason)` if it cannot be constructed.
+pub type Precheck<'a> = &'a (dyn Fn(&[f64]) -> Result<(), String> + Sync);
+
+/// Which step proposed a design.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Proposer {
+    /// A given anchor (literature or modified design, or a warm start).
+    Anchor,
+    /// An axis step completing a simplex.
+    AxisStep,
+    /// A Nelder–Mead reflection, expansion, contraction or shrink.
+    NelderMead,
+    /// A clarabel trust-region sub-step.
+    TrustRegion,
+}
+
+/// One proposed design and what became of it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Record {
+    /// Physical design vector (space order).
+    pub x: Vec<f64>,
+    /// Scaled free components.
+    pub u: Vec<f64>,
+    /// Outcome as the evaluator reported it (sanitized); for a pre-check rejection, `Failed`.
+    pub outcome: Outcome,
+    /// False when the geometric pre-check rejected it (it never reached the evaluator).
+    pub evaluated: bool,
+    /// What proposed it.
+    pub proposer: Proposer,
+    /// Search number within a sweep (0 for a single search).
+    pub stage: usize,
+}
+
+/// Every design proposed, in order.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct History {
+    /// Records in proposal order.
+    pub records: Vec<Record>,
+}
+
+impl History {
+    /// Number of designs that reached the evaluator.
+    pub fn evaluations(&self) -> usize {
+        self.records.iter().filter(|r| r.evaluated).count()
+    }
+
+    /// Index of the best record under `limits` overrides: the feasible one with the largest
+    /// objective, else the evaluated one with the least penalty cost (first wins ties).
+    pub fn best(
+        &self,
+        penalty: &Penalty,
+        overrides: &BTreeMap<String, f64>,
+    ) -> Option<(usize, bool)> {
+        let mut best: Option<(usize, f64)> = None;
+        for (i, r) in self.records.iter().enumerate() {
+            let o = r.outcome.with_limits(overrides);
+            if r.evaluated && o.is_feasible() {
+                let f = o.objective().unwrap_or(f64::NEG_INFINITY);
+                if best.is_none_or(|(_, b)| f > b) {
+                    best = Some((i, f));
+                }
+            }
+        }
+        if let Some((i, _)) = best {
+            return Some((i, true));
+        }
+        let mut best: Option<(usize, f64)> = None;
+        for (i, r) in self.records.iter().enumerate() {
+            if r.evaluated {
+                let c = penalty.cost(&r.outcome.with_limits(overrides));
+                if best.is_none_or(|(_, b)| c < b) {
+                    best = Some((i, c));
+                }
+            }
+        }
+        best.map(|(i, _)| (i, false))
+    }
+}
+
+/// Search strategy.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Strategy {
+    /// One Nelder–Mead run on the penalty cost (the baseline).
+    PenaltyNelderMead,
+    /// Nelder–Mead phases interleaved with clarabel trust-region sub-steps.
+    NelderMeadTrustRegion,
+}
+
+/// Trust-region settings (scaled units; Conn, Gould & Toint 2000 §6.1 defaults).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TrustSettings {
+    /// Initial radius Δ₀.
+    pub radius0: f64,
+    /// Smallest radius; below it sub-steps stop.
+    pub radius_min: f64,
+    /// Largest radius.
+    pub radius_max: f64,
+    /// Accept when actual/predicted ≥ this (η₁).
+    pub eta_accept: f64,
+    /// Grow Δ when actual/predicted ≥ this and the step reached the boundary (η₂).
+    pub eta_grow: f64,
+    /// Factor on Δ after a rejected step.
+    pub shrink: f64,
+    /// Factor on Δ after a very successful step.
+    pub grow: f64,
+    /// Proximal factor κ (μ = κ‖g‖/Δ).
+    pub proximal: f64,
+    /// Trust-region norm.
+    pub norm: TrustNorm,
+    /// Nearest evaluations used per model fit (0: 3(n + 1)).
+    pub model_points: usize,
+}
+
+impl Default for TrustSettings {
+    fn default() -> Self {
+        Self {
+            radius0: 0.1,
+            radius_min: 1e-4,
+            radius_max: 0.5,
+            eta_accept: 0.1,
+            eta_grow: 0.75,
+            shrink: 0.5,
+            grow: 2.0,
+            proximal: 1e-3,
+            norm: TrustNorm::Box,
+            model_points: 0,
+        }
+    }
+}
+
+/// Search settings.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SearchSettings {
+    /// Most designs sent to the evaluator by this search (cache hits count: the path must not
+    /// depend on what was cached).
+    pub budget: usize,
+    /// Strategy.
+    pub strategy: Strategy,
+    /// Axis step of the first simplex (scaled), in (0, 0.5].
+    pub initial_step: f64,
+    /// Nelder–Mead iterations per round (interleaved strategy).
+    pub nm_iters_per_round: usize,
+    /// Trust-region sub-steps per round (interleaved strategy).
+    pub trust_steps_per_round: usize,
+    /// Trust-region settings.
+    pub trust: TrustSettings,
+    /// Penalty weights and failure cost.
+    pub penalty: Penalty,
+    /// λ of the projection term `λ‖u − P(u)‖²`.
+    pub projection_weight: f64,
+    /// argmin's standard-deviation tolerance on the vertex costs.
+    pub nm_sd_tolerance: f64,
+    /// Constraint limits replacing the evaluator's (ε-constraint sweeps); empty otherwise.
+    pub limit_overrides: BTreeMap<String, f64>,
+}
+
+impl SearchSettings {
+    /// Defaults for a study with the given budget and penalty.
+    pub fn new(budget: usize, strategy: Strategy, penalty: Penalty) -> Self {
+        Self {
+            budget,
+            strategy,
+            initial_step: 0.15,
+            nm_iters_per_round: 6,
+            trust_steps_per_round: 4,
+            trust: TrustSettings::default(),
+            penalty,
+            projection_weight: 10.0,
+            nm_sd_tolerance: 1e-12,
+            limit_overrides: BTreeMap::new(),
+        }
+    }
+
+    /// Checks every field against its allowed range.
+    pub fn validate(&self) -> Result<(), SearchError> {
+        let bad = |field: &'static str, value: f64, allowed: &'static str| {
+            Err(SearchError::Setting {
+                field,
+                value,
+                allowed,
+            })
+        };
+        if self.budget == 0 {
+            return bad("budget", 0.0, "≥ 1");
+        }
+        if !(self.initial_step > 0.0 && self.initial_step <= 0.5) {
+            return bad("initial_step", self.initial_step, "(0, 0.5]");
+        }
+        if self.nm_iters_per_round == 0 {
+            return bad("nm_iters_per_round", 0.0, "≥ 1");
+        }
+        let t = &self.trust;
+        if !(t.radius_min > 0.0
+            && t.radius_min <= t.radius0
+            && t.radius0 <= t.radius_max
+            && t.radius_max <= 1.0)
+        {
+            return bad(
+                "trust.radius0",
+                t.radius0,
+                "0 < radius_min ≤ radius0 ≤ radius_max ≤ 1",
+            );
+        }
+        if !(t.eta_accept > 0.0 && t.eta_accept < t.eta_grow && t.eta_grow < 1.0) {
+            return bad(
+                "trust.eta_accept",
+                t.eta_accept,
+                "0 < eta_accept < eta_grow < 1",
+            );
+        }
+        if !(t.shrink > 0.0 && t.shrink < 1.0) {
+            return bad("trust.shrink", t.shrink, "(0, 1)");
+        }
+        if !(t.grow >= 1.0 && t.grow.is_finite()) {
+            return bad("trust.grow", t.grow, "[1, ∞)");
+        }
+        if !(t.proximal > 0.0 && t.proximal.is_finite()) {
+            return bad("trust.proximal", t.proximal, "(0, ∞)");
+        }
+        if !(self.projection_weight > 0.0 && self.projection_weight.is_finite()) {
+            return bad("projection_weight", self.projection_weight, "(0, ∞)");
+        }
+        if !(self.nm_sd_tolerance >= 0.0 && self.nm_sd_tolerance.is_finite()) {
+            return bad("nm_sd_tolerance", self.nm_sd_tolerance, "[0, ∞)");
+        }
+        for &l in self.limit_overrides.values() {
+            if !(l > 0.0 && l.is_finite()) {
+                return bad("limit_overrides", l, "(0, ∞)");
+            }
+        }
+        self.penalty.validate()?;
+        Ok(())
+    }
+}
+
+/// What went wrong in a search.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum SearchError {
+    #[error("setting `{field}` = {value}: allowed {allowed}")]
+    Setting {
+        field: &'static str,
+        value: f64,
+        allowed: &'static str,
+    },
+    #[error(transparent)]
+    Penalty(#[from] PenaltyError),
+    #[error(transparent)]
+    Space(#[from] SpaceError),
+    #[error("anchor #{index}: {reason}")]
+    Anchor { index: usize, reason: String },
+    #[error("no anchor given: the first simplex is built around at least one")]
+    NoAnchor,
+    #[error("evaluation of design #{record} stopped the search: {source}")]
+    Evaluation { record: usize, source: EvalError },
+    #[error("evaluator returned an invalid outcome for design #{record}: {reason}")]
+    InvalidOutcome { record: usize, reason: String },
+}
+
+/// Why a search ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StopReason {
+    /// The evaluation budget is spent.
+    Budget,
+    /// Nelder–Mead converged and the trust radius reached its minimum (or a round found nothing new).
+    Converged,
+}
+
+/// Summary of one search (its records are in the [`History`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SearchResult {
+    /// Index of the best record (see [`History::best`]).
+    pub best: Option<usize>,
+    /// Whether the best satisfies every constraint.
+    pub best_feasible: bool,
+    /// Designs this search sent to the evaluator.
+    pub evaluations: usize,
+    /// Trust-region steps proposed / accepted.
+    pub trust_steps: usize,
+    /// Accepted trust-region steps.
+    pub trust_accepted: usize,
+    /// Final trust radius.
+    pub trust_radius: f64,
+    /// Why it ended.
+    pub stop: StopReason,
+}
+
+/// A search problem: the space, the evaluator, the pre-check and the anchors (physical).
+pub struct SearchProblem<'a, E: Evaluator> {
+    /// Design space.
+    pub space: &'a DesignSpace,
+    /// Expensive evaluation.
+    pub evaluator: &'a E,
+    /// Geometric pre-check.
+    pub precheck: Precheck<'a>,
+    /// Anchor designs (physical vectors), e.g. the literature and modified ploughs.
+    pub anchors: Vec<Vec<f64>>,
+}
+
+enum Stop {
+    Budget,
+    /// Nelder–Mead kept proposing known designs (more cost calls than `STALL_CALLS × budget`).
+    Stalled,
+    Error(SearchError),
+}
+
+/// Evaluation bookkeeping shared by the phases.
+struct Oracle<'a, 'h, E: Evaluator> {
+    p: &'a SearchProblem<'a, E>,
+    s: &'a SearchSettings,
+    history: &'h mut History,
+    memo: HashMap<Vec<u64>, usize>,
+    stage: usize,
+    used: usize,
+    calls: usize,
+    stop: Option<Stop>,
+}
+
+/// Back-off of every linearized constraint (fraction of its limit), so that a step ending on a
+/// linear constraint's boundary is feasible despite solver accuracy (clarabel: ~1e-8 relative)
+/// and round-off; 1e-6 of a draft limit is far below any measurable force difference.
+const CONSTRAINT_BACKOFF: f64 = 1e-6;
+
+/// Cost calls allowed per unit of budget before a search counts as stalled (memo hits and
+/// pre-check rejections cost no evaluation, so they need their own bound).
+const STALL_CALLS: usize = 50;
+
+fn bits(x: &[f64]) -> Vec<u64> {
+    x.iter().map(|v| v.to_bits()).collect()
+}
+
+impl<E: Evaluator> Oracle<'_, '_, E> {
+    /// Records for feasible scaled points (already projected), evaluating the new ones as one
+    /// batch. `None` entries: not evaluated because the budget ran out (then `self.stop` is set).
+    fn evaluate(
+        &mut self,
+        us: &[Vec<f64>],
+        proposer: Proposer,
+    ) -> Result<Vec<Option<usize>>, Stop> {
+        let mut out = vec![None; us.len()];
+        let mut pending: Vec<(usize, Vec<f64>, Vec<f64>)> = Vec::new();
+        let mut pending_keys: HashMap<Vec<u64>, usize> = HashMap::new();
+        let mut dup: Vec<(usize, usize)> = Vec::new();
+        for (k, u) in us.iter().enumerate() {
+            let x = self
+                .p
+                .space
+                .to_physical(u)
+                .map_err(|e| Stop::Error(e.into()))?;
+            let key = bits(&x);
+            if let Some(&i) = self.memo.get(&key) {
+                out[k] = Some(i);
+                continue;
+            }
+            if let Some(&j) = pending_keys.get(&key) {
+                dup.push((k, j));
+                continue;
+            }
+            if let Err(reason) = (self.p.precheck)(&x) {
+                let i = self.push(
+                    x.clone(),
+                    u.clone(),
+                    Outcome::Failed {
+                        reason: format!("unconstructible: {reason}"),
+                    },
+                    false,
+                    proposer,
+                );
+                self.memo.insert(key, i);
+                out[k] = Some(i);
+                continue;
+            }
+            if self.used + pending.len() >= self.s.budget {
+                self.stop = Some(Stop::Budget);
+                break;
+            }
+            pending_keys.insert(key, pending.len());
+            pending.push((k, x, u.clone()));
+        }
+        let xs: Vec<Vec<f64>> = pending.iter().map(|p| p.1.clone()).collect();
+        let results = if xs.is_empty() {
+            vec![]
+        } else {
+            self.p.evaluator.evaluate_batch(&xs)
+        };
+        let mut first_err = None;
+        let mut idx_of_pending = vec![None; pending.len()];
+        for (j, ((k, x, u), r)) in pending.into_iter().zip(results).enumerate() {
+            match r {
+                Ok(o) => {
+                    let record = self.history.records.len();
+                    let o = o.sanitized().map_err(|reason| {
+                        Stop::Error(SearchError::InvalidOutcome { record, reason })
+                    })?;
+                    let i = self.push(x.clone(), u, o, true, proposer);
+                    self.used += 1;
+                    self.memo.insert(bits(&x), i);
+                    out[k] = Some(i);
+                    idx_of_pending[j] = Some(i);
+                }
+                Err(source) => {
+                    if first_err.is_none() {
+                        first_err = Some(SearchError::Evaluation {
+                            record: self.history.records.len(),
+                            source,
+                        });
+                    }
+                }
+            }
+        }
+        if let Some(e) = first_err {
+            return Err(Stop::Error(e));
+        }
+        for (k, j) in dup {
+            out[k] = idx_of_pending[j];
+        }
+        if let Some(Stop::Budget) = self.stop {
+            return Err(Stop::Budget);
+        }
+        Ok(out)
+    }
+
+    fn push(
+        &mut self,
+        x: Vec<f64>,
+        u: Vec<f64>,
+        outcome: Outcome,
+        evaluated: bool,
+        proposer: Proposer,
+    ) -> usize {
+        self.history.records.push(Record {
+            x,
+            u,
+            outcome,
+            evaluated,
+            proposer,
+            stage: self.stage,
+        });
+        self.history.records.len() - 1
+    }
+
+    fn outcome(&self, i: usize) -> Outcome {
+        self.history.records[i]
+            .outcome
+            .with_limits(&self.s.limit_overrides)
+    }
+
+    fn cost_of(&self, i: usize) -> f64 {
+        self.s.penalty.cost(&self.outcome(i))
+    }
+
+    fn best(&self) -> Option<(usize, bool)> {
+        self.history.best(&self.s.penalty, &self.s.limit_overrides)
+    }
+
+    /// Extended Nelder–Mead cost of a raw scaled point.
+    fn nm_cost(&mut self, u: &[f64]) -> Option<f64> {
+        if self.stop.is_some() {
+            return None;
+        }
+        self.calls += 1;
+        if self.calls > STALL_CALLS * self.s.budget {
+            self.stop = Some(Stop::Stalled);
+            return None;
+        }
+        let p = match self.p.space.project(u) {
+            Ok(p) => p,
+            Err(e) => {
+                self.stop = Some(Stop::Error(e.into()));
+                return None;
+            }
+        };
+        let d2: f64 = u.iter().zip(&p).map(|(a, b)| (a - b).powi(2)).sum();
+        match self.evaluate(&[p], Proposer::NelderMead) {
+            Ok(ix) => ix[0].map(|i| self.cost_of(i) + self.s.projection_weight * d2),
+            Err(stop) => {
+                self.stop = Some(stop);
+                None
+            }
+        }
+    }
+}
+
+/// Runs a search, appending to a fresh history.
+pub fn search<E: Evaluator>(
+    p: &SearchProblem<E>,
+    s: &SearchSettings,
+) -> Result<(History, SearchResult), SearchError> {
+    let mut h = History::default();
+    let r = search_into(p, s, &mut h, 0)?;
+    Ok((h, r))
+}
+
+/// Runs a search appending to `history` (earlier records are reused: a design already in it is
+/// not evaluated again, and models may use them). `stage` labels the new records.
+pub fn search_into<E: Evaluator>(
+    p: &SearchProblem<E>,
+    s: &SearchSettings,
+    history: &mut History,
+    stage: usize,
+) -> Result<SearchResult, SearchError> {
+    s.validate()?;
+    if p.anchors.is_empty() {
+        return Err(SearchError::NoAnchor);
+    }
+    let n = p.space.dim();
+    let mut anchors_u = Vec::new();
+    for (index, a) in p.anchors.iter().enumerate() {
+        let u = p.space.to_scaled(a).map_err(|e| SearchError::Anchor {
+            index,
+            reason: e.to_string(),
+        })?;
+        anchors_u.push(p.space.project(&u)?);
+    }
+    let mut memo = HashMap::new();
+    for (i, r) in history.records.iter().enumerate() {
+        memo.entry(bits(&r.x)).or_insert(i);
+    }
+    let mut o = Oracle {
+        p,
+        s,
+        history,
+        memo,
+        stage,
+        used: 0,
+        calls: 0,
+        stop: None,
+    };
+    let mut radius = s.trust.radius0;
+    let mut counts = (0usize, 0usize);
+    let result = drive(&mut o, &anchors_u, n, &mut radius, &mut counts);
+    let stop = match result {
+        Ok(()) => StopReason::Converged,
+        Err(Stop::Budget) => StopReason::Budget,
+        Err(Stop::Stalled) => StopReason::Converged,
+        Err(Stop::Error(e)) => return Err(e),
+    };
+    let best = o.best();
+    Ok(SearchResult {
+        best: best.map(|b| b.0),
+        best_feasible: best.is_some_and(|b| b.1),
+        evaluations: o.used,
+        trust_steps: counts.0,
+        trust_accepted: counts.1,
+        trust_radius: radius,
+        stop,
+    })
+}
+
+fn take_stop<E: Evaluator>(o: &mut Oracle<E>) -> Stop {
+    o.stop.take().unwrap_or(Stop::Budget)
+}
+
+fn drive<E: Evaluator>(
+    o: &mut Oracle<E>,
+    anchors: &[Vec<f64>],
+    n: usize,
+    radius: &mut f64,
+    counts: &mut (usize, usize),
+) -> Result<(), Stop> {
+    // First simplex: the anchors (up to n + 1), completed by axis steps from the first one.
+    let given: Vec<Vec<f64>> = anchors.iter().skip(1).take(n).cloned().collect();
+    let (verts, added) = simplex_around(&anchors[0], &given, o.s.initial_step);
+    let mut simplex: Vec<Vec<f64>> = Vec::with_capacity(n + 1);
+    for v in &verts {
+        simplex.push(o.p.space.project(v).map_err(|e| Stop::Error(e.into()))?);
+    }
+    // Anchors beyond the simplex are still evaluated (they are reference designs).
+    let extra: Vec<Vec<f64>> = anchors.iter().skip(1 + given.len()).cloned().collect();
+    let n_anchor = verts.len() - added;
+    let anchor_pts: Vec<Vec<f64>> = simplex[..n_anchor].iter().cloned().chain(extra).collect();
+    o.evaluate(&anchor_pts, Proposer::Anchor)?;
+    o.evaluate(&simplex[n_anchor..], Proposer::AxisStep)?;
+
+    let interleave = o.s.strategy == Strategy::NelderMeadTrustRegion;
+    let iters = if interleave {
+        o.s.nm_iters_per_round as u64
+    } else {
+        u64::MAX
+    };
+    // Interleaving: trust-region sub-steps while they make progress; a Nelder–Mead phase
+    // (restarted around the best design) whenever a sub-step phase accepts nothing.
+    let mut progress = interleave;
+    let mut first = true;
+    loop {
+        let before = o.history.records.len();
+        let mut nm_end = None;
+        if !progress {
+            if !first {
+                simplex = restart_simplex(o, *radius)?;
+            }
+            let tol = o.s.nm_sd_tolerance;
+            let (_, end) = run_phase(simplex.clone(), iters, tol, &mut |u| o.nm_cost(u));
+            if let Some(Stop::Stalled) = o.stop {
+                return Ok(());
+            }
+            if end == PhaseEnd::Stopped {
+                return Err(take_stop(o));
+            }
+            first = false;
+            nm_end = Some(end);
+        }
+        if !interleave {
+            return Ok(());
+        }
+        let accepted_before = counts.1;
+        let at_min = trust_phase(o, n, radius, counts)?;
+        progress = counts.1 > accepted_before;
+        if o.history.records.len() == before || (nm_end == Some(PhaseEnd::Converged) && at_min) {
+            return Ok(());
+        }
+        if first && !progress {
+            // The first Nelder–Mead phase starts from the anchor simplex.
+            continue;
+        }
+        first = false;
+    }
+}
+
+/// Simplex for the next phase: the best design and the nearest evaluated designs around it.
+fn restart_simplex<E: Evaluator>(o: &mut Oracle<E>, radius: f64) -> Result<Vec<Vec<f64>>, Stop> {
+    let (b, _) = o.best().ok_or(Stop::Budget)?;
+    let centre = o.history.records[b].u.clone();
+    let cands: Vec<Vec<f64>> = o
+        .history
+        .records
+        .iter()
+        .filter(|r| r.evaluated)
+        .map(|r| r.u.clone())
+        .collect();
+    let (verts, added) = simplex_around(&centre, &cands, radius.max(o.s.trust.radius_min * 10.0));
+    let mut simplex = Vec::with_capacity(verts.len());
+    for v in verts {
+        simplex.push(o.p.space.project(&v).map_err(|e| Stop::Error(e.into()))?);
+    }
+    if added > 0 {
+        let k = simplex.len() - added;
+        o.evaluate(&simplex[k..], Proposer::AxisStep)?;
+    }
+    Ok(simplex)
+}
+
+/// Up to `trust_steps_per_round` sub-steps. Returns whether the radius is at its minimum.
+fn trust_phase<E: Evaluator>(
+    o: &mut Oracle<E>,
+    n: usize,
+    radius: &mut f64,
+    counts: &mut (usize, usize),
+) -> Result<bool, Stop> {
+    let t = o.s.trust.clone();
+    let kmax = if t.model_points == 0 {
+        3 * (n + 1)
+    } else {
+        t.model_points.max(n)
+    };
+    for _ in 0..o.s.trust_steps_per_round {
+        if *radius <= t.radius_min {
+            return Ok(true);
+        }
+        let Some((c, centre_feasible)) = o.best() else {
+            return Ok(true);
+        };
+        let centre = o.history.records[c].u.clone();
+        let oc = o.outcome(c);
+        let Some(fc) = oc.objective() else {
+            return Ok(true);
+        };
+        // Nearest evaluated designs (ties: earlier first), with their outcomes.
+        let mut near: Vec<(f64, usize)> = o
+            .history
+            .records
+            .iter()
+            .enumerate()
+            .filter(|(i, r)| {
+                *i != c && r.evaluated && matches!(r.outcome, Outcome::Evaluated { .. })
+            })
+            .map(|(i, r)| {
+                (
+                    r.u.iter()
+                        .zip(&centre)
+                        .map(|(a, b)| (a - b).powi(2))
+                        .sum::<f64>(),
+                    i,
+                )
+            })
+            .collect();
+        near.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        near.truncate(kmax);
+        let fit = |val: &dyn Fn(&Outcome) -> Option<f64>, vc: f64| -> Option<LinearModel> {
+            let pts: Vec<(Vec<f64>, f64)> = near
+                .iter()
+                .filter_map(|&(_, i)| {
+                    val(&o.outcome(i)).map(|v| (o.history.records[i].u.clone(), v))
+                })
+                .collect();
+            fit_linear_model(&centre, vc, &pts, *radius)
+        };
+        let Some(fmodel) = fit(&|x: &Outcome| x.objective(), fc) else {
+            return Ok(false);
+        };
+        // Constraint models, each backed off by a curvature margin: κ is the largest
+        // 2·(h_j − model(u_j))/‖δ_j‖² over the fit points (how much h bends upward away from the
+        // linearization), and the row becomes h(c) + aᵀd + ½κ·r² ≤ 0 with r² = nΔ² (box) or Δ²
+        // (ball) bounding ‖d‖², so that a convex constraint is not overshot by the step.
+        let r2 = match t.norm {
+            TrustNorm::Box => n as f64 * *radius * *radius,
+            TrustNorm::Ball => *radius * *radius,
+        };
+        let mut cmodels = Vec::new();
+        for cv in oc.constraints() {
+            let name = cv.name.clone();
+            let val = |x: &Outcome| x.constraint(&name).map(|c| c.normalized());
+            let Some(mut m) = fit(&val, cv.normalized()) else {
+                return Ok(false);
+            };
+            let mut kappa: f64 = 0.0;
+            for &(d2, i) in &near {
+                if let Some(h) = val(&o.outcome(i)) {
+                    let u = &o.history.records[i].u;
+                    let lin: f64 = m.value
+                        + m.gradient
+                            .iter()
+                            .zip(u.iter().zip(&centre))
+                            .map(|(g, (a, b))| g * (a - b))
+                            .sum::<f64>();
+                    if d2 > 0.0 {
+                        kappa = kappa.max(2.0 * (h - lin) / d2);
+                    }
+                }
+            }
+            m.value += 0.5 * kappa * r2 + CONSTRAINT_BACKOFF;
+            cmodels.push(m);
+        }
+        let (a, b) = o.p.space.scaled_linear();
+        let prob = TrustProblem {
+            centre: &centre,
+            objective: &fmodel,
+            constraints: &cmodels,
+            a,
+            b,
+            radius: *radius,
+            norm: t.norm,
+            proximal: t.proximal,
+        };
+        let step = match trust_step(&prob) {
+            Ok(s) if s.predicted > 1e-12 * (1.0 + fc.abs()) => s,
+            // Not solved, or no predicted gain (stationary for the model): shrink.
+            _ => {
+                *radius = (*radius * t.shrink).max(t.radius_min);
+                continue;
+            }
+        };
+        let trial: Vec<f64> = centre.iter().zip(&step.step).map(|(c, d)| c + d).collect();
+        let trial =
+            o.p.space
+                .project(&trial)
+                .map_err(|e| Stop::Error(e.into()))?;
+        counts.0 += 1;
+        let i = o.evaluate(&[trial], Proposer::TrustRegion)?[0].ok_or(Stop::Budget)?;
+        let ot = o.outcome(i);
+        let accepted = match (centre_feasible, o.history.records[i].evaluated) {
+            (_, false) => None,
+            (true, true) => ot
+                .is_feasible()
+                .then(|| (ot.objective().unwrap_or(f64::NEG_INFINITY) - fc) / step.predicted)
+                .filter(|rho| *rho >= t.eta_accept),
+            (false, true) => {
+                let (cc, ct) = (o.s.penalty.cost(&oc), o.s.penalty.cost(&ot));
+                (ct < cc).then_some(t.eta_accept)
+            }
+        };
+        let dn = match t.norm {
+            TrustNorm::Box => step.step.iter().fold(0.0f64, |m, d| m.max(d.abs())),
+            TrustNorm::Ball => step.step.iter().map(|d| d * d).sum::<f64>().sqrt(),
+        };
+        match accepted {
+            Some(rho) => {
+                counts.1 += 1;
+                if rho >= t.eta_grow && dn >= 0.99 * *radius {
+                    *radius = (*radius * t.grow).min(t.radius_max);
+                }
+            }
+            None => *radius = (*radius * t.shrink).max(t.radius_min),
+        }
+    }
+    Ok(*radius <= t.radius_min)
+}

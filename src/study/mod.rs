@@ -1,0 +1,3 @@
+//! Study layer: everything that touches files. Here: the content-addressed evaluation cache.
+
+pub mod cache;

@@ -1,0 +1,272 @@
+//! Design search on analytic problems with known constrained optima.
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use mbopt::optimize::{
+    epsilon_sweep, history_front, search, ConstraintValue, DesignSpace, EvalError, Evaluator,
+    History, LinearConstraint, Outcome, Penalty, SearchProblem, SearchSettings, Strategy, Variable,
+    LINEAR_TOL,
+};
+
+/// Deterministic pseudo-noise in [−1, 1] from the bits of x (splitmix64 finalizer).
+fn noise(x: &[f64]) -> f64 {
+    let mut h: u64 = 0x9e37_79b9_7f4a_7c15;
+    for v in x {
+        h ^= v.to_bits();
+        h = (h ^ (h >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        h = (h ^ (h >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        h ^= h >> 31;
+    }
+    (h >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+}
+
+/// Analytic evaluator: f(x) plus optional noise, constraints g(x) ≤ L; counts every call and
+/// every call it should never have received.
+struct Analytic {
+    f: fn(&[f64]) -> f64,
+    g: Vec<(&'static str, fn(&[f64]) -> f64, f64)>,
+    noise: f64,
+    forbidden: fn(&[f64]) -> bool,
+    calls: AtomicUsize,
+    forbidden_calls: AtomicUsize,
+}
+
+impl Analytic {
+    fn new(f: fn(&[f64]) -> f64, g: Vec<(&'static str, fn(&[f64]) -> f64, f64)>) -> Self {
+        Self {
+            f,
+            g,
+            noise: 0.0,
+            forbidden: |_| false,
+            calls: AtomicUsize::new(0),
+            forbidden_calls: AtomicUsize::new(0),
+        }
+    }
+}
+
+impl Evaluator for Analytic {
+    fn fingerprint(&self) -> serde_json::Value {
+        serde_json::json!({ "problem": "analytic", "noise": self.noise })
+    }
+    fn evaluate(&self, x: &[f64]) -> Result<Outcome, EvalError> {
+        self.calls.fetch_add(1, Ordering::SeqCst);
+        if (self.forbidden)(x) {
+            self.forbidden_calls.fetch_add(1, Ordering::SeqCst);
+        }
+        Ok(Outcome::Evaluated {
+            objective: (self.f)(x) + self.noise * noise(x),
+            constraints: self
+                .g
+                .iter()
+                .map(|(n, g, l)| ConstraintValue {
+                    name: n.to_string(),
+                    value: g(x),
+                    limit: *l,
+                })
+                .collect(),
+        })
+    }
+}
+
+fn two_vars() -> Vec<Variable> {
+    vec![
+        Variable::free("a", 0.0, 2.0),
+        Variable::free("b", -1.0, 3.0),
+    ]
+}
+
+/// Problem L: max −(a − 1.6)² − ½(b − 2.4)² subject to a + b ≤ 3, reported by the evaluator
+/// (the optimizer does not know it is linear). Lagrange: a = 1.6 + λ/2, b = 2.4 + λ, a + b = 3
+/// → λ = −2/3: x* = (19/15, 26/15).
+fn problem_linear() -> (DesignSpace, Analytic, [f64; 2]) {
+    let space = DesignSpace::new(two_vars(), vec![]).unwrap();
+    let ev = Analytic::new(
+        |x| -(x[0] - 1.6).powi(2) - 0.5 * (x[1] - 2.4).powi(2),
+        vec![("sum", |x| x[0] + x[1], 3.0)],
+    );
+    (space, ev, [19.0 / 15.0, 26.0 / 15.0])
+}
+
+/// Problem L with the constraint a + b ≤ 3 in the design space instead (known, never violated).
+fn problem_linear_in_space() -> (DesignSpace, Analytic, [f64; 2]) {
+    let space = DesignSpace::new(
+        two_vars(),
+        vec![LinearConstraint {
+            name: "sum".into(),
+            coeffs: vec![("a".into(), 1.0), ("b".into(), 1.0)],
+            rhs: 3.0,
+        }],
+    )
+    .unwrap();
+    let ev = Analytic::new(
+        |x| -(x[0] - 1.6).powi(2) - 0.5 * (x[1] - 2.4).powi(2),
+        vec![],
+    );
+    (space, ev, [19.0 / 15.0, 26.0 / 15.0])
+}
+
+/// Problem N: max −(a − 2)² − (b − 2)² subject to a² + b² ≤ 2 (reported by the evaluator):
+/// the projection of (2, 2) on the circle of radius √2, x* = (1, 1).
+fn problem_nonlinear() -> (DesignSpace, Analytic, [f64; 2]) {
+    let space = DesignSpace::new(two_vars(), vec![]).unwrap();
+    let ev = Analytic::new(
+        |x| -(x[0] - 2.0).powi(2) - (x[1] - 2.0).powi(2),
+        vec![("g", |x| x[0] * x[0] + x[1] * x[1], 2.0)],
+    );
+    (space, ev, [1.0, 1.0])
+}
+
+fn settings(budget: usize, strategy: Strategy) -> SearchSettings {
+    SearchSettings::new(budget, strategy, Penalty::new(1000.0, 10.0).unwrap())
+}
+
+fn anchors() -> Vec<Vec<f64>> {
+    vec![vec![0.4, 0.0], vec![0.7, -0.4]]
+}
+
+/// Evaluations until the best feasible design so far is within `tol` (Euclidean, physical) of
+/// `xstar`; `None` if never.
+fn evals_to(history: &History, xstar: &[f64; 2], tol: f64) -> Option<usize> {
+    let mut best = f64::NEG_INFINITY;
+    let mut best_x = None;
+    let mut k = 0;
+    for r in &history.records {
+        if !r.evaluated {
+            continue;
+        }
+        k += 1;
+        if r.outcome.is_feasible() && r.outcome.objective().unwrap() > best {
+            best = r.outcome.objective().unwrap();
+            best_x = Some(r.x.clone());
+        }
+        if let Some(x) = &best_x {
+            if ((x[0] - xstar[0]).powi(2) + (x[1] - xstar[1]).powi(2)).sqrt() <= tol {
+                return Some(k);
+            }
+        }
+    }
+    None
+}
+
+fn dist(x: &[f64], y: &[f64; 2]) -> f64 {
+    ((x[0] - y[0]).powi(2) + (x[1] - y[1]).powi(2)).sqrt()
+}
+
+fn run(
+    space: &DesignSpace,
+    ev: &Analytic,
+    s: &SearchSettings,
+) -> (History, mbopt::optimize::SearchResult) {
+    let pre = |_: &[f64]| Ok(());
+    let p = SearchProblem {
+        space,
+        evaluator: ev,
+        precheck: &pre,
+        anchors: anchors(),
+    };
+    search(&p, s).unwrap()
+}
+
+/// 1 % of the smaller variable range (a ∈ [0, 2]): a design resolution finer than any plough
+/// parameter needs.
+const TOL: f64 = 0.02;
+
+#[test]
+fn trust_region_beats_penalty_nelder_mead_on_active_linear_constraint() {
+    let (space, ev, xstar) = problem_linear();
+    let (h_tr, r_tr) = run(&space, &ev, &settings(120, Strategy::NelderMeadTrustRegion));
+    let (h_nm, _) = run(&space, &ev, &settings(120, Strategy::PenaltyNelderMead));
+    let k_tr = evals_to(&h_tr, &xstar, TOL);
+    let k_nm = evals_to(&h_nm, &xstar, TOL);
+    eprintln!(
+        "linear: trust {k_tr:?} (accepted {}/{}), NM {k_nm:?}",
+        r_tr.trust_accepted, r_tr.trust_steps
+    );
+    let k_tr = k_tr.expect("trust-region search reaches x*");
+    assert!(
+        k_tr < k_nm.unwrap_or(usize::MAX),
+        "trust {k_tr} vs NM {k_nm:?}"
+    );
+    let best = &h_tr.records[r_tr.best.unwrap()];
+    assert!(dist(&best.x, &xstar) <= TOL, "{:?}", best.x);
+}
+
+#[test]
+fn trust_region_beats_penalty_nelder_mead_on_active_nonlinear_constraint() {
+    let (space, ev, xstar) = problem_nonlinear();
+    let (h_tr, r_tr) = run(&space, &ev, &settings(120, Strategy::NelderMeadTrustRegion));
+    let (h_nm, _) = run(&space, &ev, &settings(120, Strategy::PenaltyNelderMead));
+    let k_tr = evals_to(&h_tr, &xstar, TOL);
+    let k_nm = evals_to(&h_nm, &xstar, TOL);
+    eprintln!(
+        "nonlinear: trust {k_tr:?} (accepted {}/{}), NM {k_nm:?}",
+        r_tr.trust_accepted, r_tr.trust_steps
+    );
+    let k_tr = k_tr.expect("trust-region search reaches x*");
+    assert!(
+        k_tr < k_nm.unwrap_or(usize::MAX),
+        "trust {k_tr} vs NM {k_nm:?}"
+    );
+    let best = &h_tr.records[r_tr.best.unwrap()];
+    assert!(
+        best.outcome.is_feasible() && dist(&best.x, &xstar) <= TOL,
+        "{:?}",
+        best.x
+    );
+}
+
+#[test]
+fn noisy_objective_still_ends_near_optimum() {
+    for (name, (space, mut ev, xstar)) in [
+        ("linear", problem_linear()),
+        ("nonlinear", problem_nonlinear()),
+    ] {
+        ev.noise = 1e-3;
+        let (h, r) = run(&space, &ev, &settings(120, Strategy::NelderMeadTrustRegion));
+        let best = &h.records[r.best.unwrap()];
+        eprintln!(
+            "noisy {name}: best {:?} dist {}",
+            best.x,
+            dist(&best.x, &xstar)
+        );
+        assert!(best.outcome.is_feasible());
+        assert!(dist(&best.x, &xstar) <= 2.0 * TOL, "{name}: {:?}", best.x);
+    }
+}
+
+#[test]
+#[ignore]
+fn debug_trace() {
+    let strat = if std::env::var("NM").is_ok() {
+        Strategy::PenaltyNelderMead
+    } else {
+        Strategy::NelderMeadTrustRegion
+    };
+    let (space, ev, xstar) = if std::env::var("LIN").is_ok() {
+        problem_linear()
+    } else {
+        problem_nonlinear()
+    };
+    let (h, r) = run(
+        &space,
+        &ev,
+        &settings(
+            std::env::var("B").map(|b| b.parse().unwrap()).unwrap_or(60),
+            strat,
+        ),
+    );
+    for (i, rec) in h.records.iter().enumerate() {
+        let o = &rec.outcome;
+        eprintln!(
+            "{i:3} {:?} x=({:.4},{:.4}) f={:.5} g={:.4} feas={} d={:.4}",
+            rec.proposer,
+            rec.x[0],
+            rec.x[1],
+            o.objective().unwrap_or(f64::NAN),
+            o.constraints().first().map(|c| c.value).unwrap_or(0.0),
+            o.is_feasible(),
+            dist(&rec.x, &xstar)
+        );
+    }
+    eprintln!("{r:?}");
+}
