@@ -4,8 +4,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use mbopt::optimize::{
     epsilon_sweep, history_front, search, ConstraintValue, DesignSpace, EvalError, Evaluator,
-    History, LinearConstraint, Outcome, Penalty, SearchProblem, SearchSettings, Strategy, Variable,
-    LINEAR_TOL,
+    History, LinearConstraint, Outcome, Penalty, SearchError, SearchProblem, SearchSettings,
+    Strategy, Variable, LINEAR_TOL,
 };
 
 /// Deterministic pseudo-noise in [−1, 1] from the bits of x (splitmix64 finalizer).
@@ -230,8 +230,245 @@ fn noisy_objective_still_ends_near_optimum() {
             dist(&best.x, &xstar)
         );
         assert!(best.outcome.is_feasible());
+        // Noise of amplitude ε hides objective differences below ~2ε: with curvatures ≥ 1 that is
+        // a radius √(2·2e-3) ≈ 0.06 around x*; 2·TOL = 0.04 is tighter than that bound.
         assert!(dist(&best.x, &xstar) <= 2.0 * TOL, "{name}: {:?}", best.x);
     }
+}
+
+#[test]
+fn unconstructible_and_linear_infeasible_designs_never_reach_the_evaluator() {
+    // a + b ≤ 3 is a known linear constraint; b > 2 is "unconstructible" (pre-check), and the
+    // unconstrained optimum (1.6, 2.4) lies in both forbidden regions, so the search pushes into
+    // them. The evaluator counts every call it should never have received.
+    for strategy in [Strategy::NelderMeadTrustRegion, Strategy::PenaltyNelderMead] {
+        let (space, mut ev, xstar) = problem_linear_in_space();
+        // LINEAR_TOL is in scaled units along the unit-normalized row; the physical row a + b
+        // has scaled coefficients (2, 4), so the physical tolerance is √20·LINEAR_TOL < 5·LINEAR_TOL.
+        ev.forbidden = |x| x[0] + x[1] > 3.0 + 5.0 * LINEAR_TOL || x[1] > 2.0;
+        let pre = |x: &[f64]| {
+            if x[1] > 2.0 {
+                Err(format!("b = {} > 2", x[1]))
+            } else {
+                Ok(())
+            }
+        };
+        let p = SearchProblem {
+            space: &space,
+            evaluator: &ev,
+            precheck: &pre,
+            anchors: anchors(),
+        };
+        let (h, r) = search(&p, &settings(120, strategy)).unwrap();
+        assert_eq!(ev.forbidden_calls.load(Ordering::SeqCst), 0, "{strategy:?}");
+        assert_eq!(ev.calls.load(Ordering::SeqCst), h.evaluations());
+        // The pre-check was exercised (the test could fail), and rejected designs carry a reason.
+        let rejected = h.records.iter().filter(|r| !r.evaluated).count();
+        assert!(rejected > 0, "{strategy:?}: pre-check never triggered");
+        assert!(h
+            .records
+            .iter()
+            .filter(|r| !r.evaluated)
+            .all(|r| r.x[1] > 2.0));
+        let best = &h.records[r.best.unwrap()];
+        eprintln!(
+            "{strategy:?}: {} evaluations, {rejected} rejected, best {:?}",
+            h.evaluations(),
+            best.x
+        );
+        assert!(dist(&best.x, &xstar) <= TOL, "{strategy:?}: {:?}", best.x);
+    }
+}
+
+/// Evaluator whose simulation "fails" (e.g. an unstable DEM run) for b > 1.5: the search
+/// penalizes those designs and carries on.
+struct FailsRight(Analytic);
+impl Evaluator for FailsRight {
+    fn fingerprint(&self) -> serde_json::Value {
+        self.0.fingerprint()
+    }
+    fn evaluate(&self, x: &[f64]) -> Result<Outcome, EvalError> {
+        if x[1] > 1.5 {
+            return Ok(Outcome::Failed {
+                reason: "unstable".into(),
+            });
+        }
+        // Non-finite results are turned into failures by the search, never NaN costs.
+        if x[1] > 1.4 {
+            return Ok(Outcome::Evaluated {
+                objective: f64::NAN,
+                constraints: vec![],
+            });
+        }
+        self.0.evaluate(x)
+    }
+}
+
+#[test]
+fn failed_evaluations_are_penalized_not_fatal() {
+    let (space, ev, xstar) = problem_nonlinear();
+    let ev = FailsRight(ev);
+    let pre = |_: &[f64]| Ok(());
+    // The failing region b > 1.5 lies across the path from the anchors to x* = (1, 1).
+    let p = SearchProblem {
+        space: &space,
+        evaluator: &ev,
+        precheck: &pre,
+        anchors: anchors(),
+    };
+    let (h, r) = search(&p, &settings(120, Strategy::NelderMeadTrustRegion)).unwrap();
+    let failed = h
+        .records
+        .iter()
+        .filter(|r| r.evaluated && matches!(r.outcome, Outcome::Failed { .. }))
+        .count();
+    eprintln!("failures: {failed} of {}", h.evaluations());
+    assert!(
+        failed > 0,
+        "the failing region was never visited: the test would prove nothing"
+    );
+    let best = &h.records[r.best.unwrap()];
+    assert!(dist(&best.x, &xstar) <= TOL, "{:?}", best.x);
+}
+
+#[test]
+fn same_history_on_one_and_two_threads() {
+    let (space, mut ev, _) = problem_nonlinear();
+    ev.noise = 1e-3;
+    let json = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        let (h, r) =
+            pool.install(|| run(&space, &ev, &settings(60, Strategy::NelderMeadTrustRegion)));
+        // serde_json's shortest round-trip floats: equal text ⇔ bit-identical numbers.
+        (
+            serde_json::to_string(&h).unwrap(),
+            serde_json::to_string(&r).unwrap(),
+        )
+    };
+    assert_eq!(json(1), json(2));
+}
+
+/// Front problem: max I = a + b subject to draft D = a² + b² ≤ ε on [0, 1]²: by Cauchy–Schwarz
+/// I ≤ √(2D), attained at a = b = √(ε/2), so the front is I*(ε) = √(2ε).
+#[test]
+fn epsilon_sweep_traces_known_front() {
+    let space = DesignSpace::new(
+        vec![Variable::free("a", 0.0, 1.0), Variable::free("b", 0.0, 1.0)],
+        vec![],
+    )
+    .unwrap();
+    let ev = Analytic::new(
+        |x| x[0] + x[1],
+        vec![("draft", |x| x[0] * x[0] + x[1] * x[1], 1.0)],
+    );
+    let pre = |_: &[f64]| Ok(());
+    let p = SearchProblem {
+        space: &space,
+        evaluator: &ev,
+        precheck: &pre,
+        anchors: vec![vec![0.05, 0.05], vec![0.1, 0.0]],
+    };
+    let ladder = [0.1, 0.2, 0.4, 0.8];
+    let (h, levels) = epsilon_sweep(
+        &p,
+        &settings(30, Strategy::NelderMeadTrustRegion),
+        "draft",
+        &ladder,
+    )
+    .unwrap();
+    for lv in &levels {
+        let best = &h.records[lv.result.best.unwrap()];
+        let d = best.outcome.constraint("draft").unwrap().value;
+        let i = best.outcome.objective().unwrap();
+        let target = (2.0 * lv.limit).sqrt();
+        eprintln!(
+            "ε = {}: I = {i:.5} (I* = {target:.5}), D = {d:.5}, {} evals",
+            lv.limit, lv.result.evaluations
+        );
+        assert!(lv.result.best_feasible && d <= lv.limit);
+        // 0.5 % of I*: the front is flat to first order along the limit, so this is a tight test.
+        assert!(
+            i >= target * (1.0 - 5e-3),
+            "ε = {}: I = {i} < {target}",
+            lv.limit
+        );
+    }
+    // Front of all evaluations: sorted by draft, strictly increasing inversion, every point
+    // below the theoretical front, and the ladder optima on it.
+    let front = history_front(&h, "draft", true);
+    let pts: Vec<(f64, f64)> = front
+        .iter()
+        .map(|&i| {
+            (
+                h.records[i].outcome.constraint("draft").unwrap().value,
+                h.records[i].outcome.objective().unwrap(),
+            )
+        })
+        .collect();
+    assert!(pts.windows(2).all(|w| w[0].0 < w[1].0 && w[0].1 < w[1].1));
+    assert!(pts.iter().all(|(d, i)| *i <= (2.0 * d).sqrt() + 1e-12));
+    for lv in &levels {
+        let best = lv.result.best.unwrap();
+        let on_front = front.contains(&best);
+        let dominated_by = pts.iter().any(|&(d, i)| {
+            let b = &h.records[best].outcome;
+            d <= b.constraint("draft").unwrap().value && i >= b.objective().unwrap()
+        });
+        assert!(on_front || dominated_by);
+    }
+    // Shared history: no design evaluated twice across levels.
+    let mut xs: Vec<Vec<u64>> = h
+        .records
+        .iter()
+        .map(|r| r.x.iter().map(|v| v.to_bits()).collect())
+        .collect();
+    let n = xs.len();
+    xs.sort();
+    xs.dedup();
+    assert_eq!(xs.len(), n);
+}
+
+#[test]
+fn bad_settings_and_anchors_are_typed_errors() {
+    let (space, ev, _) = problem_nonlinear();
+    let pre = |_: &[f64]| Ok(());
+    let mut s = settings(10, Strategy::NelderMeadTrustRegion);
+    s.initial_step = 0.9;
+    let p = SearchProblem {
+        space: &space,
+        evaluator: &ev,
+        precheck: &pre,
+        anchors: anchors(),
+    };
+    let e = search(&p, &s).unwrap_err();
+    assert!(
+        e.to_string().contains("initial_step") && e.to_string().contains("(0, 0.5]"),
+        "{e}"
+    );
+    let p = SearchProblem {
+        space: &space,
+        evaluator: &ev,
+        precheck: &pre,
+        anchors: vec![vec![0.1]],
+    };
+    assert!(matches!(
+        search(&p, &settings(10, Strategy::PenaltyNelderMead)),
+        Err(SearchError::Anchor { index: 0, .. })
+    ));
+    let p = SearchProblem {
+        space: &space,
+        evaluator: &ev,
+        precheck: &pre,
+        anchors: vec![],
+    };
+    assert!(matches!(
+        search(&p, &settings(10, Strategy::PenaltyNelderMead)),
+        Err(SearchError::NoAnchor)
+    ));
+    assert_eq!(ev.calls.load(Ordering::SeqCst), 0);
 }
 
 #[test]
@@ -242,7 +479,9 @@ fn debug_trace() {
     } else {
         Strategy::NelderMeadTrustRegion
     };
-    let (space, ev, xstar) = if std::env::var("LIN").is_ok() {
+    let (space, ev, xstar) = if std::env::var("LS").is_ok() {
+        problem_linear_in_space()
+    } else if std::env::var("LIN").is_ok() {
         problem_linear()
     } else {
         problem_nonlinear()

@@ -20,6 +20,8 @@ pub(crate) struct ConvexProgram {
     pub rows: Vec<(Vec<f64>, f64)>,
     /// Optional ball (centre, radius): ‖x − centre‖₂ ≤ radius.
     pub ball: Option<(Vec<f64>, f64)>,
+    /// Convex quadratic rows (a, h, κ) meaning h + a·x + ½κ‖x‖² ≤ 0 (κ > 0).
+    pub quad_rows: Vec<(Vec<f64>, f64, f64)>,
 }
 
 /// Column-compressed matrix from dense rows, dropping exact zeros.
@@ -71,6 +73,22 @@ impl ConvexProgram {
             }
             cones.push(SecondOrderConeT(n + 1));
         }
+        for (a, h, kappa) in &self.quad_rows {
+            // With β = −h − a·x, ½κ‖x‖² ≤ β ⇔ ‖(β − 1, √(2κ)·x)‖₂ ≤ β + 1 (expand the squares),
+            // so s = (1 − h − a·x, −1 − h − a·x, √(2κ)·x) ∈ SOC(n + 2), s = b − A x.
+            a_rows.push(a.clone());
+            b.push(1.0 - h);
+            a_rows.push(a.clone());
+            b.push(-1.0 - h);
+            let k = (2.0 * kappa).sqrt();
+            for i in 0..n {
+                let mut row = vec![0.0; n];
+                row[i] = -k;
+                a_rows.push(row);
+                b.push(0.0);
+            }
+            cones.push(SecondOrderConeT(n + 2));
+        }
         let a = csc_from_rows(&a_rows, n);
         let settings = DefaultSettings::<f64> {
             verbose: false,
@@ -110,6 +128,7 @@ pub(crate) fn project(u: &[f64], a: &[Vec<f64>], b: &[f64]) -> Result<Vec<f64>, 
         q: u.iter().map(|x| -x).collect(),
         rows,
         ball: None,
+        quad_rows: vec![],
     }
     .solve()
 }
@@ -127,10 +146,28 @@ mod tests {
             q: vec![-1.0, -1.0],
             rows: vec![],
             ball: Some((vec![0.0, 0.0], 1.0)),
+            quad_rows: vec![],
         };
         let x = prog.solve().unwrap();
         let h = std::f64::consts::FRAC_1_SQRT_2;
         assert!((x[0] - h).abs() < 1e-6 && (x[1] - h).abs() < 1e-6, "{x:?}");
+    }
+
+    #[test]
+    fn quadratic_row_is_a_disc() {
+        // max x₀ s.t. −1 + 0·x + ½·2‖x‖² ≤ 0, i.e. ‖x‖ ≤ 1, shifted: h = −1, a = (0.5, 0) →
+        // x₀²+x₁² + 0.5x₀ ≤ 1: at x₁ = 0, x₀ = (−0.5 + √(0.25 + 4))/2 = 0.78078.
+        let prog = ConvexProgram {
+            p_diag: vec![1e-9; 2],
+            q: vec![-1.0, 0.0],
+            rows: vec![],
+            ball: None,
+            quad_rows: vec![(vec![0.5, 0.0], -1.0, 2.0)],
+        };
+        let x = prog.solve().unwrap();
+        let expect = (-0.5 + (0.25f64 + 4.0).sqrt()) / 2.0;
+        // clarabel tolerance 1e-8; the x₁ error is second order (flat boundary), 1e-4.
+        assert!((x[0] - expect).abs() < 1e-6 && x[1].abs() < 1e-4, "{x:?}");
     }
 
     #[test]
@@ -141,6 +178,7 @@ mod tests {
             q: vec![0.0],
             rows: vec![(vec![1.0], -1.0), (vec![-1.0], -1.0)],
             ball: None,
+            quad_rows: vec![],
         };
         let e = prog.solve().unwrap_err();
         assert!(e.contains("Infeasible"), "{e}");

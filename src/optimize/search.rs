@@ -721,14 +721,9 @@ fn trust_phase<E: Evaluator>(
         let Some(fmodel) = fit(&|x: &Outcome| x.objective(), fc) else {
             return Ok(false);
         };
-        // Constraint models, each backed off by a curvature margin: κ is the largest
-        // 2·(h_j − model(u_j))/‖δ_j‖² over the fit points (how much h bends upward away from the
-        // linearization), and the row becomes h(c) + aᵀd + ½κ·r² ≤ 0 with r² = nΔ² (box) or Δ²
-        // (ball) bounding ‖d‖², so that a convex constraint is not overshot by the step.
-        let r2 = match t.norm {
-            TrustNorm::Box => n as f64 * *radius * *radius,
-            TrustNorm::Ball => *radius * *radius,
-        };
+        // Constraint models with an upper-curvature bound: κ is the largest 2·(h_j − model(u_j))/‖δ_j‖²
+        // over the fit points (how much h bends upward away from its linearization), so the step
+        // keeps h(c) + aᵀd + ½κ‖d‖² ≤ −backoff.
         let mut cmodels = Vec::new();
         for cv in oc.constraints() {
             let name = cv.name.clone();
@@ -751,8 +746,8 @@ fn trust_phase<E: Evaluator>(
                     }
                 }
             }
-            m.value += 0.5 * kappa * r2 + CONSTRAINT_BACKOFF;
-            cmodels.push(m);
+            m.value += CONSTRAINT_BACKOFF;
+            cmodels.push((m, kappa));
         }
         let (a, b) = o.p.space.scaled_linear();
         let prob = TrustProblem {

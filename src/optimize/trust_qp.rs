@@ -6,10 +6,12 @@
 //! Around the centre `c` (scaled), with models `f(c + d) ≈ f(c) + gᵀd` and, for each constraint,
 //! `hᵢ(c + d) ≈ hᵢ(c) + aᵢᵀd` (`hᵢ = valueᵢ/limitᵢ − 1`), the step solves
 //!
-//! `min ½ μ ‖d‖² − gᵀd   s.t.  hᵢ(c) + aᵢᵀd ≤ 0,  Â(c + d) ≤ b̂,  0 ≤ c + d ≤ 1,  ‖d‖ ≤ Δ`
+//! `min ½ μ ‖d‖² − gᵀd   s.t.  hᵢ(c) + aᵢᵀd + ½κᵢ‖d‖² ≤ 0,  Â(c + d) ≤ b̂,  0 ≤ c + d ≤ 1,  ‖d‖ ≤ Δ`
 //!
-//! with `‖·‖` the ∞-norm (linear rows) or the 2-norm (a second-order cone), and `μ = κ‖g‖/Δ`
-//! (κ small: the proximal term keeps the program strictly convex but lets the trust region bind).
+//! with `‖·‖` the ∞-norm (linear rows) or the 2-norm (a second-order cone), `μ = π‖g‖/Δ` (π
+//! small: the proximal term keeps the program strictly convex but lets the trust region bind)
+//! and `κᵢ ≥ 0` an observed upper-curvature bound of constraint i (a second-order cone each; with
+//! κᵢ = 0 the row is the plain linearization), so that a convex constraint is not overshot.
 
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
@@ -26,11 +28,12 @@ pub struct LinearModel {
 }
 
 /// Weighted least-squares gradient through the centre value:
-/// `min_g Σⱼ wⱼ (gᵀδⱼ − (fⱼ − f_c))²`, `δⱼ = uⱼ − c`, weights `wⱼ = exp(−(‖δⱼ‖/ρ)²)/‖δⱼ‖²` with `ρ`
-/// the larger of `radius` and the n-th nearest distance (so every fit has at least n well
-/// weighted points; the 1/‖δ‖² makes each point a directional-derivative sample of equal weight).
-/// `points` must be sorted nearest first. Returns `None` when the points do not span all
-/// directions (smallest singular value below 1e-8 of the largest).
+/// `min_g Σⱼ wⱼ (gᵀδⱼ − (fⱼ − f_c))²`, `δⱼ = uⱼ − c`, weights `wⱼ = 1/(‖δⱼ‖² (1 + (‖δⱼ‖/ρ)²))` with
+/// `ρ` the larger of `radius` and the n-th nearest distance: the 1/‖δ‖² makes each point a
+/// directional-derivative sample of equal weight, the Cauchy factor favours points within ρ
+/// while keeping far ones (which may be the only ones spanning some direction, e.g. when the
+/// near points all lie along an active constraint).
+/// `points` must be sorted nearest first. Returns `None` with fewer than n distinct points.
 pub fn fit_linear_model(
     centre: &[f64],
     f_centre: f64,
@@ -55,7 +58,7 @@ pub fn fit_linear_model(
     let mut a = DMatrix::<f64>::zeros(m, n);
     let mut b = DVector::<f64>::zeros(m);
     for (i, (d, r, df)) in pts.iter().enumerate() {
-        let w = ((-(r / rho).powi(2)).exp()).sqrt() / r;
+        let w = (1.0 / (1.0 + (r / rho).powi(2))).sqrt() / r;
         for j in 0..n {
             a[(i, j)] = w * d[j];
         }
@@ -64,10 +67,12 @@ pub fn fit_linear_model(
     let svd = a.svd(true, true);
     let smax = svd.singular_values.max();
     let smin = svd.singular_values.min();
-    if smax.is_nan() || smax <= 0.0 || smin < 1e-8 * smax {
+    if smax.is_nan() || smax <= 0.0 || smin.is_nan() {
         return None;
     }
-    let g = svd.solve(&b, 1e-12 * smax).ok()?;
+    // Truncated SVD: directions the points resolve to worse than 1e-4 of the best get a zero
+    // gradient component (minimum-norm solution) instead of noise amplified by 1/σ.
+    let g = svd.solve(&b, 1e-4 * smax).ok()?;
     let gradient: Vec<f64> = g.iter().copied().collect();
     gradient
         .iter()
@@ -95,8 +100,9 @@ pub struct TrustProblem<'a> {
     pub centre: &'a [f64],
     /// Objective model (to maximize).
     pub objective: &'a LinearModel,
-    /// Normalized constraint models (`h ≤ 0` is feasible).
-    pub constraints: &'a [LinearModel],
+    /// Normalized constraint models (`h ≤ 0` is feasible) with their curvature bound κ ≥ 0:
+    /// the step keeps `h(c) + aᵀd + ½κ‖d‖² ≤ 0` (a second-order cone when κ > 0).
+    pub constraints: &'a [(LinearModel, f64)],
     /// Linear feasibility rows `Â u ≤ b̂`.
     pub a: &'a [Vec<f64>],
     /// Their right-hand sides.
@@ -126,8 +132,13 @@ pub fn trust_step(p: &TrustProblem) -> Result<TrustStep, String> {
     let gnorm = g.iter().map(|x| x * x).sum::<f64>().sqrt();
     let mu = p.proximal * gnorm.max(1e-12) / p.radius;
     let mut rows: Vec<(Vec<f64>, f64)> = Vec::new();
-    for c in p.constraints {
-        rows.push((c.gradient.clone(), -c.value));
+    let mut quad_rows = Vec::new();
+    for (c, kappa) in p.constraints {
+        if *kappa > 0.0 {
+            quad_rows.push((c.gradient.clone(), c.value, *kappa));
+        } else {
+            rows.push((c.gradient.clone(), -c.value));
+        }
     }
     for (a, b) in p.a.iter().zip(p.b) {
         let ac: f64 = a.iter().zip(p.centre).map(|(x, y)| x * y).sum();
@@ -148,6 +159,7 @@ pub fn trust_step(p: &TrustProblem) -> Result<TrustStep, String> {
         q: g.iter().map(|x| -x).collect(),
         rows,
         ball: (!inf).then(|| (vec![0.0; n], p.radius)),
+        quad_rows,
     };
     let step = prog.solve()?;
     let predicted = g.iter().zip(&step).map(|(a, b)| a * b).sum();
@@ -172,12 +184,18 @@ mod tests {
             (m.gradient[0] - 2.0).abs() < 1e-10 && (m.gradient[1] + 3.0).abs() < 1e-10,
             "{m:?}"
         );
-        // Collinear points cannot give a 2-D gradient.
+        // Points along u₀ only resolve ∂f/∂u₀; the unresolved ∂f/∂u₁ is set to 0 (minimum norm).
         let line: Vec<(Vec<f64>, f64)> = [[0.5, 0.6], [0.6, 0.6]]
             .iter()
             .map(|u| (u.to_vec(), f(u)))
             .collect();
-        assert!(fit_linear_model(&c, f(&c), &line, 0.1).is_none());
+        let m = fit_linear_model(&c, f(&c), &line, 0.1).unwrap();
+        assert!(
+            (m.gradient[0] - 2.0).abs() < 1e-10 && m.gradient[1].abs() < 1e-10,
+            "{m:?}"
+        );
+        // Fewer points than dimensions: no model.
+        assert!(fit_linear_model(&c, f(&c), &line[..1], 0.1).is_none());
     }
 
     #[test]
@@ -197,7 +215,7 @@ mod tests {
         let step = trust_step(&TrustProblem {
             centre: &c,
             objective: &obj,
-            constraints: &[h],
+            constraints: &[(h, 0.0)],
             a: &[],
             b: &[],
             radius: 0.3,
@@ -257,7 +275,7 @@ mod tests {
         let r = trust_step(&TrustProblem {
             centre: &c,
             objective: &obj,
-            constraints: &[h],
+            constraints: &[(h, 0.0)],
             a: &[],
             b: &[],
             radius: 0.1,
