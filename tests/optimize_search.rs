@@ -472,40 +472,128 @@ fn bad_settings_and_anchors_are_typed_errors() {
 }
 
 #[test]
-#[ignore]
-fn debug_trace() {
-    let strat = if std::env::var("NM").is_ok() {
-        Strategy::PenaltyNelderMead
-    } else {
-        Strategy::NelderMeadTrustRegion
-    };
-    let (space, ev, xstar) = if std::env::var("LS").is_ok() {
-        problem_linear_in_space()
-    } else if std::env::var("LIN").is_ok() {
-        problem_linear()
-    } else {
-        problem_nonlinear()
-    };
-    let (h, r) = run(
-        &space,
-        &ev,
-        &settings(
-            std::env::var("B").map(|b| b.parse().unwrap()).unwrap_or(60),
-            strat,
-        ),
+fn ball_trust_region_and_fixed_variables() {
+    // Problem N with a third, fixed variable between a and b, and the 2-norm (SOCP) trust region.
+    let space = DesignSpace::new(
+        vec![
+            Variable::free("a", 0.0, 2.0),
+            Variable::fixed("q_mm", 0.0, 100.0, 40.0),
+            Variable::free("b", -1.0, 3.0),
+        ],
+        vec![],
+    )
+    .unwrap();
+    let mut ev = Analytic::new(
+        |x| -(x[0] - 2.0).powi(2) - (x[2] - 2.0).powi(2),
+        vec![("g", |x| x[0] * x[0] + x[2] * x[2], 2.0)],
     );
-    for (i, rec) in h.records.iter().enumerate() {
-        let o = &rec.outcome;
-        eprintln!(
-            "{i:3} {:?} x=({:.4},{:.4}) f={:.5} g={:.4} feas={} d={:.4}",
-            rec.proposer,
-            rec.x[0],
-            rec.x[1],
-            o.objective().unwrap_or(f64::NAN),
-            o.constraints().first().map(|c| c.value).unwrap_or(0.0),
-            o.is_feasible(),
-            dist(&rec.x, &xstar)
-        );
+    ev.forbidden = |x| x.len() != 3 || x[1] != 40.0;
+    let mut s = settings(120, Strategy::NelderMeadTrustRegion);
+    s.trust.norm = mbopt::optimize::TrustNorm::Ball;
+    let pre = |_: &[f64]| Ok(());
+    let p = SearchProblem {
+        space: &space,
+        evaluator: &ev,
+        precheck: &pre,
+        anchors: vec![vec![0.4, 40.0, 0.0], vec![0.7, 40.0, -0.4]],
+    };
+    let (h, r) = search(&p, &s).unwrap();
+    assert_eq!(ev.forbidden_calls.load(Ordering::SeqCst), 0);
+    let best = &h.records[r.best.unwrap()];
+    let k = {
+        let h2 = History {
+            records: h
+                .records
+                .iter()
+                .map(|r| {
+                    let mut r = r.clone();
+                    r.x = vec![r.x[0], r.x[2]];
+                    r
+                })
+                .collect(),
+        };
+        evals_to(&h2, &[1.0, 1.0], TOL)
+    };
+    eprintln!("ball: {k:?} evaluations to x*, best {:?}", best.x);
+    assert!(
+        best.outcome.is_feasible() && dist(&[best.x[0], best.x[2]], &[1.0, 1.0]) <= TOL,
+        "{:?}",
+        best.x
+    );
+}
+
+/// Seven variables like the plough (γ0, θ0, Δθ, q, Δh, two semi-axes), scaled alike:
+/// max −Σ wᵢ(xᵢ − 0.9)² subject to Σ xᵢ² ≤ 7·0.5² (a sphere of radius r = 0.5√7 around 0).
+/// KKT: xᵢ = 0.9 wᵢ/(wᵢ + λ) with λ > 0 set by Σ xᵢ² = r²; solved below by bisection on λ.
+#[test]
+fn seven_variables_with_active_nonlinear_constraint() {
+    const W: [f64; 7] = [1.0, 2.0, 0.5, 1.5, 1.0, 3.0, 0.8];
+    let r2 = 7.0 * 0.25;
+    let x_of = |lam: f64| W.map(|w| 0.9 * w / (w + lam));
+    let (mut lo, mut hi) = (0.0, 100.0);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if x_of(mid).iter().map(|x| x * x).sum::<f64>() > r2 {
+            lo = mid
+        } else {
+            hi = mid
+        }
     }
-    eprintln!("{r:?}");
+    let xstar = x_of(hi);
+    let vars: Vec<Variable> = (0..7)
+        .map(|i| Variable::free(&format!("x{i}"), 0.0, 1.0))
+        .collect();
+    let space = DesignSpace::new(vars, vec![]).unwrap();
+    let ev = Analytic::new(
+        |x| {
+            -x.iter()
+                .zip(W)
+                .map(|(x, w)| w * (x - 0.9).powi(2))
+                .sum::<f64>()
+        },
+        vec![("g", |x| x.iter().map(|x| x * x).sum::<f64>(), 7.0 * 0.25)],
+    );
+    let pre = |_: &[f64]| Ok(());
+    let anchors = vec![vec![0.2; 7], vec![0.3, 0.1, 0.2, 0.25, 0.15, 0.2, 0.1]];
+    let to_tol = |strategy| {
+        let p = SearchProblem {
+            space: &space,
+            evaluator: &ev,
+            precheck: &pre,
+            anchors: anchors.clone(),
+        };
+        let (h, r) = search(&p, &settings(300, strategy)).unwrap();
+        let mut k = 0;
+        let mut best = f64::NEG_INFINITY;
+        let mut hit = None;
+        for rec in h.records.iter().filter(|r| r.evaluated) {
+            k += 1;
+            if rec.outcome.is_feasible() && rec.outcome.objective().unwrap() > best {
+                best = rec.outcome.objective().unwrap();
+                let d = rec
+                    .x
+                    .iter()
+                    .zip(&xstar)
+                    .map(|(a, b)| (a - b).powi(2))
+                    .sum::<f64>()
+                    .sqrt();
+                if d <= TOL && hit.is_none() {
+                    hit = Some(k);
+                }
+            }
+        }
+        let b = &h.records[r.best.unwrap()];
+        let d =
+            b.x.iter()
+                .zip(&xstar)
+                .map(|(a, b)| (a - b).powi(2))
+                .sum::<f64>()
+                .sqrt();
+        (hit, d, h.evaluations())
+    };
+    let (k_tr, d_tr, n_tr) = to_tol(Strategy::NelderMeadTrustRegion);
+    let (k_nm, d_nm, n_nm) = to_tol(Strategy::PenaltyNelderMead);
+    eprintln!("7-D: trust {k_tr:?} (final dist {d_tr:.2e}, {n_tr} evals), NM {k_nm:?} (final dist {d_nm:.2e}, {n_nm} evals)");
+    let k_tr = k_tr.expect("trust-region search reaches x*");
+    assert!(k_tr < k_nm.unwrap_or(usize::MAX));
 }

@@ -716,14 +716,13 @@ fn trust_phase<E: Evaluator>(
                     val(&o.outcome(i)).map(|v| (o.history.records[i].u.clone(), v))
                 })
                 .collect();
-            fit_linear_model(&centre, vc, &pts, *radius)
+            fit_linear_model(&centre, vc, &pts, *radius, true)
         };
         let Some(fmodel) = fit(&|x: &Outcome| x.objective(), fc) else {
             return Ok(false);
         };
-        // Constraint models with an upper-curvature bound: κ is the largest 2·(h_j − model(u_j))/‖δ_j‖²
-        // over the fit points (how much h bends upward away from its linearization), so the step
-        // keeps h(c) + aᵀd + ½κ‖d‖² ≤ −backoff.
+        // Constraint models with their fitted isotropic curvature (kept when ≥ 0: a convex
+        // bend the step must not overshoot), so the step keeps h(c) + aᵀd + ½κ‖d‖² ≤ −backoff.
         let mut cmodels = Vec::new();
         for cv in oc.constraints() {
             let name = cv.name.clone();
@@ -731,21 +730,7 @@ fn trust_phase<E: Evaluator>(
             let Some(mut m) = fit(&val, cv.normalized()) else {
                 return Ok(false);
             };
-            let mut kappa: f64 = 0.0;
-            for &(d2, i) in &near {
-                if let Some(h) = val(&o.outcome(i)) {
-                    let u = &o.history.records[i].u;
-                    let lin: f64 = m.value
-                        + m.gradient
-                            .iter()
-                            .zip(u.iter().zip(&centre))
-                            .map(|(g, (a, b))| g * (a - b))
-                            .sum::<f64>();
-                    if d2 > 0.0 {
-                        kappa = kappa.max(2.0 * (h - lin) / d2);
-                    }
-                }
-            }
+            let kappa = m.curvature.max(0.0);
             m.value += CONSTRAINT_BACKOFF;
             cmodels.push((m, kappa));
         }

@@ -25,6 +25,8 @@ pub struct LinearModel {
     pub value: f64,
     /// Gradient with respect to the scaled vector.
     pub gradient: Vec<f64>,
+    /// Fitted isotropic curvature κ of `value + gᵀd + ½κ‖d‖²` (0 when fitted without it).
+    pub curvature: f64,
 }
 
 /// Weighted least-squares gradient through the centre value:
@@ -39,6 +41,7 @@ pub fn fit_linear_model(
     f_centre: f64,
     points: &[(Vec<f64>, f64)],
     radius: f64,
+    with_curvature: bool,
 ) -> Option<LinearModel> {
     let n = centre.len();
     let pts: Vec<(Vec<f64>, f64, f64)> = points
@@ -55,12 +58,19 @@ pub fn fit_linear_model(
     }
     let rho = radius.max(pts[n - 1].1);
     let m = pts.len();
-    let mut a = DMatrix::<f64>::zeros(m, n);
+    // The curvature needs one point more than the gradient, plus one of redundancy.
+    let curv = with_curvature && m >= n + 2;
+    let cols = n + usize::from(curv);
+    let mut a = DMatrix::<f64>::zeros(m, cols);
     let mut b = DVector::<f64>::zeros(m);
     for (i, (d, r, df)) in pts.iter().enumerate() {
         let w = (1.0 / (1.0 + (r / rho).powi(2))).sqrt() / r;
         for j in 0..n {
             a[(i, j)] = w * d[j];
+        }
+        if curv {
+            // Column ½‖δ‖²/ρ (unknown κρ): same magnitude as the δ columns near r ≈ ρ.
+            a[(i, n)] = w * 0.5 * r * r / rho;
         }
         b[i] = w * df;
     }
@@ -73,13 +83,18 @@ pub fn fit_linear_model(
     // Truncated SVD: directions the points resolve to worse than 1e-4 of the best get a zero
     // gradient component (minimum-norm solution) instead of noise amplified by 1/σ.
     let g = svd.solve(&b, 1e-4 * smax).ok()?;
-    let gradient: Vec<f64> = g.iter().copied().collect();
+    let gradient: Vec<f64> = g.iter().take(n).copied().collect();
+    let curvature = if curv { g[n] / rho } else { 0.0 };
+    if !curvature.is_finite() {
+        return None;
+    }
     gradient
         .iter()
         .all(|x| x.is_finite())
         .then_some(LinearModel {
             value: f_centre,
             gradient,
+            curvature,
         })
 }
 
@@ -130,7 +145,8 @@ pub fn trust_step(p: &TrustProblem) -> Result<TrustStep, String> {
     let n = p.centre.len();
     let g = &p.objective.gradient;
     let gnorm = g.iter().map(|x| x * x).sum::<f64>().sqrt();
-    let mu = p.proximal * gnorm.max(1e-12) / p.radius;
+    // Proximal weight π‖g‖/Δ, or the model's own concavity −κ when that is larger.
+    let mu = (p.proximal * gnorm.max(1e-12) / p.radius).max(-p.objective.curvature);
     let mut rows: Vec<(Vec<f64>, f64)> = Vec::new();
     let mut quad_rows = Vec::new();
     for (c, kappa) in p.constraints {
@@ -179,7 +195,7 @@ mod tests {
             .iter()
             .map(|u| (u.to_vec(), f(u)))
             .collect();
-        let m = fit_linear_model(&c, f(&c), &pts, 0.1).unwrap();
+        let m = fit_linear_model(&c, f(&c), &pts, 0.1, false).unwrap();
         assert!(
             (m.gradient[0] - 2.0).abs() < 1e-10 && (m.gradient[1] + 3.0).abs() < 1e-10,
             "{m:?}"
@@ -189,13 +205,34 @@ mod tests {
             .iter()
             .map(|u| (u.to_vec(), f(u)))
             .collect();
-        let m = fit_linear_model(&c, f(&c), &line, 0.1).unwrap();
+        let m = fit_linear_model(&c, f(&c), &line, 0.1, false).unwrap();
         assert!(
             (m.gradient[0] - 2.0).abs() < 1e-10 && m.gradient[1].abs() < 1e-10,
             "{m:?}"
         );
         // Fewer points than dimensions: no model.
-        assert!(fit_linear_model(&c, f(&c), &line[..1], 0.1).is_none());
+        assert!(fit_linear_model(&c, f(&c), &line[..1], 0.1, false).is_none());
+    }
+
+    #[test]
+    fn fit_recovers_isotropic_curvature() {
+        // f = 1 + 2δ₀ − 3δ₁ + ½·4‖δ‖² around c: exact with ≥ n + 2 points (SVD round-off 1e-9).
+        let c = [0.4, 0.6];
+        let f = |u: &[f64]| {
+            let d = [u[0] - c[0], u[1] - c[1]];
+            1.0 + 2.0 * d[0] - 3.0 * d[1] + 2.0 * (d[0] * d[0] + d[1] * d[1])
+        };
+        let pts: Vec<(Vec<f64>, f64)> =
+            [[0.45, 0.6], [0.4, 0.7], [0.3, 0.5], [0.6, 0.9], [0.5, 0.55]]
+                .iter()
+                .map(|u| (u.to_vec(), f(u)))
+                .collect();
+        let m = fit_linear_model(&c, f(&c), &pts, 0.1, true).unwrap();
+        assert!(
+            (m.gradient[0] - 2.0).abs() < 1e-9 && (m.gradient[1] + 3.0).abs() < 1e-9,
+            "{m:?}"
+        );
+        assert!((m.curvature - 4.0).abs() < 1e-9, "{m:?}");
     }
 
     #[test]
@@ -207,10 +244,12 @@ mod tests {
         let obj = LinearModel {
             value: 0.4,
             gradient: vec![1.0, 1.0],
+            curvature: 0.0,
         };
         let h = LinearModel {
             value: -0.1,
             gradient: vec![1.0, 1.0],
+            curvature: 0.0,
         };
         let step = trust_step(&TrustProblem {
             centre: &c,
@@ -238,6 +277,7 @@ mod tests {
         let obj = LinearModel {
             value: 0.0,
             gradient: vec![3.0, 4.0],
+            curvature: 0.0,
         };
         let step = trust_step(&TrustProblem {
             centre: &c,
@@ -267,10 +307,12 @@ mod tests {
         let obj = LinearModel {
             value: 0.0,
             gradient: vec![1.0, 0.0],
+            curvature: 0.0,
         };
         let h = LinearModel {
             value: 1.0,
             gradient: vec![1.0, 0.0],
+            curvature: 0.0,
         };
         let r = trust_step(&TrustProblem {
             centre: &c,
