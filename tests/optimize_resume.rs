@@ -98,35 +98,38 @@ fn killed_search_resumes_to_the_same_result() {
     assert_eq!(n, h_ref.evaluations());
     assert!(n > 12, "the search must run past the kill point");
 
-    // Killed after k evaluations (past the first parallel batch of anchors and axis steps).
-    let k = 9;
-    let dir = tempfile::tempdir().unwrap();
-    let killed = Problem::new(k);
-    let e = run(&killed, dir.path()).unwrap_err();
-    assert!(
-        matches!(
-            e,
-            SearchError::Evaluation {
-                source: EvalError::Interrupted { .. },
-                ..
-            }
-        ),
-        "{e}"
-    );
-    assert_eq!(files(dir.path()), k, "every finished evaluation is on disk");
+    // Killed after k evaluations: inside the first parallel batch (anchors and axis steps,
+    // 3 designs) and later, in the sequential trust-region/Nelder–Mead steps.
+    for k in [2, 9] {
+        let dir = tempfile::tempdir().unwrap();
+        let killed = Problem::new(k);
+        let e = run(&killed, dir.path()).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                SearchError::Evaluation {
+                    source: EvalError::Interrupted { .. },
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        assert_eq!(files(dir.path()), k, "every finished evaluation is on disk");
 
-    // Restart: same history and result, only the missing evaluations computed.
-    let resumed = Problem::new(usize::MAX);
-    let (h, r) = run(&resumed, dir.path()).unwrap();
-    assert_eq!(resumed.calls.load(Ordering::SeqCst), n - k);
-    assert_eq!(
-        serde_json::to_string(&h).unwrap(),
-        serde_json::to_string(&h_ref).unwrap()
-    );
-    assert_eq!(r, r_ref);
-    assert_eq!(files(dir.path()), n);
+        // Restart: same history and result, only the missing evaluations computed.
+        let resumed = Problem::new(usize::MAX);
+        let (h, r) = run(&resumed, dir.path()).unwrap();
+        assert_eq!(resumed.calls.load(Ordering::SeqCst), n - k);
+        assert_eq!(
+            serde_json::to_string(&h).unwrap(),
+            serde_json::to_string(&h_ref).unwrap()
+        );
+        assert_eq!(r, r_ref);
+        assert_eq!(files(dir.path()), n);
+    }
 
-    // A third run computes nothing.
+    // A third run on a complete cache computes nothing.
+    let dir = ref_dir;
     let again = Problem::new(0);
     let (h3, _) = run(&again, dir.path()).unwrap();
     assert_eq!(again.calls.load(Ordering::SeqCst), 0);

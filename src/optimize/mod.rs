@@ -1,9 +1,37 @@
-//! Design search (DESIGN.md §8): Nelder–Mead (argmin) on the scaled design vector, started from a
-//! simplex around the anchor designs, interleaved with clarabel trust-region sub-steps on local
-//! linear models of the objective and constraints; Pareto front and ε-constraint sweep.
+//! Design search (DESIGN.md §8). The ploughing simulation is seen only through [`Evaluator`];
+//! this module never touches files (the evaluation cache is `crate::study::cache`).
 //!
-//! The search sees the ploughing simulation only through [`Evaluator`]; it never touches files
-//! (the evaluation cache lives in `crate::study::cache`).
+//! **Space.** Named variables with physical bounds, any of them fixed, mapped affinely to the
+//! unit cube; linear feasibility constraints `A x ≤ b` (e.g. θ0 + Δθ ≤ 89°) in physical units.
+//! Every candidate is projected onto the box ∩ linear set (a clarabel QP) before anything else,
+//! then passed through the geometric pre-check: an unconstructible design gets the finite
+//! `failure_cost` and never reaches the evaluator.
+//!
+//! **Start.** The first simplex is the anchors (the literature and modified designs) completed
+//! by axis steps; it is evaluated as one parallel batch.
+//!
+//! **Trust-region sub-steps** (the main engine). Around the best feasible design so far, local
+//! models of the objective and of each constraint `hᵢ = gᵢ/Lᵢ − 1` are fitted by weighted least
+//! squares over the nearest evaluations: a gradient and one isotropic curvature each. Clarabel
+//! then solves `max gᵀd − ½μ‖d‖²` subject to `hᵢ + aᵢᵀd + ½κᵢ‖d‖² ≤ 0` (second-order cones),
+//! the linear constraints, the box and a trust region (∞-norm box or 2-norm ball); `μ` is the
+//! objective's fitted concavity, at least a small proximal term. A step is accepted when the
+//! evaluated design is feasible and its gain is at least η₁ of the predicted gain; the radius
+//! shrinks after a rejection and grows after a very good step to the boundary. A failed solve
+//! (status not `Solved`) is a rejected step.
+//!
+//! **Nelder–Mead** (argmin 0.11) on the penalty cost `−f + Σ wᵢ max(0, gᵢ/Lᵢ − 1)²` runs
+//! whenever a round of sub-steps accepts nothing (a poor model, noise, a kink), restarted from a
+//! simplex of the nearest evaluated designs around the best one, for a few iterations; then
+//! sub-steps resume. `Strategy::PenaltyNelderMead` runs Nelder–Mead alone (the baseline).
+//!
+//! **Bookkeeping.** Every proposal is a [`Record`] (physical and scaled vector, outcome, whether
+//! it was evaluated, which step proposed it); a bit-identical design is never evaluated twice;
+//! every choice depends only on outcomes in a fixed order, so a search is deterministic on any
+//! thread count and a resumed search (outcomes from the cache) repeats the interrupted one.
+//! [`epsilon_sweep`] maximizes the objective for a ladder of limits on one constraint (e.g.
+//! draft), warm-starting each level from the best design feasible for it, over one shared history;
+//! [`history_front`] is the non-dominated set of (constraint ↓, objective ↑) of all evaluations.
 
 pub mod evaluator;
 mod nelder_mead;

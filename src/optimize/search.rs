@@ -1,6 +1,6 @@
 //! The search driver: evaluation bookkeeping (history, memo, budget, pre-check), the first
-//! simplex around the anchors, and the rounds of Nelder–Mead phases interleaved with
-//! trust-region sub-steps.
+//! simplex around the anchors, and the rounds of trust-region sub-steps with a Nelder–Mead phase
+//! after every round that accepts no step (see the module doc of `optimize`).
 //!
 //! Every candidate is first mapped into the feasible set of the box and the linear constraints
 //! (Euclidean projection, [`DesignSpace::project`]); Nelder–Mead sees the extended cost
@@ -353,12 +353,13 @@ fn bits(x: &[f64]) -> Vec<u64> {
 }
 
 impl<E: Evaluator> Oracle<'_, '_, E> {
-    /// Records for feasible scaled points (already projected), evaluating the new ones as one
-    /// batch. `None` entries: not evaluated because the budget ran out (then `self.stop` is set).
+    /// Records for feasible scaled points (already projected) proposed by `proposers[k]`,
+    /// evaluating the new ones as one batch. `None` entries: not evaluated because the budget
+    /// ran out (then `self.stop` is set).
     fn evaluate(
         &mut self,
         us: &[Vec<f64>],
-        proposer: Proposer,
+        proposers: &[Proposer],
     ) -> Result<Vec<Option<usize>>, Stop> {
         let mut out = vec![None; us.len()];
         let mut pending: Vec<(usize, Vec<f64>, Vec<f64>)> = Vec::new();
@@ -387,7 +388,7 @@ impl<E: Evaluator> Oracle<'_, '_, E> {
                         reason: format!("unconstructible: {reason}"),
                     },
                     false,
-                    proposer,
+                    proposers[k],
                 );
                 self.memo.insert(key, i);
                 out[k] = Some(i);
@@ -415,7 +416,7 @@ impl<E: Evaluator> Oracle<'_, '_, E> {
                     let o = o.sanitized().map_err(|reason| {
                         Stop::Error(SearchError::InvalidOutcome { record, reason })
                     })?;
-                    let i = self.push(x.clone(), u, o, true, proposer);
+                    let i = self.push(x.clone(), u, o, true, proposers[k]);
                     self.used += 1;
                     self.memo.insert(bits(&x), i);
                     out[k] = Some(i);
@@ -494,7 +495,7 @@ impl<E: Evaluator> Oracle<'_, '_, E> {
             }
         };
         let d2: f64 = u.iter().zip(&p).map(|(a, b)| (a - b).powi(2)).sum();
-        match self.evaluate(&[p], Proposer::NelderMead) {
+        match self.evaluate(&[p], &[Proposer::NelderMead]) {
             Ok(ix) => ix[0].map(|i| self.cost_of(i) + self.s.projection_weight * d2),
             Err(stop) => {
                 self.stop = Some(stop);
@@ -588,12 +589,13 @@ fn drive<E: Evaluator>(
     for v in &verts {
         simplex.push(o.p.space.project(v).map_err(|e| Stop::Error(e.into()))?);
     }
-    // Anchors beyond the simplex are still evaluated (they are reference designs).
-    let extra: Vec<Vec<f64>> = anchors.iter().skip(1 + given.len()).cloned().collect();
-    let n_anchor = verts.len() - added;
-    let anchor_pts: Vec<Vec<f64>> = simplex[..n_anchor].iter().cloned().chain(extra).collect();
-    o.evaluate(&anchor_pts, Proposer::Anchor)?;
-    o.evaluate(&simplex[n_anchor..], Proposer::AxisStep)?;
+    // One parallel batch: every anchor (also those left out of the simplex: they are reference
+    // designs) and the axis steps.
+    let mut batch: Vec<Vec<f64>> = anchors.to_vec();
+    let mut proposers = vec![Proposer::Anchor; anchors.len()];
+    batch.extend(simplex[verts.len() - added..].iter().cloned());
+    proposers.extend(std::iter::repeat_n(Proposer::AxisStep, added));
+    o.evaluate(&batch, &proposers)?;
 
     let interleave = o.s.strategy == Strategy::NelderMeadTrustRegion;
     let iters = if interleave {
@@ -658,7 +660,7 @@ fn restart_simplex<E: Evaluator>(o: &mut Oracle<E>, radius: f64) -> Result<Vec<V
     }
     if added > 0 {
         let k = simplex.len() - added;
-        o.evaluate(&simplex[k..], Proposer::AxisStep)?;
+        o.evaluate(&simplex[k..], &vec![Proposer::AxisStep; added])?;
     }
     Ok(simplex)
 }
@@ -759,7 +761,7 @@ fn trust_phase<E: Evaluator>(
                 .project(&trial)
                 .map_err(|e| Stop::Error(e.into()))?;
         counts.0 += 1;
-        let i = o.evaluate(&[trial], Proposer::TrustRegion)?[0].ok_or(Stop::Budget)?;
+        let i = o.evaluate(&[trial], &[Proposer::TrustRegion])?[0].ok_or(Stop::Budget)?;
         let ot = o.outcome(i);
         let accepted = match (centre_feasible, o.history.records[i].evaluated) {
             (_, false) => None,
