@@ -34,18 +34,21 @@
 //! [`history_front`] is the non-dominated set of (constraint ↓, objective ↑) of all evaluations.
 
 pub mod evaluator;
+pub mod history;
 mod nelder_mead;
 pub mod pareto;
 mod qp;
 pub mod search;
+pub mod settings;
 pub mod space;
 pub mod trust_qp;
 
 pub use evaluator::{ConstraintValue, EvalError, Evaluator, Outcome, Penalty, PenaltyError};
+pub use history::{History, Proposer, Record};
 pub use pareto::{epsilon_sweep, history_front, non_dominated, SweepLevel};
 pub use search::{
-    search, search_into, History, Precheck, Proposer, Record, SearchError, SearchProblem,
-    SearchResult, SearchSettings, StopReason, Strategy, TrustSettings,
+    search, search_into, Precheck, SearchError, SearchProblem, SearchResult, StopReason,
 };
+pub use settings::{SearchSettings, Strategy, TrustSettings};
 pub use space::{DesignSpace, LinearConstraint, SpaceError, Variable, LINEAR_TOL};
 pub use trust_qp::TrustNorm;

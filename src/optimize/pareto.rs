@@ -7,9 +7,9 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use super::evaluator::Evaluator;
-use super::search::{
-    search_into, History, SearchError, SearchProblem, SearchResult, SearchSettings,
-};
+use super::history::History;
+use super::search::{search_into, SearchError, SearchProblem, SearchResult};
+use super::settings::SearchSettings;
 
 /// Indices of the non-dominated points of `(cost, benefit)` pairs, cost minimized and benefit
 /// maximized, sorted by increasing cost. A point is dominated when another has cost ≤ and
