@@ -377,6 +377,7 @@ fn drive<E: Evaluator>(
     let mut first = true;
     loop {
         let before = o.history.records.len();
+        let best_before = o.best().map(|b| b.0);
         let mut nm_end = None;
         if !progress {
             if !first {
@@ -392,6 +393,15 @@ fn drive<E: Evaluator>(
             }
             first = false;
             nm_end = Some(end);
+            // A Nelder–Mead move of the best design re-opens the trust region to that distance.
+            if let (Some(b0), Some((b1, _))) = (best_before, o.best()) {
+                let d = o.history.records[b0]
+                    .u
+                    .iter()
+                    .zip(&o.history.records[b1].u)
+                    .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+                *radius = radius.max(d).min(o.s.trust.radius_max);
+            }
         }
         if !interleave {
             return Ok(());
@@ -399,7 +409,14 @@ fn drive<E: Evaluator>(
         let accepted_before = counts.1;
         let at_min = trust_phase(o, n, radius, counts)?;
         progress = counts.1 > accepted_before;
-        if o.history.records.len() == before || (nm_end == Some(PhaseEnd::Converged) && at_min) {
+        // Converged: Nelder–Mead ran and nothing new was evaluated, or Nelder–Mead converged /
+        // left the best design where it was while the trust region is at its minimum.
+        let nm_ran = nm_end.is_some();
+        let best_same = o.best().map(|b| b.0) == best_before;
+        if nm_ran
+            && (o.history.records.len() == before
+                || (at_min && (nm_end == Some(PhaseEnd::Converged) || best_same)))
+        {
             return Ok(());
         }
         if first && !progress {
