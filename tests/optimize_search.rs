@@ -20,11 +20,14 @@ fn noise(x: &[f64]) -> f64 {
     (h >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
 }
 
+/// A named analytic constraint g(x) ≤ limit.
+type Constraint = (&'static str, fn(&[f64]) -> f64, f64);
+
 /// Analytic evaluator: f(x) plus optional noise, constraints g(x) ≤ L; counts every call and
 /// every call it should never have received.
 struct Analytic {
     f: fn(&[f64]) -> f64,
-    g: Vec<(&'static str, fn(&[f64]) -> f64, f64)>,
+    g: Vec<Constraint>,
     noise: f64,
     forbidden: fn(&[f64]) -> bool,
     calls: AtomicUsize,
@@ -32,7 +35,7 @@ struct Analytic {
 }
 
 impl Analytic {
-    fn new(f: fn(&[f64]) -> f64, g: Vec<(&'static str, fn(&[f64]) -> f64, f64)>) -> Self {
+    fn new(f: fn(&[f64]) -> f64, g: Vec<Constraint>) -> Self {
         Self {
             f,
             g,
@@ -596,4 +599,18 @@ fn seven_variables_with_active_nonlinear_constraint() {
     eprintln!("7-D: trust {k_tr:?} (final dist {d_tr:.2e}, {n_tr} evals), NM {k_nm:?} (final dist {d_nm:.2e}, {n_nm} evals)");
     let k_tr = k_tr.expect("trust-region search reaches x*");
     assert!(k_tr < k_nm.unwrap_or(usize::MAX));
+}
+
+#[test]
+fn min_gain_gates_trust_steps() {
+    // On problem N no step can gain more than f* − f(first centre) = −2 − (−4.52) = 2.52 (the
+    // best initial design is the axis step (0.4, 0.6)): a floor of 10 rejects every sub-step,
+    // a zero floor accepts some.
+    let (space, ev, _) = problem_nonlinear();
+    let mut s = settings(40, Strategy::NelderMeadTrustRegion);
+    let (_, r) = run(&space, &ev, &s);
+    assert!(r.trust_accepted > 0);
+    s.trust.min_gain = 10.0;
+    let (_, r) = run(&space, &ev, &s);
+    assert!(r.trust_steps > 0 && r.trust_accepted == 0, "{r:?}");
 }

@@ -550,10 +550,12 @@ fn trust_phase<E: Evaluator>(
         let ot = o.outcome(i);
         let accepted = match (centre_feasible, o.history.records[i].evaluated) {
             (_, false) => None,
-            (true, true) => ot
-                .is_feasible()
-                .then(|| (ot.objective().unwrap_or(f64::NEG_INFINITY) - fc) / step.predicted)
-                .filter(|rho| *rho >= t.eta_accept),
+            (true, true) => {
+                let gain = ot.objective().unwrap_or(f64::NEG_INFINITY) - fc;
+                (ot.is_feasible() && gain >= t.min_gain)
+                    .then_some(gain / step.predicted)
+                    .filter(|rho| *rho >= t.eta_accept)
+            }
             (false, true) => {
                 let (cc, ct) = (o.s.penalty.cost(&oc), o.s.penalty.cost(&ot));
                 (ct < cc).then_some(t.eta_accept)

@@ -41,6 +41,9 @@ pub struct TrustSettings {
     pub norm: TrustNorm,
     /// Nearest evaluations used per model fit (0: 3(n + 1)).
     pub model_points: usize,
+    /// Smallest objective gain a step must show to be accepted (objective units, ≥ 0): set it
+    /// to the measured seed-to-seed spread so that no step is taken on noise.
+    pub min_gain: f64,
 }
 
 impl Default for TrustSettings {
@@ -56,6 +59,7 @@ impl Default for TrustSettings {
             proximal: 1e-3,
             norm: TrustNorm::Box,
             model_points: 0,
+            min_gain: 0.0,
         }
     }
 }
@@ -152,6 +156,9 @@ impl SearchSettings {
         }
         if !(t.grow >= 1.0 && t.grow.is_finite()) {
             return bad("trust.grow", t.grow, "[1, ∞)");
+        }
+        if !(t.min_gain >= 0.0 && t.min_gain.is_finite()) {
+            return bad("trust.min_gain", t.min_gain, "[0, ∞)");
         }
         if !(t.proximal > 0.0 && t.proximal.is_finite()) {
             return bad("trust.proximal", t.proximal, "(0, ∞)");
