@@ -18,7 +18,9 @@ pub enum Strategy {
     NelderMeadTrustRegion,
 }
 
-/// Trust-region settings (scaled units; Conn, Gould & Toint 2000 §6.1 defaults).
+/// Trust-region settings (scaled units). The ratio test and radius update follow Conn, Gould &
+/// Toint 2000, Algorithm 6.1.1; the defaults (η₁ = 0.1, η₂ = 0.75, ×½, ×2) are common choices
+/// within the ranges given there.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TrustSettings {
     /// Initial radius Δ₀.

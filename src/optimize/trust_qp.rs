@@ -1,24 +1,26 @@
-//! The constrained sub-step: local linear models fitted to the evaluations so far, and the
+//! The constrained sub-step: local models fitted to the evaluations so far, and the
 //! trust-region program solved with clarabel (sequential linear programming with a trust region
 //! and a proximal term, Fletcher 1987 §14.4; ratio test and radius update of Conn, Gould & Toint
-//! 2000 §6.1).
+//! 2000, Algorithm 6.1.1).
 //!
-//! Around the centre `c` (scaled), with models `f(c + d) ≈ f(c) + gᵀd` and, for each constraint,
-//! `hᵢ(c + d) ≈ hᵢ(c) + aᵢᵀd` (`hᵢ = valueᵢ/limitᵢ − 1`), the step solves
+//! Around the centre `c` (scaled), with models `f(c + d) ≈ f(c) + gᵀd + ½κ_f‖d‖²` and, for each
+//! constraint, `hᵢ(c + d) ≈ hᵢ(c) + aᵢᵀd + ½κᵢ‖d‖²` (`hᵢ = valueᵢ/limitᵢ − 1`; gradient and one
+//! isotropic curvature fitted by weighted least squares), the step solves
 //!
-//! `min ½ μ ‖d‖² − gᵀd   s.t.  hᵢ(c) + aᵢᵀd + ½κᵢ‖d‖² ≤ 0,  Â(c + d) ≤ b̂,  0 ≤ c + d ≤ 1,  ‖d‖ ≤ Δ`
+//! `min ½ μ ‖d‖² − gᵀd   s.t.  hᵢ(c) + aᵢᵀd + ½κᵢ⁺‖d‖² ≤ 0,  Â(c + d) ≤ b̂,  0 ≤ c + d ≤ 1,  ‖d‖ ≤ Δ`
 //!
-//! with `‖·‖` the ∞-norm (linear rows) or the 2-norm (a second-order cone), `μ = π‖g‖/Δ` (π
-//! small: the proximal term keeps the program strictly convex but lets the trust region bind)
-//! and `κᵢ ≥ 0` an observed upper-curvature bound of constraint i (a second-order cone each; with
-//! κᵢ = 0 the row is the plain linearization), so that a convex constraint is not overshot.
+//! with `‖·‖` the ∞-norm (linear rows) or the 2-norm (a second-order cone), `μ = max(π‖g‖/Δ, −κ_f)`
+//! (π small: the proximal term keeps the program strictly convex and lets the trust region bind
+//! unless the fitted concavity of the objective says the optimum is nearer), and `κᵢ⁺ = max(κᵢ, 0)`
+//! (a second-order cone per constraint; with κᵢ⁺ = 0 the row is the plain linearization), so
+//! that a convex constraint such as draft is not overshot.
 
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
 use super::qp::ConvexProgram;
 
-/// A linear model `value + gradientᵀ(u − centre)` in scaled coordinates.
+/// A local model `value + gradientᵀd + ½·curvature·‖d‖²`, `d = u − centre`, in scaled coordinates.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LinearModel {
     /// Value at the centre (the evaluated value there, the model interpolates it).
@@ -29,13 +31,15 @@ pub struct LinearModel {
     pub curvature: f64,
 }
 
-/// Weighted least-squares gradient through the centre value:
-/// `min_g Σⱼ wⱼ (gᵀδⱼ − (fⱼ − f_c))²`, `δⱼ = uⱼ − c`, weights `wⱼ = 1/(‖δⱼ‖² (1 + (‖δⱼ‖/ρ)²))` with
+/// Weighted least-squares model through the centre value:
+/// `min_{g,κ} Σⱼ wⱼ (gᵀδⱼ + ½κ‖δⱼ‖² − (fⱼ − f_c))²` (κ ≡ 0 unless `with_curvature` and at least
+/// n + 2 points), `δⱼ = uⱼ − c`, weights `wⱼ = 1/(‖δⱼ‖² (1 + (‖δⱼ‖/ρ)²))` with
 /// `ρ` the larger of `radius` and the n-th nearest distance: the 1/‖δ‖² makes each point a
 /// directional-derivative sample of equal weight, the Cauchy factor favours points within ρ
 /// while keeping far ones (which may be the only ones spanning some direction, e.g. when the
 /// near points all lie along an active constraint).
-/// `points` must be sorted nearest first. Returns `None` with fewer than n distinct points.
+/// `points` must be sorted nearest first. Directions the points resolve to worse than 1e-4 of
+/// the best get a zero component (truncated SVD). Returns `None` with fewer than n points.
 pub fn fit_linear_model(
     centre: &[f64],
     f_centre: f64,

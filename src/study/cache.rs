@@ -180,6 +180,11 @@ impl Cache {
         tmp.write_all(text.as_bytes()).map_err(io)?;
         tmp.as_file().sync_all().map_err(io)?;
         tmp.persist(self.path_of(&key)).map_err(|e| io(e.error))?;
+        // Make the rename itself durable (POSIX: fsync the directory); atomicity does not
+        // depend on it, so a platform that cannot sync a directory is not an error.
+        if let Ok(d) = fs::File::open(&self.dir) {
+            let _ = d.sync_all();
+        }
         Ok(key)
     }
 }
