@@ -171,3 +171,36 @@ fn cache_key_separates_evaluator_inputs() {
         Err(EvalError::Cache { .. })
     ));
 }
+
+#[test]
+fn damaged_cache_entry_is_recomputed() {
+    let dir = tempfile::tempdir().unwrap();
+    let inner = Problem::new(usize::MAX);
+    let cached = CachedEvaluator::new(
+        &inner,
+        Cache::open(dir.path()).unwrap(),
+        vec!["a".into(), "b".into()],
+    );
+    let first = cached.evaluate(&[0.5, 0.5]).unwrap();
+    // Truncate the one entry (not something `put` can leave behind: e.g. disk damage).
+    let entry = std::fs::read_dir(dir.path())
+        .unwrap()
+        .next()
+        .unwrap()
+        .unwrap()
+        .path();
+    let text = std::fs::read_to_string(&entry).unwrap();
+    std::fs::write(&entry, &text[..text.len() / 2]).unwrap();
+    let again = cached.evaluate(&[0.5, 0.5]).unwrap();
+    assert_eq!(
+        inner.calls.load(Ordering::SeqCst),
+        2,
+        "recomputed, not read from the damaged file"
+    );
+    assert_eq!(again, first);
+    assert_eq!(
+        std::fs::read_to_string(&entry).unwrap(),
+        text,
+        "entry rewritten whole"
+    );
+}
