@@ -12,5 +12,7 @@ pub mod geometry;
 pub mod io;
 pub mod mesh;
 pub mod metrics;
+pub mod optimize;
 pub mod plot;
 pub mod scene;
+pub mod study;

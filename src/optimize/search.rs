@@ -1,0 +1,579 @@
+//! The search driver: evaluation bookkeeping (history, memo, budget, pre-check), the first
+//! simplex around the anchors, and the rounds of trust-region sub-steps with a Nelder–Mead phase
+//! after every round that accepts no step (see the module doc of `optimize`).
+//!
+//! Every candidate is first mapped into the feasible set of the box and the linear constraints
+//! (Euclidean projection, [`DesignSpace::project`]); Nelder–Mead sees the extended cost
+//! `cost(P(u)) + λ‖u − P(u)‖²`, whose minimizers are those of `cost` on the feasible set. A
+//! design that fails the geometric pre-check costs `failure_cost` and never reaches the
+//! evaluator. The same candidate (bit-identical physical vector) is evaluated once. Every choice
+//! depends only on the outcomes, in a fixed order, so a search is deterministic given them.
+
+use std::collections::HashMap;
+
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use super::evaluator::{EvalError, Evaluator, Outcome, PenaltyError};
+use super::history::{History, Proposer, Record};
+use super::nelder_mead::{run_phase, simplex_around, PhaseEnd};
+use super::settings::{SearchSettings, Strategy};
+use super::space::{DesignSpace, SpaceError};
+use super::trust_qp::{fit_linear_model, trust_step, LinearModel, TrustNorm, TrustProblem};
+
+/// Geometric pre-check on a physical design vector: `Err(reason)` if it cannot be constructed.
+pub type Precheck<'a> = &'a (dyn Fn(&[f64]) -> Result<(), String> + Sync);
+
+/// What went wrong in a search.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum SearchError {
+    #[error("setting `{field}` = {value}: allowed {allowed}")]
+    Setting {
+        field: &'static str,
+        value: f64,
+        allowed: &'static str,
+    },
+    #[error(transparent)]
+    Penalty(#[from] PenaltyError),
+    #[error(transparent)]
+    Space(#[from] SpaceError),
+    #[error("anchor #{index}: {reason}")]
+    Anchor { index: usize, reason: String },
+    #[error("no anchor given: the first simplex is built around at least one")]
+    NoAnchor,
+    #[error("evaluation of design #{record} stopped the search: {source}")]
+    Evaluation { record: usize, source: EvalError },
+    #[error("evaluator returned an invalid outcome for design #{record}: {reason}")]
+    InvalidOutcome { record: usize, reason: String },
+}
+
+/// Why a search ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StopReason {
+    /// The evaluation budget is spent.
+    Budget,
+    /// Nelder–Mead converged and the trust radius reached its minimum (or a round found nothing new).
+    Converged,
+}
+
+/// Summary of one search (its records are in the [`History`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SearchResult {
+    /// Index of the best record (see [`History::best`]).
+    pub best: Option<usize>,
+    /// Whether the best satisfies every constraint.
+    pub best_feasible: bool,
+    /// Designs this search sent to the evaluator.
+    pub evaluations: usize,
+    /// Trust-region steps proposed / accepted.
+    pub trust_steps: usize,
+    /// Accepted trust-region steps.
+    pub trust_accepted: usize,
+    /// Final trust radius.
+    pub trust_radius: f64,
+    /// Why it ended.
+    pub stop: StopReason,
+}
+
+/// A search problem: the space, the evaluator, the pre-check and the anchors (physical).
+pub struct SearchProblem<'a, E: Evaluator> {
+    /// Design space.
+    pub space: &'a DesignSpace,
+    /// Expensive evaluation.
+    pub evaluator: &'a E,
+    /// Geometric pre-check.
+    pub precheck: Precheck<'a>,
+    /// Anchor designs (physical vectors), e.g. the literature and modified ploughs.
+    pub anchors: Vec<Vec<f64>>,
+}
+
+enum Stop {
+    Budget,
+    /// Nelder–Mead kept proposing known designs (more cost calls than `STALL_CALLS × budget`).
+    Stalled,
+    Error(SearchError),
+}
+
+/// Evaluation bookkeeping shared by the phases.
+struct Oracle<'a, 'h, E: Evaluator> {
+    p: &'a SearchProblem<'a, E>,
+    s: &'a SearchSettings,
+    history: &'h mut History,
+    memo: HashMap<Vec<u64>, usize>,
+    stage: usize,
+    used: usize,
+    calls: usize,
+    stop: Option<Stop>,
+}
+
+/// Back-off of every linearized constraint (fraction of its limit), so that a step ending on a
+/// linear constraint's boundary is feasible despite solver accuracy (clarabel: ~1e-8 relative)
+/// and round-off; 1e-6 of a draft limit is far below any measurable force difference.
+const CONSTRAINT_BACKOFF: f64 = 1e-6;
+
+/// Cost calls allowed per unit of budget before a search counts as stalled (memo hits and
+/// pre-check rejections cost no evaluation, so they need their own bound).
+const STALL_CALLS: usize = 50;
+
+fn bits(x: &[f64]) -> Vec<u64> {
+    x.iter().map(|v| v.to_bits()).collect()
+}
+
+impl<E: Evaluator> Oracle<'_, '_, E> {
+    /// Records for feasible scaled points (already projected) proposed by `proposers[k]`,
+    /// evaluating the new ones as one batch. `None` entries: not evaluated because the budget
+    /// ran out (then `self.stop` is set).
+    fn evaluate(
+        &mut self,
+        us: &[Vec<f64>],
+        proposers: &[Proposer],
+    ) -> Result<Vec<Option<usize>>, Stop> {
+        let mut out = vec![None; us.len()];
+        let mut pending: Vec<(usize, Vec<f64>, Vec<f64>)> = Vec::new();
+        let mut pending_keys: HashMap<Vec<u64>, usize> = HashMap::new();
+        let mut dup: Vec<(usize, usize)> = Vec::new();
+        for (k, u) in us.iter().enumerate() {
+            let x = self
+                .p
+                .space
+                .to_physical(u)
+                .map_err(|e| Stop::Error(e.into()))?;
+            let key = bits(&x);
+            if let Some(&i) = self.memo.get(&key) {
+                out[k] = Some(i);
+                continue;
+            }
+            if let Some(&j) = pending_keys.get(&key) {
+                dup.push((k, j));
+                continue;
+            }
+            if let Err(reason) = (self.p.precheck)(&x) {
+                let i = self.push(
+                    x.clone(),
+                    u.clone(),
+                    Outcome::Failed {
+                        reason: format!("unconstructible: {reason}"),
+                    },
+                    false,
+                    proposers[k],
+                );
+                self.memo.insert(key, i);
+                out[k] = Some(i);
+                continue;
+            }
+            if self.used + pending.len() >= self.s.budget {
+                self.stop = Some(Stop::Budget);
+                break;
+            }
+            pending_keys.insert(key, pending.len());
+            pending.push((k, x, u.clone()));
+        }
+        let xs: Vec<Vec<f64>> = pending.iter().map(|p| p.1.clone()).collect();
+        let results = if xs.is_empty() {
+            vec![]
+        } else {
+            self.p.evaluator.evaluate_batch(&xs)
+        };
+        let mut first_err = None;
+        let mut idx_of_pending = vec![None; pending.len()];
+        for (j, ((k, x, u), r)) in pending.into_iter().zip(results).enumerate() {
+            match r {
+                Ok(o) => {
+                    let record = self.history.records.len();
+                    let o = o.sanitized().map_err(|reason| {
+                        Stop::Error(SearchError::InvalidOutcome { record, reason })
+                    })?;
+                    let i = self.push(x.clone(), u, o, true, proposers[k]);
+                    self.used += 1;
+                    self.memo.insert(bits(&x), i);
+                    out[k] = Some(i);
+                    idx_of_pending[j] = Some(i);
+                }
+                Err(source) => {
+                    if first_err.is_none() {
+                        first_err = Some(SearchError::Evaluation {
+                            record: self.history.records.len(),
+                            source,
+                        });
+                    }
+                }
+            }
+        }
+        if let Some(e) = first_err {
+            return Err(Stop::Error(e));
+        }
+        for (k, j) in dup {
+            out[k] = idx_of_pending[j];
+        }
+        if let Some(Stop::Budget) = self.stop {
+            return Err(Stop::Budget);
+        }
+        Ok(out)
+    }
+
+    fn push(
+        &mut self,
+        x: Vec<f64>,
+        u: Vec<f64>,
+        outcome: Outcome,
+        evaluated: bool,
+        proposer: Proposer,
+    ) -> usize {
+        self.history.records.push(Record {
+            x,
+            u,
+            outcome,
+            evaluated,
+            proposer,
+            stage: self.stage,
+        });
+        self.history.records.len() - 1
+    }
+
+    fn outcome(&self, i: usize) -> Outcome {
+        self.history.records[i]
+            .outcome
+            .with_limits(&self.s.limit_overrides)
+    }
+
+    fn cost_of(&self, i: usize) -> f64 {
+        self.s.penalty.cost(&self.outcome(i))
+    }
+
+    fn best(&self) -> Option<(usize, bool)> {
+        self.history.best(&self.s.penalty, &self.s.limit_overrides)
+    }
+
+    /// Extended Nelder–Mead cost of a raw scaled point.
+    fn nm_cost(&mut self, u: &[f64]) -> Option<f64> {
+        if self.stop.is_some() {
+            return None;
+        }
+        self.calls += 1;
+        if self.calls > STALL_CALLS * self.s.budget {
+            self.stop = Some(Stop::Stalled);
+            return None;
+        }
+        let p = match self.p.space.project(u) {
+            Ok(p) => p,
+            Err(e) => {
+                self.stop = Some(Stop::Error(e.into()));
+                return None;
+            }
+        };
+        let d2: f64 = u.iter().zip(&p).map(|(a, b)| (a - b).powi(2)).sum();
+        match self.evaluate(&[p], &[Proposer::NelderMead]) {
+            Ok(ix) => ix[0].map(|i| self.cost_of(i) + self.s.projection_weight * d2),
+            Err(stop) => {
+                self.stop = Some(stop);
+                None
+            }
+        }
+    }
+}
+
+/// Runs a search, appending to a fresh history.
+pub fn search<E: Evaluator>(
+    p: &SearchProblem<E>,
+    s: &SearchSettings,
+) -> Result<(History, SearchResult), SearchError> {
+    let mut h = History::default();
+    let r = search_into(p, s, &mut h, 0)?;
+    Ok((h, r))
+}
+
+/// Runs a search appending to `history` (earlier records are reused: a design already in it is
+/// not evaluated again, and models may use them). `stage` labels the new records.
+pub fn search_into<E: Evaluator>(
+    p: &SearchProblem<E>,
+    s: &SearchSettings,
+    history: &mut History,
+    stage: usize,
+) -> Result<SearchResult, SearchError> {
+    s.validate()?;
+    if p.anchors.is_empty() {
+        return Err(SearchError::NoAnchor);
+    }
+    let n = p.space.dim();
+    let mut anchors_u = Vec::new();
+    for (index, a) in p.anchors.iter().enumerate() {
+        let u = p.space.to_scaled(a).map_err(|e| SearchError::Anchor {
+            index,
+            reason: e.to_string(),
+        })?;
+        anchors_u.push(p.space.project(&u)?);
+    }
+    let mut memo = HashMap::new();
+    for (i, r) in history.records.iter().enumerate() {
+        memo.entry(bits(&r.x)).or_insert(i);
+    }
+    let mut o = Oracle {
+        p,
+        s,
+        history,
+        memo,
+        stage,
+        used: 0,
+        calls: 0,
+        stop: None,
+    };
+    let mut radius = s.trust.radius0;
+    let mut counts = (0usize, 0usize);
+    let result = drive(&mut o, &anchors_u, n, &mut radius, &mut counts);
+    let stop = match result {
+        Ok(()) => StopReason::Converged,
+        Err(Stop::Budget) => StopReason::Budget,
+        Err(Stop::Stalled) => StopReason::Converged,
+        Err(Stop::Error(e)) => return Err(e),
+    };
+    let best = o.best();
+    Ok(SearchResult {
+        best: best.map(|b| b.0),
+        best_feasible: best.is_some_and(|b| b.1),
+        evaluations: o.used,
+        trust_steps: counts.0,
+        trust_accepted: counts.1,
+        trust_radius: radius,
+        stop,
+    })
+}
+
+fn take_stop<E: Evaluator>(o: &mut Oracle<E>) -> Stop {
+    o.stop.take().unwrap_or(Stop::Budget)
+}
+
+fn drive<E: Evaluator>(
+    o: &mut Oracle<E>,
+    anchors: &[Vec<f64>],
+    n: usize,
+    radius: &mut f64,
+    counts: &mut (usize, usize),
+) -> Result<(), Stop> {
+    // First simplex: the anchors (up to n + 1), completed by axis steps from the first one.
+    let given: Vec<Vec<f64>> = anchors.iter().skip(1).take(n).cloned().collect();
+    let (verts, added) = simplex_around(&anchors[0], &given, o.s.initial_step);
+    let mut simplex: Vec<Vec<f64>> = Vec::with_capacity(n + 1);
+    for v in &verts {
+        simplex.push(o.p.space.project(v).map_err(|e| Stop::Error(e.into()))?);
+    }
+    // One parallel batch: every anchor (also those left out of the simplex: they are reference
+    // designs) and the axis steps.
+    let mut batch: Vec<Vec<f64>> = anchors.to_vec();
+    let mut proposers = vec![Proposer::Anchor; anchors.len()];
+    batch.extend(simplex[verts.len() - added..].iter().cloned());
+    proposers.extend(std::iter::repeat_n(Proposer::AxisStep, added));
+    o.evaluate(&batch, &proposers)?;
+
+    let interleave = o.s.strategy == Strategy::NelderMeadTrustRegion;
+    let iters = if interleave {
+        o.s.nm_iters_per_round as u64
+    } else {
+        u64::MAX
+    };
+    // Interleaving: trust-region sub-steps while they make progress; a Nelder–Mead phase
+    // (restarted around the best design) whenever a sub-step phase accepts nothing.
+    let mut progress = interleave;
+    let mut first = true;
+    loop {
+        let before = o.history.records.len();
+        let best_before = o.best().map(|b| b.0);
+        let mut nm_end = None;
+        if !progress {
+            if !first {
+                simplex = restart_simplex(o, *radius)?;
+            }
+            let tol = o.s.nm_sd_tolerance;
+            let (_, end) = run_phase(simplex.clone(), iters, tol, &mut |u| o.nm_cost(u));
+            if let Some(Stop::Stalled) = o.stop {
+                return Ok(());
+            }
+            if end == PhaseEnd::Stopped {
+                return Err(take_stop(o));
+            }
+            first = false;
+            nm_end = Some(end);
+            // A Nelder–Mead move of the best design re-opens the trust region to that distance.
+            if let (Some(b0), Some((b1, _))) = (best_before, o.best()) {
+                let d = o.history.records[b0]
+                    .u
+                    .iter()
+                    .zip(&o.history.records[b1].u)
+                    .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+                *radius = radius.max(d).min(o.s.trust.radius_max);
+            }
+        }
+        if !interleave {
+            return Ok(());
+        }
+        let accepted_before = counts.1;
+        let at_min = trust_phase(o, n, radius, counts)?;
+        progress = counts.1 > accepted_before;
+        // Converged: Nelder–Mead ran and nothing new was evaluated, or Nelder–Mead converged /
+        // left the best design where it was while the trust region is at its minimum.
+        let nm_ran = nm_end.is_some();
+        let best_same = o.best().map(|b| b.0) == best_before;
+        if nm_ran
+            && (o.history.records.len() == before
+                || (at_min && (nm_end == Some(PhaseEnd::Converged) || best_same)))
+        {
+            return Ok(());
+        }
+        if first && !progress {
+            // The first Nelder–Mead phase starts from the anchor simplex.
+            continue;
+        }
+        first = false;
+    }
+}
+
+/// Simplex for the next phase: the best design and the nearest evaluated designs around it.
+fn restart_simplex<E: Evaluator>(o: &mut Oracle<E>, radius: f64) -> Result<Vec<Vec<f64>>, Stop> {
+    let (b, _) = o.best().ok_or(Stop::Budget)?;
+    let centre = o.history.records[b].u.clone();
+    let cands: Vec<Vec<f64>> = o
+        .history
+        .records
+        .iter()
+        .filter(|r| r.evaluated)
+        .map(|r| r.u.clone())
+        .collect();
+    let (verts, added) = simplex_around(&centre, &cands, radius.max(o.s.trust.radius_min * 10.0));
+    let mut simplex = Vec::with_capacity(verts.len());
+    for v in verts {
+        simplex.push(o.p.space.project(&v).map_err(|e| Stop::Error(e.into()))?);
+    }
+    if added > 0 {
+        let k = simplex.len() - added;
+        o.evaluate(&simplex[k..], &vec![Proposer::AxisStep; added])?;
+    }
+    Ok(simplex)
+}
+
+/// Up to `trust_steps_per_round` sub-steps. Returns whether the radius is at its minimum.
+fn trust_phase<E: Evaluator>(
+    o: &mut Oracle<E>,
+    n: usize,
+    radius: &mut f64,
+    counts: &mut (usize, usize),
+) -> Result<bool, Stop> {
+    let t = o.s.trust.clone();
+    let kmax = if t.model_points == 0 {
+        3 * (n + 1)
+    } else {
+        t.model_points.max(n)
+    };
+    for _ in 0..o.s.trust_steps_per_round {
+        if *radius <= t.radius_min {
+            return Ok(true);
+        }
+        let Some((c, centre_feasible)) = o.best() else {
+            return Ok(true);
+        };
+        let centre = o.history.records[c].u.clone();
+        let oc = o.outcome(c);
+        let Some(fc) = oc.objective() else {
+            return Ok(true);
+        };
+        // Nearest evaluated designs (ties: earlier first), with their outcomes.
+        let mut near: Vec<(f64, usize)> = o
+            .history
+            .records
+            .iter()
+            .enumerate()
+            .filter(|(i, r)| {
+                *i != c && r.evaluated && matches!(r.outcome, Outcome::Evaluated { .. })
+            })
+            .map(|(i, r)| {
+                (
+                    r.u.iter()
+                        .zip(&centre)
+                        .map(|(a, b)| (a - b).powi(2))
+                        .sum::<f64>(),
+                    i,
+                )
+            })
+            .collect();
+        near.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        near.truncate(kmax);
+        let fit = |val: &dyn Fn(&Outcome) -> Option<f64>, vc: f64| -> Option<LinearModel> {
+            let pts: Vec<(Vec<f64>, f64)> = near
+                .iter()
+                .filter_map(|&(_, i)| {
+                    val(&o.outcome(i)).map(|v| (o.history.records[i].u.clone(), v))
+                })
+                .collect();
+            fit_linear_model(&centre, vc, &pts, *radius, true)
+        };
+        let Some(fmodel) = fit(&|x: &Outcome| x.objective(), fc) else {
+            return Ok(false);
+        };
+        // Constraint models with their fitted isotropic curvature (kept when ≥ 0: a convex
+        // bend the step must not overshoot), so the step keeps h(c) + aᵀd + ½κ‖d‖² ≤ −backoff.
+        let mut cmodels = Vec::new();
+        for cv in oc.constraints() {
+            let name = cv.name.clone();
+            let val = |x: &Outcome| x.constraint(&name).map(|c| c.normalized());
+            let Some(mut m) = fit(&val, cv.normalized()) else {
+                return Ok(false);
+            };
+            let kappa = m.curvature.max(0.0);
+            m.value += CONSTRAINT_BACKOFF;
+            cmodels.push((m, kappa));
+        }
+        let (a, b) = o.p.space.scaled_linear();
+        let prob = TrustProblem {
+            centre: &centre,
+            objective: &fmodel,
+            constraints: &cmodels,
+            a,
+            b,
+            radius: *radius,
+            norm: t.norm,
+            proximal: t.proximal,
+        };
+        let step = match trust_step(&prob) {
+            Ok(s) if s.predicted > 1e-12 * (1.0 + fc.abs()) => s,
+            // Not solved, or no predicted gain (stationary for the model): shrink.
+            _ => {
+                *radius = (*radius * t.shrink).max(t.radius_min);
+                continue;
+            }
+        };
+        let trial: Vec<f64> = centre.iter().zip(&step.step).map(|(c, d)| c + d).collect();
+        let trial =
+            o.p.space
+                .project(&trial)
+                .map_err(|e| Stop::Error(e.into()))?;
+        counts.0 += 1;
+        let i = o.evaluate(&[trial], &[Proposer::TrustRegion])?[0].ok_or(Stop::Budget)?;
+        let ot = o.outcome(i);
+        let accepted = match (centre_feasible, o.history.records[i].evaluated) {
+            (_, false) => None,
+            (true, true) => {
+                let gain = ot.objective().unwrap_or(f64::NEG_INFINITY) - fc;
+                (ot.is_feasible() && gain >= t.min_gain)
+                    .then_some(gain / step.predicted)
+                    .filter(|rho| *rho >= t.eta_accept)
+            }
+            (false, true) => {
+                let (cc, ct) = (o.s.penalty.cost(&oc), o.s.penalty.cost(&ot));
+                (ct < cc).then_some(t.eta_accept)
+            }
+        };
+        let dn = match t.norm {
+            TrustNorm::Box => step.step.iter().fold(0.0f64, |m, d| m.max(d.abs())),
+            TrustNorm::Ball => step.step.iter().map(|d| d * d).sum::<f64>().sqrt(),
+        };
+        match accepted {
+            Some(rho) => {
+                counts.1 += 1;
+                if rho >= t.eta_grow && dn >= 0.99 * *radius {
+                    *radius = (*radius * t.grow).min(t.radius_max);
+                }
+            }
+            None => *radius = (*radius * t.shrink).max(t.radius_min),
+        }
+    }
+    Ok(*radius <= t.radius_min)
+}
