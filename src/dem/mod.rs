@@ -3,6 +3,7 @@
 //! prescribed motion and per-triangle load/wear accumulators. No file I/O: checkpoints are bytes and
 //! frames are [`Snapshot`]s; the study layer writes them.
 
+pub mod bench;
 mod checkpoint;
 pub mod cohesion;
 pub mod contact;

@@ -400,6 +400,10 @@ impl Simulation {
     pub fn step_count(&self) -> u64 {
         self.step
     }
+    /// Pairs in the neighbour list (touching or within the skin).
+    pub fn pair_count(&self) -> usize {
+        self.pairs.i.len()
+    }
     /// Neighbour-list rebuilds so far.
     pub fn rebuild_count(&self) -> u64 {
         self.rebuilds
@@ -614,10 +618,6 @@ impl Simulation {
         }
     }
 
-    fn partner_name(&self, what: &str) -> String {
-        what.to_string()
-    }
-
     /// Advances one time step.
     pub fn step(&mut self) -> DemResult<()> {
         let dt = self.cfg.dt;
@@ -677,7 +677,7 @@ impl Simulation {
             return Err(DemError::OverlapBlowUp {
                 step: self.step,
                 id: self.p.id[k],
-                partner: self.partner_name(&format!("wall {w}")),
+                partner: format!("wall {w}"),
                 overlap: d,
                 limit: frac * self.p.radius[k],
             });
@@ -1087,12 +1087,14 @@ impl Simulation {
             });
         }
         // Kinetic energy in fixed chunks (order-independent of the thread count).
-        let ke: f64 = (0..p.len())
-            .collect::<Vec<usize>>()
-            .par_chunks(4096)
-            .map(|ch| {
-                ch.iter()
-                    .map(|&k| {
+        const CHUNK: usize = 4096;
+        let ke: f64 = p
+            .mass
+            .par_chunks(CHUNK)
+            .enumerate()
+            .map(|(c, ch)| {
+                (c * CHUNK..c * CHUNK + ch.len())
+                    .map(|k| {
                         0.5 * p.mass[k] * norm2(p.velocity[k])
                             + 0.5 * p.inertia[k] * norm2(p.angular_velocity[k])
                     })
