@@ -574,6 +574,30 @@ mod tests {
     }
 
     #[test]
+    fn stl_round_trip_shares_vertices() {
+        // Two triangles of a unit square written as STL (6 corner copies) must come back as 4 shared
+        // vertices, so the diagonal is one edge feature; coordinates are f32 in STL: exact for these.
+        let m = TriMesh::rectangle(0.0, 1.0, 0.0, 1.0, 0.5, 1, 1);
+        let tris: Vec<stl_io::Triangle> = (0..2)
+            .map(|t| {
+                let c = m.corners(t);
+                stl_io::Triangle {
+                    normal: stl_io::Normal::new([0.0, 0.0, 1.0]),
+                    vertices: c
+                        .map(|v| stl_io::Vertex::new([v[0] as f32, v[1] as f32, v[2] as f32])),
+                }
+            })
+            .collect();
+        let mut buf = Vec::new();
+        stl_io::write_stl(&mut buf, tris.iter()).unwrap();
+        let back = trimesh_from_stl(&mut std::io::Cursor::new(buf)).unwrap();
+        assert_eq!(back.vertices.len(), 4);
+        assert_eq!(back.triangles.len(), 2);
+        assert!((back.area() - 1.0).abs() < 1e-12);
+        assert!(trimesh_from_stl(&mut std::io::Cursor::new(b"garbage".to_vec())).is_err());
+    }
+
+    #[test]
     fn rigid_motion_pose() {
         let mut tool = Tool::new(
             TriMesh::rectangle(0.0, 1.0, 0.0, 1.0, 0.0, 1, 1),

@@ -174,6 +174,8 @@ pub struct Simulation {
     ke_last: f64,
     r_max: f64,
     rebuilds: u64,
+    /// Σ m of all particles [kg] (kinetic-energy floor).
+    total_mass: f64,
 }
 
 impl std::fmt::Debug for PairOut {
@@ -215,6 +217,7 @@ impl Simulation {
             ke_last: 0.0,
             r_max: 0.0,
             rebuilds: 0,
+            total_mass: 0.0,
         })
     }
 
@@ -357,6 +360,7 @@ impl Simulation {
                 .extend(std::iter::repeat_n(ContactHistory::default(), nw));
             self.index_of_id.push(self.p.len() as u32 - 1);
             self.r_max = self.r_max.max(q.radius);
+            self.total_mass += mass;
         }
         self.need_rebuild = true;
         self.ke_last = self.kinetic_energy();
@@ -1103,7 +1107,8 @@ impl Simulation {
             .collect::<Vec<f64>>()
             .iter()
             .sum();
-        if ke > lim.ke_floor && ke > lim.ke_jump_factor * self.ke_last + lim.ke_floor {
+        let floor = 0.5 * self.total_mass * lim.ke_floor_speed * lim.ke_floor_speed;
+        if ke > lim.ke_jump_factor * self.ke_last + floor {
             let mut fastest = 0;
             for k in 0..p.len() {
                 if norm2(p.velocity[k]) > norm2(p.velocity[fastest]) {
@@ -1185,7 +1190,7 @@ impl Simulation {
             l.max_overlap_fraction,
             l.max_speed,
             l.ke_jump_factor,
-            l.ke_floor,
+            l.ke_floor_speed,
         ] {
             w.f64(v);
         }
@@ -1311,7 +1316,7 @@ impl Simulation {
             max_overlap_fraction: r.f64()?,
             max_speed: r.f64()?,
             ke_jump_factor: r.f64()?,
-            ke_floor: r.f64()?,
+            ke_floor_speed: r.f64()?,
         };
         let cfg = SimConfig {
             dt,
@@ -1457,6 +1462,7 @@ impl Simulation {
         sim.ke_last = r.f64()?;
         sim.r_max = r.f64()?;
         sim.rebuilds = r.u64()?;
+        sim.total_mass = sim.p.mass.iter().sum();
         let ok_mesh = sim.mesh_start.len() == n + 1
             && sim.mesh_start.windows(2).all(|w| w[0] <= w[1])
             && *sim.mesh_start.last().unwrap_or(&0) as usize == sim.mesh_tri.len()

@@ -28,10 +28,11 @@ pub struct StabilityLimits {
     pub max_overlap_fraction: f64,
     /// A particle faster than this is a blow-up [m/s] (default 100).
     pub max_speed: f64,
-    /// Kinetic energy may grow at most this factor per step above `ke_floor` (default 10).
+    /// Kinetic energy may grow at most this factor per step above the floor (default 10).
     pub ke_jump_factor: f64,
-    /// Kinetic energy below which jumps are not judged [J] (default 1e-6).
-    pub ke_floor: f64,
+    /// Speed scale of the kinetic-energy floor [m/s] (default 0.01): jumps are judged only above
+    /// ½ Σm v_floor², so a bed starting from rest under gravity is not a blow-up.
+    pub ke_floor_speed: f64,
 }
 
 impl Default for StabilityLimits {
@@ -43,7 +44,7 @@ impl Default for StabilityLimits {
             max_overlap_fraction: 0.25,
             max_speed: 100.0,
             ke_jump_factor: 10.0,
-            ke_floor: 1e-6,
+            ke_floor_speed: 0.01,
         }
     }
 }
@@ -66,7 +67,7 @@ impl StabilityLimits {
         check_range("max_overlap_fraction", self.max_overlap_fraction, 1e-6, 1.0)?;
         check_positive("max_speed", self.max_speed)?;
         check_range("ke_jump_factor", self.ke_jump_factor, 1.0, 1e12)?;
-        check_range("ke_floor", self.ke_floor, 0.0, 1e12)
+        check_range("ke_floor_speed", self.ke_floor_speed, 0.0, 1e6)
     }
 }
 
