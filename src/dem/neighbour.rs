@@ -122,6 +122,8 @@ pub(crate) struct PairList {
     pub i: Vec<u32>,
     pub j: Vec<u32>,
     pub hist: Vec<ContactHistory>,
+    /// Pair touched in the last force evaluation (its slot holds a force; its history may be non-zero).
+    pub touch: Vec<bool>,
     /// CSR of pairs by first particle (len n+1).
     pub first_start: Vec<u32>,
     /// CSR of pairs by second particle (len n+1) into `second_pairs`.
@@ -190,6 +192,11 @@ impl PairList {
             first[k + 1] += first[k];
         }
         pl.first_start = first;
+        pl.touch = pl
+            .hist
+            .iter()
+            .map(|h| *h != ContactHistory::default())
+            .collect();
         let mut count = vec![0u32; n + 1];
         for &b in &pl.j {
             count[b as usize + 1] += 1;
@@ -241,6 +248,7 @@ impl PairList {
             if let Ok(pos) = saved.binary_search_by_key(&key, |e| e.0) {
                 let h = saved[pos].1;
                 self.hist[k] = if flip { negate(&h) } else { h };
+                self.touch[k] = true;
             }
         }
     }
@@ -250,6 +258,7 @@ impl PairList {
         (self.i.capacity() + self.j.capacity() + self.second_pairs.capacity()) * 4
             + (self.first_start.capacity() + self.second_start.capacity()) * 4
             + self.hist.capacity() * std::mem::size_of::<ContactHistory>()
+            + self.touch.capacity()
     }
 }
 

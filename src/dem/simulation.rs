@@ -84,6 +84,13 @@ impl SimConfig {
                 });
             }
         }
+        if self.walls.len() > 32 {
+            return Err(DemError::InvalidParameter {
+                name: "wall count",
+                value: self.walls.len() as f64,
+                allowed: "at most 32".into(),
+            });
+        }
         for w in &self.walls {
             w.validate()?;
         }
@@ -158,6 +165,8 @@ pub struct Simulation {
     p: Particles,
     /// Per (particle, wall) history, `nw` slots per particle (at least one).
     wall_hist: Vec<ContactHistory>,
+    /// Per particle: bit w set when wall w touched it last step (its history may be non-zero).
+    wall_touch: Vec<u32>,
     mesh_hist: Vec<Vec<MeshContact>>,
     tools: Vec<Tool>,
     pairs: PairList,
@@ -201,6 +210,7 @@ impl Simulation {
             nmat,
             p: Particles::default(),
             wall_hist: Vec::new(),
+            wall_touch: Vec::new(),
             mesh_hist: Vec::new(),
             tools: Vec::new(),
             pairs: PairList::default(),
@@ -358,6 +368,7 @@ impl Simulation {
             self.mesh_hist.push(Vec::new());
             self.wall_hist
                 .extend(std::iter::repeat_n(ContactHistory::default(), nw));
+            self.wall_touch.push(0);
             self.index_of_id.push(self.p.len() as u32 - 1);
             self.r_max = self.r_max.max(q.radius);
             self.total_mass += mass;
@@ -482,6 +493,7 @@ impl Simulation {
             + self.pairs.memory_bytes()
             + self.pair_out.capacity() * std::mem::size_of::<PairOut>()
             + self.wall_hist.capacity() * std::mem::size_of::<ContactHistory>()
+            + self.wall_touch.capacity() * 4
             + self.mesh_hist.capacity() * std::mem::size_of::<Vec<MeshContact>>()
             + self
                 .mesh_hist
@@ -544,12 +556,15 @@ impl Simulation {
         let nw = self.nw();
         let mut wh = Vec::with_capacity(self.wall_hist.len());
         let mut mh = Vec::with_capacity(n);
+        let mut wt = Vec::with_capacity(n);
         for &k in &perm {
             let k = k as usize;
             wh.extend_from_slice(&self.wall_hist[k * nw..(k + 1) * nw]);
             mh.push(std::mem::take(&mut self.mesh_hist[k]));
+            wt.push(self.wall_touch[k]);
         }
         self.wall_hist = wh;
+        self.wall_touch = wt;
         self.mesh_hist = mh;
         for (k, &id) in self.p.id.iter().enumerate() {
             self.index_of_id[id as usize] = k as u32;
@@ -703,9 +718,10 @@ impl Simulation {
             .hist
             .par_iter_mut()
             .zip(self.pair_out.par_iter_mut())
+            .zip(self.pairs.touch.par_iter_mut())
             .enumerate()
             .with_min_len(1024)
-            .filter_map(|(k, (h, o))| {
+            .filter_map(|(k, ((h, o), touch))| {
                 let i = pi[k] as usize;
                 let j = pj[k] as usize;
                 let d = sub(p.position[j], p.position[i]);
@@ -713,10 +729,14 @@ impl Simulation {
                 let (ri, rj) = (p.radius[i], p.radius[j]);
                 let rs = ri + rj;
                 if d2 >= rs * rs {
-                    *h = ContactHistory::default();
-                    *o = PairOut::default();
+                    // Separated: forget the history once; untouched slots are never read.
+                    if *touch {
+                        *h = ContactHistory::default();
+                        *touch = false;
+                    }
                     return None;
                 }
+                *touch = true;
                 let dist = d2.sqrt();
                 let n = scale(d, 1.0 / dist);
                 let delta = rs - dist;
@@ -786,9 +806,10 @@ impl Simulation {
             .par_iter_mut()
             .zip(p.torque.par_iter_mut())
             .zip(self.wall_hist.par_chunks_mut(nw))
+            .zip(self.wall_touch.par_iter_mut())
             .enumerate()
             .with_min_len(512)
-            .filter_map(|(a, ((f, t), wh))| {
+            .filter_map(|(a, (((f, t), wh), mask))| {
                 if !act[a] {
                     *f = [0.0; 3];
                     *t = [0.0; 3];
@@ -796,25 +817,33 @@ impl Simulation {
                 }
                 let mut fa = scale(g, mass[a]);
                 let mut ta = [0.0; 3];
-                for o in &out[pairs.first_start[a] as usize..pairs.first_start[a + 1] as usize] {
-                    fa = add(fa, o.f);
-                    ta = add(ta, o.ti);
+                for k in pairs.first_start[a] as usize..pairs.first_start[a + 1] as usize {
+                    if pairs.touch[k] {
+                        fa = add(fa, out[k].f);
+                        ta = add(ta, out[k].ti);
+                    }
                 }
                 for &k in &pairs.second_pairs
                     [pairs.second_start[a] as usize..pairs.second_start[a + 1] as usize]
                 {
-                    let o = &out[k as usize];
-                    fa = sub(fa, o.f);
-                    ta = add(ta, o.tj);
+                    if pairs.touch[k as usize] {
+                        let o = &out[k as usize];
+                        fa = sub(fa, o.f);
+                        ta = add(ta, o.tj);
+                    }
                 }
                 let mut bad = None;
                 let r = rad[a];
                 for (w, wall) in walls.iter().enumerate() {
                     let dist = wall.distance(pos[a]);
                     if dist >= r {
-                        wh[w] = ContactHistory::default();
+                        if *mask & (1 << w) != 0 {
+                            wh[w] = ContactHistory::default();
+                            *mask &= !(1 << w);
+                        }
                         continue;
                     }
+                    *mask |= 1 << w;
                     let delta = r - dist;
                     let n = wall.toward();
                     let ci = r - 0.5 * delta;
@@ -1373,6 +1402,17 @@ impl Simulation {
         sim.wall_hist = (0..nwh)
             .map(|_| get_hist(&mut r))
             .collect::<DemResult<_>>()?;
+        let nwl = sim.nw();
+        sim.wall_touch = sim
+            .wall_hist
+            .chunks(nwl)
+            .map(|c| {
+                c.iter()
+                    .enumerate()
+                    .filter(|(_, h)| **h != ContactHistory::default())
+                    .fold(0u32, |m, (w, _)| m | (1 << w))
+            })
+            .collect();
         let nmh = r.usize()?;
         if nmh != n {
             return Err(bad("mesh history length"));
