@@ -303,6 +303,12 @@ fn sliding_friction_decelerates_at_mu_g_and_wears_the_tool() {
                 (f[0] / (mu * mg) - 1.0).abs() < 5e-3 && (f[2] / -mg - 1.0).abs() < 5e-3,
                 "{f:?}"
             );
+            // Torque about the (static) pivot at the origin: (q − 0) × F with q = (x, 0, 0) the contact point.
+            let (t, x) = (sim.tools()[0].torque, sim.particles().position[0][0]);
+            assert!(
+                (t[1] - x * (-f[2])).abs() < 1e-3 * mg * x && t[0].abs() < 1e-12,
+                "{t:?}"
+            );
         }
         sim.run((0.05 / 1e-5) as u64).unwrap();
         let v2 = sim.particles().velocity[0][0];
