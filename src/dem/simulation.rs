@@ -817,10 +817,14 @@ impl Simulation {
                 }
                 let mut fa = scale(g, mass[a]);
                 let mut ta = [0.0; 3];
-                for k in pairs.first_start[a] as usize..pairs.first_start[a + 1] as usize {
-                    if pairs.touch[k] {
-                        fa = add(fa, out[k].f);
-                        ta = add(ta, out[k].ti);
+                let (s, e) = (
+                    pairs.first_start[a] as usize,
+                    pairs.first_start[a + 1] as usize,
+                );
+                for (o, &touch) in out[s..e].iter().zip(&pairs.touch[s..e]) {
+                    if touch {
+                        fa = add(fa, o.f);
+                        ta = add(ta, o.ti);
                     }
                 }
                 for &k in &pairs.second_pairs
