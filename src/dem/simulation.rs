@@ -84,6 +84,13 @@ impl SimConfig {
                 });
             }
         }
+        if self.walls.len() > 32 {
+            return Err(DemError::InvalidParameter {
+                name: "wall count",
+                value: self.walls.len() as f64,
+                allowed: "at most 32".into(),
+            });
+        }
         for w in &self.walls {
             w.validate()?;
         }
@@ -158,6 +165,8 @@ pub struct Simulation {
     p: Particles,
     /// Per (particle, wall) history, `nw` slots per particle (at least one).
     wall_hist: Vec<ContactHistory>,
+    /// Per particle: bit w set when wall w touched it last step (its history may be non-zero).
+    wall_touch: Vec<u32>,
     mesh_hist: Vec<Vec<MeshContact>>,
     tools: Vec<Tool>,
     pairs: PairList,
@@ -174,6 +183,8 @@ pub struct Simulation {
     ke_last: f64,
     r_max: f64,
     rebuilds: u64,
+    /// Σ m of all particles [kg] (kinetic-energy floor).
+    total_mass: f64,
 }
 
 impl std::fmt::Debug for PairOut {
@@ -199,6 +210,7 @@ impl Simulation {
             nmat,
             p: Particles::default(),
             wall_hist: Vec::new(),
+            wall_touch: Vec::new(),
             mesh_hist: Vec::new(),
             tools: Vec::new(),
             pairs: PairList::default(),
@@ -215,6 +227,7 @@ impl Simulation {
             ke_last: 0.0,
             r_max: 0.0,
             rebuilds: 0,
+            total_mass: 0.0,
         })
     }
 
@@ -355,8 +368,10 @@ impl Simulation {
             self.mesh_hist.push(Vec::new());
             self.wall_hist
                 .extend(std::iter::repeat_n(ContactHistory::default(), nw));
+            self.wall_touch.push(0);
             self.index_of_id.push(self.p.len() as u32 - 1);
             self.r_max = self.r_max.max(q.radius);
+            self.total_mass += mass;
         }
         self.need_rebuild = true;
         self.ke_last = self.kinetic_energy();
@@ -399,6 +414,10 @@ impl Simulation {
     /// Steps taken.
     pub fn step_count(&self) -> u64 {
         self.step
+    }
+    /// Pairs in the neighbour list (touching or within the skin).
+    pub fn pair_count(&self) -> usize {
+        self.pairs.i.len()
     }
     /// Neighbour-list rebuilds so far.
     pub fn rebuild_count(&self) -> u64 {
@@ -474,6 +493,7 @@ impl Simulation {
             + self.pairs.memory_bytes()
             + self.pair_out.capacity() * std::mem::size_of::<PairOut>()
             + self.wall_hist.capacity() * std::mem::size_of::<ContactHistory>()
+            + self.wall_touch.capacity() * 4
             + self.mesh_hist.capacity() * std::mem::size_of::<Vec<MeshContact>>()
             + self
                 .mesh_hist
@@ -536,12 +556,15 @@ impl Simulation {
         let nw = self.nw();
         let mut wh = Vec::with_capacity(self.wall_hist.len());
         let mut mh = Vec::with_capacity(n);
+        let mut wt = Vec::with_capacity(n);
         for &k in &perm {
             let k = k as usize;
             wh.extend_from_slice(&self.wall_hist[k * nw..(k + 1) * nw]);
             mh.push(std::mem::take(&mut self.mesh_hist[k]));
+            wt.push(self.wall_touch[k]);
         }
         self.wall_hist = wh;
+        self.wall_touch = wt;
         self.mesh_hist = mh;
         for (k, &id) in self.p.id.iter().enumerate() {
             self.index_of_id[id as usize] = k as u32;
@@ -614,10 +637,6 @@ impl Simulation {
         }
     }
 
-    fn partner_name(&self, what: &str) -> String {
-        what.to_string()
-    }
-
     /// Advances one time step.
     pub fn step(&mut self) -> DemResult<()> {
         let dt = self.cfg.dt;
@@ -677,7 +696,7 @@ impl Simulation {
             return Err(DemError::OverlapBlowUp {
                 step: self.step,
                 id: self.p.id[k],
-                partner: self.partner_name(&format!("wall {w}")),
+                partner: format!("wall {w}"),
                 overlap: d,
                 limit: frac * self.p.radius[k],
             });
@@ -699,9 +718,10 @@ impl Simulation {
             .hist
             .par_iter_mut()
             .zip(self.pair_out.par_iter_mut())
+            .zip(self.pairs.touch.par_iter_mut())
             .enumerate()
             .with_min_len(1024)
-            .filter_map(|(k, (h, o))| {
+            .filter_map(|(k, ((h, o), touch))| {
                 let i = pi[k] as usize;
                 let j = pj[k] as usize;
                 let d = sub(p.position[j], p.position[i]);
@@ -709,10 +729,14 @@ impl Simulation {
                 let (ri, rj) = (p.radius[i], p.radius[j]);
                 let rs = ri + rj;
                 if d2 >= rs * rs {
-                    *h = ContactHistory::default();
-                    *o = PairOut::default();
+                    // Separated: forget the history once; untouched slots are never read.
+                    if *touch {
+                        *h = ContactHistory::default();
+                        *touch = false;
+                    }
                     return None;
                 }
+                *touch = true;
                 let dist = d2.sqrt();
                 let n = scale(d, 1.0 / dist);
                 let delta = rs - dist;
@@ -782,9 +806,10 @@ impl Simulation {
             .par_iter_mut()
             .zip(p.torque.par_iter_mut())
             .zip(self.wall_hist.par_chunks_mut(nw))
+            .zip(self.wall_touch.par_iter_mut())
             .enumerate()
             .with_min_len(512)
-            .filter_map(|(a, ((f, t), wh))| {
+            .filter_map(|(a, (((f, t), wh), mask))| {
                 if !act[a] {
                     *f = [0.0; 3];
                     *t = [0.0; 3];
@@ -792,25 +817,37 @@ impl Simulation {
                 }
                 let mut fa = scale(g, mass[a]);
                 let mut ta = [0.0; 3];
-                for o in &out[pairs.first_start[a] as usize..pairs.first_start[a + 1] as usize] {
-                    fa = add(fa, o.f);
-                    ta = add(ta, o.ti);
+                let (s, e) = (
+                    pairs.first_start[a] as usize,
+                    pairs.first_start[a + 1] as usize,
+                );
+                for (o, &touch) in out[s..e].iter().zip(&pairs.touch[s..e]) {
+                    if touch {
+                        fa = add(fa, o.f);
+                        ta = add(ta, o.ti);
+                    }
                 }
                 for &k in &pairs.second_pairs
                     [pairs.second_start[a] as usize..pairs.second_start[a + 1] as usize]
                 {
-                    let o = &out[k as usize];
-                    fa = sub(fa, o.f);
-                    ta = add(ta, o.tj);
+                    if pairs.touch[k as usize] {
+                        let o = &out[k as usize];
+                        fa = sub(fa, o.f);
+                        ta = add(ta, o.tj);
+                    }
                 }
                 let mut bad = None;
                 let r = rad[a];
                 for (w, wall) in walls.iter().enumerate() {
                     let dist = wall.distance(pos[a]);
                     if dist >= r {
-                        wh[w] = ContactHistory::default();
+                        if *mask & (1 << w) != 0 {
+                            wh[w] = ContactHistory::default();
+                            *mask &= !(1 << w);
+                        }
                         continue;
                     }
+                    *mask |= 1 << w;
                     let delta = r - dist;
                     let n = wall.toward();
                     let ci = r - 0.5 * delta;
@@ -1087,12 +1124,14 @@ impl Simulation {
             });
         }
         // Kinetic energy in fixed chunks (order-independent of the thread count).
-        let ke: f64 = (0..p.len())
-            .collect::<Vec<usize>>()
-            .par_chunks(4096)
-            .map(|ch| {
-                ch.iter()
-                    .map(|&k| {
+        const CHUNK: usize = 4096;
+        let ke: f64 = p
+            .mass
+            .par_chunks(CHUNK)
+            .enumerate()
+            .map(|(c, ch)| {
+                (c * CHUNK..c * CHUNK + ch.len())
+                    .map(|k| {
                         0.5 * p.mass[k] * norm2(p.velocity[k])
                             + 0.5 * p.inertia[k] * norm2(p.angular_velocity[k])
                     })
@@ -1101,7 +1140,8 @@ impl Simulation {
             .collect::<Vec<f64>>()
             .iter()
             .sum();
-        if ke > lim.ke_floor && ke > lim.ke_jump_factor * self.ke_last + lim.ke_floor {
+        let floor = 0.5 * self.total_mass * lim.ke_floor_speed * lim.ke_floor_speed;
+        if ke > lim.ke_jump_factor * self.ke_last + floor {
             let mut fastest = 0;
             for k in 0..p.len() {
                 if norm2(p.velocity[k]) > norm2(p.velocity[fastest]) {
@@ -1183,7 +1223,7 @@ impl Simulation {
             l.max_overlap_fraction,
             l.max_speed,
             l.ke_jump_factor,
-            l.ke_floor,
+            l.ke_floor_speed,
         ] {
             w.f64(v);
         }
@@ -1309,7 +1349,7 @@ impl Simulation {
             max_overlap_fraction: r.f64()?,
             max_speed: r.f64()?,
             ke_jump_factor: r.f64()?,
-            ke_floor: r.f64()?,
+            ke_floor_speed: r.f64()?,
         };
         let cfg = SimConfig {
             dt,
@@ -1366,6 +1406,17 @@ impl Simulation {
         sim.wall_hist = (0..nwh)
             .map(|_| get_hist(&mut r))
             .collect::<DemResult<_>>()?;
+        let nwl = sim.nw();
+        sim.wall_touch = sim
+            .wall_hist
+            .chunks(nwl)
+            .map(|c| {
+                c.iter()
+                    .enumerate()
+                    .filter(|(_, h)| **h != ContactHistory::default())
+                    .fold(0u32, |m, (w, _)| m | (1 << w))
+            })
+            .collect();
         let nmh = r.usize()?;
         if nmh != n {
             return Err(bad("mesh history length"));
@@ -1455,6 +1506,7 @@ impl Simulation {
         sim.ke_last = r.f64()?;
         sim.r_max = r.f64()?;
         sim.rebuilds = r.u64()?;
+        sim.total_mass = sim.p.mass.iter().sum();
         let ok_mesh = sim.mesh_start.len() == n + 1
             && sim.mesh_start.windows(2).all(|w| w[0] <= w[1])
             && *sim.mesh_start.last().unwrap_or(&0) as usize == sim.mesh_tri.len()
