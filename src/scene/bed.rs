@@ -93,12 +93,6 @@ impl BedSpec {
         cfg.skin = 0.4 * self.radius_m;
         cfg.walls = AxisWall::open_box([0.0, 0.0, 0.0], [self.width_m, self.length_m, 0.0]);
         cfg.wall_material = crate::dem::STEEL;
-        // The blow-up detector ignores kinetic-energy jumps below this floor. A restarted bed starts at rest
-        // and relaxes its residual overlaps: scale the floor to the energy of lowering a bed-sized mass of
-        // soil by a tenth of a radius (a real blow-up is orders of magnitude above it).
-        let p = &self.soil.particles;
-        let bed_mass = 0.6 * self.width_m * self.length_m * self.depth_m * p.density_kg_m3;
-        cfg.limits.ke_floor = cfg.limits.ke_floor.max(bed_mass * 9.81 * 0.1 * self.radius_m);
         Ok(cfg)
     }
 }
