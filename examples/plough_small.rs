@@ -6,9 +6,20 @@ use mbopt::scene::{bed, evaluate, plough};
 use std::time::Instant;
 
 fn main() {
-    let a: Vec<f64> = std::env::args().skip(1).map(|s| s.parse().unwrap()).collect();
+    let a: Vec<f64> = std::env::args()
+        .skip(1)
+        .map(|s| s.parse().unwrap())
+        .collect();
     let g = |i: usize, d: f64| a.get(i).copied().unwrap_or(d);
-    let (scale, r, l, w, d, v, margin) = (g(0, 0.15), g(1, 5.0), g(2, 0.5), g(3, 0.3), g(4, 0.05), g(5, 1.0), g(6, 0.0));
+    let (scale, r, l, w, d, v, margin) = (
+        g(0, 0.15),
+        g(1, 5.0),
+        g(2, 0.5),
+        g(3, 0.3),
+        g(4, 0.05),
+        g(5, 1.0),
+        g(6, 0.0),
+    );
     let spec = bed::BedSpec {
         length_m: l,
         width_m: w,
@@ -22,22 +33,56 @@ fn main() {
     };
     let t = Instant::now();
     let bed = bed::prepare(&spec, &mut |_| {}).unwrap();
-    println!("bed: {} particles, packing {:.3}, {} steps, {:.1} s", bed.positions.len(), bed.packing_fraction, bed.steps, t.elapsed().as_secs_f64());
-    let surf = paper::modified(scale, 0.004 * scale / 0.25).generate().unwrap();
+    println!(
+        "bed: {} particles, packing {:.3}, {} steps, {:.1} s",
+        bed.positions.len(),
+        bed.packing_fraction,
+        bed.steps,
+        t.elapsed().as_secs_f64()
+    );
+    let surf = paper::modified(scale, 0.004 * scale / 0.25)
+        .generate()
+        .unwrap();
     let ps = plough::PloughSpec {
         tool: surf.mesh.clone(),
         working_depth_m: 0.150 * scale,
         cut_width_m: 0.250 * scale,
         speed_m_s: v,
-        layout: plough::Layout { setback_m: 0.16 * scale / 0.25, active_margin_m: margin, ..Default::default() },
+        layout: plough::Layout {
+            setback_m: 0.16 * scale / 0.25,
+            active_margin_m: margin,
+            ..Default::default()
+        },
     };
     let t = Instant::now();
     let run = plough::run(&bed, &ps, &mut |_| {}).unwrap();
     let el = t.elapsed().as_secs_f64();
-    println!("plough: {} steps, {:.1} s, {:.3e} active particle-steps/s", run.steps, el, run.active_particle_steps as f64 / el);
+    println!(
+        "plough: {} steps, {:.1} s, {:.3e} active particle-steps/s",
+        run.steps,
+        el,
+        run.active_particle_steps as f64 / el
+    );
     let m = evaluate::evaluate(&bed, &ps, &run, &ArchardParams::default()).unwrap();
     for b in &m.bottoms {
-        println!("{:>6}: Fx {:8.3} Fy {:8.3} ± {:.3} Fz {:8.3} N  wear {:.4} mm  furrow {:?}", b.name, b.force.lateral.mean, b.force.draft.mean, b.force.draft.std_error, b.force.vertical.mean, b.wear_total_depth_mm, b.furrow_width_m);
+        println!(
+            "{:>6}: Fx {:8.3} Fy {:8.3} ± {:.3} Fz {:8.3} N  wear {:.4} mm  furrow {:?}",
+            b.name,
+            b.force.lateral.mean,
+            b.force.draft.mean,
+            b.force.draft.std_error,
+            b.force.vertical.mean,
+            b.wear_total_depth_mm,
+            b.furrow_width_m
+        );
     }
-    println!("inversion left {:.3} (HT {:.2} HB {:.2} VT {:.2} VB {:.2}) centre {:.3}", m.inversion.left.index, m.inversion.left.h_t, m.inversion.left.h_b, m.inversion.left.v_t, m.inversion.left.v_b, m.inversion.centre.index);
+    println!(
+        "inversion left {:.3} (HT {:.2} HB {:.2} VT {:.2} VB {:.2}) centre {:.3}",
+        m.inversion.left.index,
+        m.inversion.left.h_t,
+        m.inversion.left.h_b,
+        m.inversion.left.v_t,
+        m.inversion.left.v_b,
+        m.inversion.centre.index
+    );
 }

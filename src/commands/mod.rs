@@ -2,6 +2,7 @@
 //! All file I/O of mbopt happens here and in `crate::io`.
 
 pub mod check;
+pub mod progress;
 pub mod surface;
 
 /// Version string recorded in every output.

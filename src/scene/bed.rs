@@ -86,7 +86,11 @@ impl BedSpec {
     pub fn sim_config(&self, headroom_m: f64) -> Result<SimConfig, SceneError> {
         let (materials, rolling) = material_table(&self.soil)?;
         let lo = [-0.5, -0.5, -0.05];
-        let hi = [self.width_m + 0.5, self.length_m + 0.5, self.depth_m + headroom_m];
+        let hi = [
+            self.width_m + 0.5,
+            self.length_m + 0.5,
+            self.depth_m + headroom_m,
+        ];
         let mut cfg = SimConfig::new(self.dt(), lo, hi);
         cfg.materials = materials;
         cfg.rolling = rolling;
@@ -105,7 +109,10 @@ fn fill_layers(spec: &BedSpec) -> (usize, usize, usize, f64) {
     let nx = ((spec.width_m - 2.0 * rmax) / a).floor() as usize;
     let ny = ((spec.length_m - 2.0 * rmax) / a).floor() as usize;
     // Mean of r³ for r uniform in R(1 ± s): R³ (1 + s²).
-    let v_mean = 4.0 / 3.0 * std::f64::consts::PI * spec.radius_m.powi(3) * (1.0 + spec.radius_spread.powi(2));
+    let v_mean = 4.0 / 3.0
+        * std::f64::consts::PI
+        * spec.radius_m.powi(3)
+        * (1.0 + spec.radius_spread.powi(2));
     let needed = 0.68 * spec.width_m * spec.length_m * spec.depth_m / v_mean;
     let nz = (needed / (nx * ny) as f64).ceil().max(1.0) as usize;
     (nx, ny, nz, 2.4 * rmax + nz as f64 * a)
@@ -139,13 +146,21 @@ fn lattice(spec: &BedSpec) -> Vec<ParticleInit> {
 }
 
 /// Run until the RMS particle speed is below `v_rest` (checked every `every` steps) or `t_max` passes.
-fn settle(sim: &mut Simulation, v_rest: f64, t_max: f64, progress: &mut dyn FnMut(f64)) -> Result<(), SceneError> {
+fn settle(
+    sim: &mut Simulation,
+    v_rest: f64,
+    t_max: f64,
+    progress: &mut dyn FnMut(f64),
+) -> Result<(), SceneError> {
     let every = 200u64;
     let t0 = sim.time();
     loop {
         sim.run(every)?;
         let v = &sim.particles().velocity;
-        let vrms = (v.iter().map(|v| v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sum::<f64>()
+        let vrms = (v
+            .iter()
+            .map(|v| v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+            .sum::<f64>()
             / v.len().max(1) as f64)
             .sqrt();
         let t = sim.time() - t0;
@@ -165,7 +180,9 @@ pub fn prepare(spec: &BedSpec, progress: &mut dyn FnMut(f64)) -> Result<Bed, Sce
     sim.add_particles(&lattice(spec))?;
     // Free fall of the fill takes sqrt(2 · 0.6 fill / g); allow ample time for the pile to come to rest.
     let t_fall = (2.0 * fill / 9.81).sqrt();
-    settle(&mut sim, 0.005, 3.0 * t_fall + 0.2, &mut |f| progress(0.7 * f))?;
+    settle(&mut sim, 0.005, 3.0 * t_fall + 0.2, &mut |f| {
+        progress(0.7 * f)
+    })?;
     let snap = sim.snapshot();
     let keep: Vec<ParticleInit> = snap
         .position
@@ -224,8 +241,17 @@ mod tests {
             algorithm: BED_ALGORITHM,
         };
         let bed = prepare(&spec, &mut |_| {}).unwrap();
-        eprintln!("{} particles, interior packing {:.4}, {} steps", bed.positions.len(), bed.packing_fraction, bed.steps);
-        assert!(bed.positions.len() > 150, "{} particles", bed.positions.len());
+        eprintln!(
+            "{} particles, interior packing {:.4}, {} steps",
+            bed.positions.len(),
+            bed.packing_fraction,
+            bed.steps
+        );
+        assert!(
+            bed.positions.len() > 150,
+            "{} particles",
+            bed.positions.len()
+        );
         assert!(
             (0.5..0.66).contains(&bed.packing_fraction),
             "packing {}",

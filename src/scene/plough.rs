@@ -109,12 +109,19 @@ fn bbox(m: &TriMesh) -> ([f64; 3], [f64; 3]) {
 
 /// Steady window of one bottom (travel bounds of its front): used both for forces and for the per-triangle
 /// load of the stress model.
-pub fn steady_window(final_travel_m: f64, tool_length_m: f64) -> crate::metrics::steady::SteadyWindow {
+pub fn steady_window(
+    final_travel_m: f64,
+    tool_length_m: f64,
+) -> crate::metrics::steady::SteadyWindow {
     crate::metrics::steady::SteadyWindow::new(0.0, final_travel_m, tool_length_m)
 }
 
 /// Plough `bed` with three bottoms; `progress` gets the fraction done.
-pub fn run(bed: &Bed, spec: &PloughSpec, progress: &mut dyn FnMut(f64)) -> Result<PloughRun, SceneError> {
+pub fn run(
+    bed: &Bed,
+    spec: &PloughSpec,
+    progress: &mut dyn FnMut(f64),
+) -> Result<PloughRun, SceneError> {
     let b = spec.cut_width_m;
     let lay = &spec.layout;
     let bs = &bed.spec;
@@ -132,9 +139,7 @@ pub fn run(bed: &Bed, spec: &PloughSpec, progress: &mut dyn FnMut(f64)) -> Resul
     }
     let (lo, hi) = bbox(&spec.tool);
     let tool_length = hi[1] - lo[1];
-    let left_x = lay
-        .left_landside_x_m
-        .unwrap_or(0.5 * bs.width_m - 1.5 * b);
+    let left_x = lay.left_landside_x_m.unwrap_or(0.5 * bs.width_m - 1.5 * b);
     let z_edge = bs.depth_m - spec.working_depth_m;
     // Bottom k (0 right, 1 centre, 2 left): landside x, front y at t = 0.
     let place: Vec<(f64, f64)> = (0..3)
@@ -225,7 +230,11 @@ pub fn run(bed: &Bed, spec: &PloughSpec, progress: &mut dyn FnMut(f64)) -> Resul
     let mut win_end: Vec<Option<(Vec<[f64; 3]>, u64)>> = vec![None; 3];
     let sample = lay.sample_steps.max(1);
     let mut active_steps = 0u64;
-    let mut n_active = if margin > 0.0 { 0u64 } else { bed.positions.len() as u64 };
+    let mut n_active = if margin > 0.0 {
+        0u64
+    } else {
+        bed.positions.len() as u64
+    };
     let activation_every = ((margin / 3.0 / spec.speed_m_s / dt).ceil() as u64).max(sample);
     let total = steps_move;
     let mut step = 0u64;
@@ -287,7 +296,8 @@ pub fn run(bed: &Bed, spec: &PloughSpec, progress: &mut dyn FnMut(f64)) -> Resul
         traces[k].final_mesh = tool.current_mesh();
     }
     // Snapshot is in stable-id order; ids were assigned in bed order from `first`.
-    let final_positions = snap.position[first as usize..first as usize + bed.positions.len()].to_vec();
+    let final_positions =
+        snap.position[first as usize..first as usize + bed.positions.len()].to_vec();
     Ok(PloughRun {
         bottoms: traces,
         final_positions,

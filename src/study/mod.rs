@@ -1,3 +1,5 @@
 //! Study layer: everything that touches files. Here: the content-addressed evaluation cache.
 
+pub mod bed_cache;
 pub mod cache;
+pub mod evaluation;

@@ -1,0 +1,73 @@
+//! Progress display for long work: an indicatif bar with ETA on a terminal, plain lines otherwise (CI, logs),
+//! since indicatif hides its bar when stderr is not a terminal.
+
+use indicatif::{ProgressBar, ProgressStyle};
+use std::io::IsTerminal;
+use std::time::{Duration, Instant};
+
+/// A progress reporter over a fraction 0…1 (or a count), labelled by stage.
+pub struct Progress {
+    bar: Option<ProgressBar>,
+    start: Instant,
+    last_line: Instant,
+    label: String,
+}
+
+impl Progress {
+    /// A bar of `total` units (use 1000 for fractions).
+    pub fn new(label: &str, total: u64) -> Progress {
+        let bar = std::io::stderr().is_terminal().then(|| {
+            let b = ProgressBar::new(total);
+            b.set_style(
+                ProgressStyle::with_template(
+                    "{msg:32} [{bar:40}] {percent:>3}% {elapsed_precise} ETA {eta_precise}",
+                )
+                .expect("valid template")
+                .progress_chars("=> "),
+            );
+            b.set_message(label.to_string());
+            b.enable_steady_tick(Duration::from_millis(500));
+            b
+        });
+        Progress {
+            bar,
+            start: Instant::now(),
+            last_line: Instant::now() - Duration::from_secs(3600),
+            label: label.to_string(),
+        }
+    }
+
+    /// Set the position (`pos` of `total`) and the stage message.
+    pub fn set(&mut self, msg: &str, pos: u64, total: u64) {
+        if let Some(b) = &self.bar {
+            b.set_length(total);
+            b.set_position(pos);
+            if b.message() != msg {
+                b.set_message(msg.to_string());
+            }
+        } else if self.last_line.elapsed() > Duration::from_secs(10) || pos == total {
+            // Plain line at most every 10 s.
+            self.last_line = Instant::now();
+            let frac = pos as f64 / total.max(1) as f64;
+            let el = self.start.elapsed().as_secs_f64();
+            let eta = if frac > 0.0 { el / frac - el } else { f64::NAN };
+            eprintln!(
+                "[{}] {msg}: {:5.1} %  elapsed {el:.0} s  ETA {eta:.0} s",
+                self.label,
+                100.0 * frac
+            );
+        }
+    }
+
+    /// Set a fraction 0…1 of the current stage.
+    pub fn fraction(&mut self, msg: &str, f: f64) {
+        self.set(msg, (f.clamp(0.0, 1.0) * 1000.0) as u64, 1000);
+    }
+
+    /// Finish and clear the bar.
+    pub fn finish(&self) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+    }
+}

@@ -1,0 +1,139 @@
+//! On-disk cache of settled beds, keyed by a SHA-256 of everything that made the bed (`BedSpec`, which
+//! includes the bed-algorithm version): settle once, plough many times.
+//!
+//! Format (little-endian): magic `MBOPTBED`, u32 format version, u64 particle count, f64 packing fraction,
+//! u64 preparation steps, then x, y, z, r per particle as raw f64 bits (exact), then the spec as JSON.
+//! Written to a temp file and renamed, so a kill leaves no partial bed.
+
+use super::cache::cache_key;
+use crate::scene::bed::{prepare, Bed, BedSpec};
+use crate::scene::SceneError;
+use std::io::{Read, Write as _};
+use std::path::{Path, PathBuf};
+
+const MAGIC: &[u8; 8] = b"MBOPTBED";
+const FORMAT: u32 = 1;
+
+/// Path of the cached bed of `spec` in `dir`.
+pub fn bed_path(dir: &Path, spec: &BedSpec) -> anyhow::Result<PathBuf> {
+    let key = cache_key(spec).map_err(|e| anyhow::anyhow!("bed cache key: {e}"))?;
+    Ok(dir.join(format!("bed-{}.bin", &key.0[..24])))
+}
+
+fn write_bed(path: &Path, bed: &Bed) -> std::io::Result<()> {
+    crate::io::write_atomic(path, |w| {
+        w.write_all(MAGIC)?;
+        w.write_all(&FORMAT.to_le_bytes())?;
+        w.write_all(&(bed.positions.len() as u64).to_le_bytes())?;
+        w.write_all(&bed.packing_fraction.to_le_bytes())?;
+        w.write_all(&bed.steps.to_le_bytes())?;
+        for (x, r) in bed.positions.iter().zip(&bed.radii) {
+            for v in [x[0], x[1], x[2], *r] {
+                w.write_all(&v.to_le_bytes())?;
+            }
+        }
+        serde_json::to_writer(&mut *w, &bed.spec).map_err(std::io::Error::other)
+    })
+}
+
+fn read_bed(path: &Path, spec: &BedSpec) -> anyhow::Result<Bed> {
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)?.read_to_end(&mut bytes)?;
+    let bad = || anyhow::anyhow!("{}: not a valid mbopt bed file", path.display());
+    if bytes.len() < 36 || &bytes[..8] != MAGIC {
+        return Err(bad());
+    }
+    let u32_at = |o: usize| u32::from_le_bytes(bytes[o..o + 4].try_into().unwrap());
+    let u64_at = |o: usize| u64::from_le_bytes(bytes[o..o + 8].try_into().unwrap());
+    let f64_at = |o: usize| f64::from_le_bytes(bytes[o..o + 8].try_into().unwrap());
+    if u32_at(8) != FORMAT {
+        return Err(bad());
+    }
+    let n = u64_at(12) as usize;
+    let body = 36 + 32 * n;
+    if bytes.len() < body {
+        return Err(bad());
+    }
+    let stored: BedSpec = serde_json::from_slice(&bytes[body..]).map_err(|_| bad())?;
+    if &stored != spec {
+        return Err(anyhow::anyhow!(
+            "{}: bed cache collision (stored spec differs)",
+            path.display()
+        ));
+    }
+    let mut positions = Vec::with_capacity(n);
+    let mut radii = Vec::with_capacity(n);
+    for i in 0..n {
+        let o = 36 + 32 * i;
+        positions.push([f64_at(o), f64_at(o + 8), f64_at(o + 16)]);
+        radii.push(f64_at(o + 24));
+    }
+    Ok(Bed {
+        spec: stored,
+        positions,
+        radii,
+        packing_fraction: f64_at(20),
+        steps: u64_at(28),
+    })
+}
+
+/// The settled bed of `spec`: read from `dir` if cached, else prepared and stored there. Returns the bed and
+/// whether it came from the cache.
+pub fn load_or_prepare(
+    dir: Option<&Path>,
+    spec: &BedSpec,
+    progress: &mut dyn FnMut(f64),
+) -> anyhow::Result<(Bed, bool)> {
+    if let Some(dir) = dir {
+        let path = bed_path(dir, spec)?;
+        if path.exists() {
+            if let Ok(bed) = read_bed(&path, spec) {
+                return Ok((bed, true));
+            }
+        }
+        let bed = prepare(spec, progress).map_err(|e: SceneError| anyhow::anyhow!(e))?;
+        write_bed(&path, &bed)?;
+        return Ok((bed, false));
+    }
+    Ok((prepare(spec, progress)?, false))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::soil::SoilFile;
+
+    #[test]
+    fn bed_round_trips_bit_exactly_and_keys_follow_the_spec() {
+        let spec = BedSpec {
+            length_m: 0.1,
+            width_m: 0.1,
+            depth_m: 0.05,
+            radius_m: 0.005,
+            radius_spread: 0.1,
+            seed: 3,
+            dt_factor: 0.2,
+            soil: SoilFile::paper(),
+            algorithm: crate::scene::bed::BED_ALGORITHM,
+        };
+        let bed = Bed {
+            spec: spec.clone(),
+            positions: vec![[0.1, 0.2, 1.0 / 3.0], [std::f64::consts::PI, -0.0, 1e-300]],
+            radii: vec![0.005, 0.0051],
+            packing_fraction: 0.55,
+            steps: 42,
+        };
+        let dir = tempfile::tempdir().unwrap();
+        let p = bed_path(dir.path(), &spec).unwrap();
+        write_bed(&p, &bed).unwrap();
+        assert_eq!(read_bed(&p, &spec).unwrap(), bed);
+        let mut other = spec.clone();
+        other.seed = 4;
+        assert_ne!(bed_path(dir.path(), &other).unwrap(), p);
+        assert!(read_bed(&p, &other).is_err());
+        // A truncated file is refused, not misread.
+        let bytes = std::fs::read(&p).unwrap();
+        std::fs::write(&p, &bytes[..50]).unwrap();
+        assert!(read_bed(&p, &spec).is_err());
+    }
+}
