@@ -8,7 +8,7 @@
 use super::cache::cache_key;
 use crate::scene::bed::{prepare, Bed, BedSpec};
 use crate::scene::SceneError;
-use std::io::{Read, Write as _};
+use std::io::Read;
 use std::path::{Path, PathBuf};
 
 const MAGIC: &[u8; 8] = b"MBOPTBED";
