@@ -58,10 +58,11 @@ fn main() {
     let run = plough::run(&bed, &ps, &mut |_| {}).unwrap();
     let el = t.elapsed().as_secs_f64();
     println!(
-        "plough: {} steps, {:.1} s, {:.3e} active particle-steps/s",
+        "plough: {} steps, {:.1} s, {:.3e} active particle-steps/s, max particle speed {:.2} m/s",
         run.steps,
         el,
-        run.active_particle_steps as f64 / el
+        run.active_particle_steps as f64 / el,
+        run.max_particle_speed_m_s
     );
     let m = evaluate::evaluate(&bed, &ps, &run, &ArchardParams::default()).unwrap();
     for b in &m.bottoms {

@@ -27,6 +27,64 @@ pub enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Plough a soil bed with three bottoms of one design (right bottom leading, centre and left following) and
+    /// write forces, wear, inversion index and stress: JSON, CSV, plots, ParaView files.
+    Simulate {
+        /// Design file (TOML).
+        design: PathBuf,
+        /// Travel speed(s) [m/s], 0.1 … 3; repeat or comma-separate for several.
+        #[arg(long, value_delimiter = ',', default_value = "1.0")]
+        speed: Vec<f64>,
+        /// Fidelity preset name (screening, standard, paper) or a fidelity file.
+        #[arg(long, default_value = "screening")]
+        fidelity: String,
+        /// Soil and tool material file [default: the paper's table, configs/soil-paper.toml].
+        #[arg(long)]
+        soil: Option<PathBuf>,
+        /// Seed of the soil bed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Write ParaView frames (particles and tools) with a .pvd series.
+        #[arg(long)]
+        frames: bool,
+        /// Simulated time between frames [s].
+        #[arg(long, default_value_t = 0.02)]
+        frame_interval_s: f64,
+        /// Output directory [default: out/simulate-<design>-<speed>ms-<fidelity>-seed<seed>].
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Directory of cached settled beds.
+        #[arg(long, default_value = "out/beds")]
+        bed_cache: PathBuf,
+    },
+    /// Reproduce the paper's comparison: literature vs modified design at 0.5, 0.8 and 1.0 m/s, with tables
+    /// shaped like the paper's and our relative changes beside the paper's.
+    Reproduce {
+        /// Fidelity preset name (tiny, screening, standard, paper) or a fidelity file.
+        #[arg(long, default_value = "screening")]
+        fidelity: String,
+        /// Soil and tool material file [default: the paper's table].
+        #[arg(long)]
+        soil: Option<PathBuf>,
+        /// Seed of the soil bed (shared by both designs).
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Speeds [m/s].
+        #[arg(long, value_delimiter = ',', default_value = "0.5,0.8,1.0")]
+        speed: Vec<f64>,
+        /// Literature design file.
+        #[arg(long, default_value = "configs/literature.toml")]
+        literature: PathBuf,
+        /// Modified design file.
+        #[arg(long, default_value = "configs/modified.toml")]
+        modified: PathBuf,
+        /// Output directory [default: out/reproduce-<fidelity>].
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Directory of cached settled beds.
+        #[arg(long, default_value = "out/beds")]
+        bed_cache: PathBuf,
+    },
     /// Validate a config or study file and print what it resolves to, with units. Exit code 1 on any error.
     Check {
         /// A design, soil, fidelity or study file (TOML).

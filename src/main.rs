@@ -7,6 +7,46 @@ fn main() {
     let result = match cli.command {
         Command::Surface { design, out } => commands::surface::run(&design, out.as_deref()),
         Command::Check { file } => commands::check::run(&file),
+        Command::Reproduce {
+            fidelity,
+            soil,
+            seed,
+            speed,
+            literature,
+            modified,
+            out,
+            bed_cache,
+        } => commands::reproduce::run(&commands::reproduce::ReproduceArgs {
+            fidelity: &fidelity,
+            soil: soil.as_deref(),
+            seed,
+            speeds_m_s: speed,
+            literature: &literature,
+            modified: &modified,
+            out: out.as_deref(),
+            bed_cache: &bed_cache,
+        }),
+        Command::Simulate {
+            design,
+            speed,
+            fidelity,
+            soil,
+            seed,
+            frames,
+            frame_interval_s,
+            out,
+            bed_cache,
+        } => commands::simulate::run(&commands::simulate::SimulateArgs {
+            design: &design,
+            speeds_m_s: speed,
+            fidelity: &fidelity,
+            soil: soil.as_deref(),
+            seed,
+            frames,
+            frame_interval_s,
+            out: out.as_deref(),
+            bed_cache: &bed_cache,
+        }),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

@@ -2,7 +2,10 @@
 //! All file I/O of mbopt happens here and in `crate::io`.
 
 pub mod check;
+pub mod paper_data;
 pub mod progress;
+pub mod reproduce;
+pub mod simulate;
 pub mod surface;
 
 /// Version string recorded in every output.

@@ -82,3 +82,45 @@ impl FidelityFile {
         c.finish()
     }
 }
+
+/// The shipped presets, embedded so a name resolves from any working directory.
+pub const EMBEDDED: [(&str, &str); 4] = [
+    ("tiny", include_str!("../../configs/fidelity/tiny.toml")),
+    (
+        "screening",
+        include_str!("../../configs/fidelity/screening.toml"),
+    ),
+    (
+        "standard",
+        include_str!("../../configs/fidelity/standard.toml"),
+    ),
+    ("paper", include_str!("../../configs/fidelity/paper.toml")),
+];
+
+/// A fidelity by file path, by `configs/fidelity/<name>.toml` under the working directory, or by the name of
+/// an embedded preset.
+pub fn resolve(name_or_path: &str) -> Result<FidelityFile, ConfigError> {
+    let p = Path::new(name_or_path);
+    if p.extension().is_some() || p.exists() {
+        return FidelityFile::load(p);
+    }
+    let local = Path::new("configs/fidelity").join(format!("{name_or_path}.toml"));
+    if local.exists() {
+        return FidelityFile::load(&local);
+    }
+    match EMBEDDED.iter().find(|(n, _)| *n == name_or_path) {
+        Some((n, text)) => {
+            let origin = Path::new("<embedded>").join(format!("{n}.toml"));
+            let f: FidelityFile = super::parse_toml(&origin, text)?;
+            f.validate(&origin)?;
+            Ok(f)
+        }
+        None => Err(ConfigError::Invalid {
+            file: p.to_path_buf(),
+            message: format!(
+                "no fidelity preset `{name_or_path}`: give a file or one of {}",
+                EMBEDDED.map(|e| e.0).join(", ")
+            ),
+        }),
+    }
+}

@@ -221,3 +221,19 @@ impl SoilFile {
         c.finish()
     }
 }
+
+/// The paper's soil file as shipped (`configs/soil-paper.toml`), embedded.
+pub const EMBEDDED_PAPER: &str = include_str!("../../configs/soil-paper.toml");
+
+/// Load a soil file, or the embedded paper soil when `path` is `None`.
+pub fn load_or_paper(path: Option<&Path>) -> Result<SoilFile, ConfigError> {
+    match path {
+        Some(p) => SoilFile::load(p),
+        None => {
+            let origin = Path::new("<embedded>/soil-paper.toml");
+            let f: SoilFile = super::parse_toml(origin, EMBEDDED_PAPER)?;
+            f.validate(origin)?;
+            Ok(f)
+        }
+    }
+}

@@ -15,7 +15,7 @@
 
 use super::bed::Bed;
 use super::SceneError;
-use crate::dem::{AxisWall, ParticleInit, RigidMotion, Simulation, SOIL, STEEL};
+use crate::dem::{AxisWall, ParticleInit, RigidMotion, Simulation, Snapshot, SOIL, STEEL};
 use crate::mesh::TriMesh;
 use serde::{Deserialize, Serialize};
 
@@ -101,6 +101,9 @@ pub struct PloughRun {
     pub active_particle_steps: u64,
     /// Length of one bottom along travel [m].
     pub tool_length_m: f64,
+    /// Largest particle speed seen at the force samples [m/s] (a sanity check: soil leaves a mouldboard at
+    /// about the travel speed).
+    pub max_particle_speed_m_s: f64,
 }
 
 fn bbox(m: &TriMesh) -> ([f64; 3], [f64; 3]) {
@@ -116,11 +119,27 @@ pub fn steady_window(
     crate::metrics::steady::SteadyWindow::new(0.0, final_travel_m, tool_length_m)
 }
 
+/// Receives a snapshot of the scene every `every_steps` steps (ParaView frames); costs nothing when absent.
+pub struct FrameSink<'a> {
+    pub every_steps: u64,
+    pub sink: &'a mut dyn FnMut(&Snapshot),
+}
+
 /// Plough `bed` with three bottoms; `progress` gets the fraction done.
 pub fn run(
     bed: &Bed,
     spec: &PloughSpec,
     progress: &mut dyn FnMut(f64),
+) -> Result<PloughRun, SceneError> {
+    run_observed(bed, spec, progress, None)
+}
+
+/// As [`run`], handing snapshots to `frames`.
+pub fn run_observed(
+    bed: &Bed,
+    spec: &PloughSpec,
+    progress: &mut dyn FnMut(f64),
+    mut frames: Option<FrameSink>,
 ) -> Result<PloughRun, SceneError> {
     let b = spec.cut_width_m;
     let lay = &spec.layout;
@@ -149,13 +168,18 @@ pub fn run(
             (x, y_front)
         })
         .collect();
+    // A bottom must stay clear of the side walls by a few particle diameters, or it crushes the particles
+    // between its wing and the wall.
+    let clear = 6.0 * bs.radius_m * (1.0 + bs.radius_spread);
     for (k, &(x, _)) in place.iter().enumerate() {
-        if x + lo[0] < 0.0 || x + hi[0] > bs.width_m {
+        if x + lo[0] < clear || x + hi[0] > bs.width_m - clear {
             return Err(SceneError::Invalid(format!(
-                "the {} bottom spans x = {:.3} … {:.3} m, outside the {:.3} m wide bed",
+                "the {} bottom spans x = {:.3} … {:.3} m: it must stay {:.3} m (3 particle diameters) clear of \
+                 the walls of the {:.3} m wide bed; widen the bed or move the bottoms (left_landside_x_m)",
                 BOTTOMS[k],
                 x + lo[0],
                 x + hi[0],
+                clear,
                 bs.width_m
             )));
         }
@@ -238,8 +262,11 @@ pub fn run(
     let activation_every = ((margin / 3.0 / spec.speed_m_s / dt).ceil() as u64).max(sample);
     let total = steps_move;
     let mut step = 0u64;
+    let mut max_speed = 0.0f64;
+    let mut next_activation = 0u64;
     while step < steps_move {
-        if margin > 0.0 && step % activation_every == 0 {
+        if margin > 0.0 && step >= next_activation {
+            next_activation += activation_every;
             // Activate everything that the leading front will reach within the next activation period.
             let front = place[0].1 + sim.time() * spec.speed_m_s;
             let reach = front + margin + activation_every as f64 * dt * spec.speed_m_s;
@@ -249,7 +276,15 @@ pub fn run(
                 n_active += 1;
             }
         }
-        let n = sample.min(steps_move - step);
+        let mut n = sample.min(steps_move - step);
+        if let Some(f) = frames.as_mut() {
+            let every = f.every_steps.max(1);
+            if step % every == 0 {
+                (f.sink)(&sim.snapshot());
+            }
+            // Keep frame steps on sample boundaries.
+            n = n.min(every - step % every);
+        }
         let mut fsum = [[0.0f64; 3]; 3];
         for _ in 0..n {
             sim.step()?;
@@ -261,6 +296,13 @@ pub fn run(
         }
         step += n;
         active_steps += n * n_active;
+        let vmax2 = sim
+            .particles()
+            .velocity
+            .iter()
+            .map(|v| v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+            .fold(0.0, f64::max);
+        max_speed = max_speed.max(vmax2.sqrt());
         let t_mid = sim.time() - 0.5 * n as f64 * dt;
         for k in 0..3 {
             let travel = place[k].1 + t_mid * spec.speed_m_s;
@@ -305,5 +347,6 @@ pub fn run(
         dt_s: dt,
         active_particle_steps: active_steps,
         tool_length_m: tool_length,
+        max_particle_speed_m_s: max_speed,
     })
 }

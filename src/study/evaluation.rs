@@ -11,7 +11,7 @@ use crate::fea::{analyse, FeaOptions, StressResult, StressSummary, TriangleLoads
 use crate::metrics::wear::ArchardParams;
 use crate::scene::bed::{Bed, BedSpec, BED_ALGORITHM};
 use crate::scene::evaluate::{evaluate, PloughMetrics};
-use crate::scene::plough::{run, Layout, PloughRun, PloughSpec};
+use crate::scene::plough::{run, run_observed, FrameSink, Layout, PloughRun, PloughSpec};
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -107,12 +107,28 @@ pub fn bed_spec(req: &EvalRequest) -> BedSpec {
     }
 }
 
+/// ParaView frames of an evaluation: `sink(speed index, snapshot)` every `interval_s` of simulated time.
+pub struct Frames<'a> {
+    pub interval_s: f64,
+    pub sink: &'a mut dyn FnMut(usize, &crate::dem::Snapshot),
+}
+
 /// Run an evaluation. `bed_cache` is the directory of cached beds (`None`: prepare without caching);
 /// `progress(stage, fraction)` reports progress.
 pub fn run_evaluation(
     req: &EvalRequest,
     bed_cache: Option<&Path>,
     progress: &mut dyn FnMut(&str, f64),
+) -> Result<(EvalResult, EvalDetail)> {
+    run_evaluation_with_frames(req, bed_cache, progress, None)
+}
+
+/// As [`run_evaluation`], writing frames through `frames`.
+pub fn run_evaluation_with_frames(
+    req: &EvalRequest,
+    bed_cache: Option<&Path>,
+    progress: &mut dyn FnMut(&str, f64),
+    mut frames: Option<Frames>,
 ) -> Result<(EvalResult, EvalDetail)> {
     let t_all = Instant::now();
     let key = cache_key(req).map_err(|e| anyhow::anyhow!("request key: {e}"))?;
@@ -146,7 +162,23 @@ pub fn run_evaluation(
         spec.speed_m_s = v;
         let t = Instant::now();
         let label = format!("plough {v} m/s ({}/{})", i + 1, req.speeds_m_s.len());
-        let r = run(&bed, &spec, &mut |f| progress(&label, f))?;
+        let r = match frames.as_mut() {
+            Some(fr) => {
+                let every = (fr.interval_s / bed.spec.dt()).round().max(1.0) as u64;
+                let sink = &mut fr.sink;
+                let mut forward = |s: &crate::dem::Snapshot| sink(i, s);
+                run_observed(
+                    &bed,
+                    &spec,
+                    &mut |f| progress(&label, f),
+                    Some(FrameSink {
+                        every_steps: every,
+                        sink: &mut forward,
+                    }),
+                )?
+            }
+            None => run(&bed, &spec, &mut |f| progress(&label, f))?,
+        };
         let metrics = evaluate(&bed, &spec, &r, &archard)?;
         let mut bottom_stress = Vec::new();
         let mut full = Vec::new();
