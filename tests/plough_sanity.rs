@@ -1,0 +1,93 @@
+//! End-to-end ploughing sanity on a tiny scene (issue 4, item 6; issue 4, item 2 for the active region).
+//!
+//! Scene: the modified design at model scale 0.12 (a = 18 mm, b = 30 mm), a 0.45 × 0.2 × 0.04 m bed of
+//! R = 3.5 mm spheres. The soil is the paper's but with E = 1e7 Pa (10× softer) so the Rayleigh step is 3×
+//! longer and the test fits CI; stiffness changes contact duration, not the sign or the ordering of forces,
+//! which is all this test asserts. Physical expectations:
+//! - draft (soil on tool, Y) opposes travel: negative on every bottom;
+//! - the leading (right) bottom lifts the most soil (no open furrow beside it): largest draft magnitude;
+//! - draft grows with speed (the soil's momentum flux ρ v² adds to the quasi-static cutting force);
+//! - soil leaves the mouldboard at about the travel speed, never several times faster;
+//! - holding the far soil at rest (active region) changes the total draft by less than the seed spread.
+
+use mbopt::config::soil::SoilFile;
+use mbopt::geometry::paper;
+use mbopt::metrics::wear::ArchardParams;
+use mbopt::scene::bed::{prepare, Bed, BedSpec, BED_ALGORITHM};
+use mbopt::scene::evaluate::{evaluate, PloughMetrics};
+use mbopt::scene::plough::{run, Layout, PloughSpec};
+
+const SCALE: f64 = 0.12;
+
+fn bed(seed: u64) -> Bed {
+    let mut soil = SoilFile::paper();
+    soil.particles.youngs_modulus_pa = 1e7;
+    let spec = BedSpec {
+        length_m: 0.45,
+        width_m: 0.2,
+        depth_m: 0.04,
+        radius_m: 0.0035,
+        radius_spread: 0.1,
+        seed,
+        dt_factor: 0.2,
+        soil,
+        algorithm: BED_ALGORITHM,
+    };
+    prepare(&spec, &mut |_| {}).unwrap()
+}
+
+fn plough(bed: &Bed, v: f64, margin: f64) -> (PloughMetrics, f64) {
+    let surf = paper::modified(SCALE, 0.003).generate().unwrap();
+    let spec = PloughSpec {
+        tool: surf.mesh,
+        working_depth_m: 0.150 * SCALE,
+        cut_width_m: 0.250 * SCALE,
+        speed_m_s: v,
+        layout: Layout {
+            setback_m: 0.64 * SCALE,
+            active_margin_m: margin,
+            ..Layout::default()
+        },
+    };
+    let r = run(bed, &spec, &mut |_| {}).unwrap();
+    let m = evaluate(bed, &spec, &r, &ArchardParams::default()).unwrap();
+    (m, r.max_particle_speed_m_s)
+}
+
+#[test]
+fn three_bottoms_plough_with_physical_forces() {
+    let b1 = bed(1);
+    let (slow, vmax_slow) = plough(&b1, 0.5, 0.03);
+    let (fast, vmax_fast) = plough(&b1, 1.5, 0.03);
+    for (m, v, vmax) in [(&slow, 0.5, vmax_slow), (&fast, 1.5, vmax_fast)] {
+        let d: Vec<f64> = m.bottoms.iter().map(|b| b.force.draft.mean).collect();
+        let se: Vec<f64> = m.bottoms.iter().map(|b| b.force.draft.std_error).collect();
+        for k in 0..3 {
+            assert!(d[k] + 2.0 * se[k] < 0.0, "v = {v}: draft of bottom {k} = {} ± {}", d[k], se[k]);
+            assert!(m.bottoms[k].wear_total_depth_mm > 0.0);
+        }
+        assert!(-d[0] > -d[1] && -d[0] > -d[2], "v = {v}: right bottom not the largest: {d:?}");
+        assert!(vmax < 3.0 * v + 1.0, "v = {v}: particles thrown at {vmax} m/s");
+        assert!(m.inversion.left.index.is_finite() && m.inversion.centre.index.is_finite());
+    }
+    assert!(
+        fast.draft_total_n > slow.draft_total_n,
+        "total draft {} N at 1.5 m/s vs {} N at 0.5 m/s",
+        fast.draft_total_n,
+        slow.draft_total_n
+    );
+    // Active region: all particles moving vs far soil at rest, against the spread of two seeds.
+    let (all, _) = plough(&b1, 1.5, 0.0);
+    let b2 = bed(2);
+    let (all2, _) = plough(&b2, 1.5, 0.0);
+    let spread = (all.draft_total_n - all2.draft_total_n).abs();
+    let change = (all.draft_total_n - fast.draft_total_n).abs();
+    eprintln!(
+        "total draft: margin 0 seed 1 {:.3} N, seed 2 {:.3} N, margin 0.03 seed 1 {:.3} N",
+        all.draft_total_n, all2.draft_total_n, fast.draft_total_n
+    );
+    assert!(
+        change < spread.max(0.05 * all.draft_total_n),
+        "active region changed the total draft by {change} N, seed spread {spread} N"
+    );
+}
