@@ -14,5 +14,6 @@ pub mod mesh;
 pub mod metrics;
 pub mod optimize;
 pub mod plot;
+pub mod repose;
 pub mod scene;
 pub mod study;

@@ -1,0 +1,311 @@
+//! The cylinder-lift scene (paper §"Model validation"): an open cylinder of inner diameter D and height H
+//! stands on a steel floor; it is filled to the top with soil particles (simple-cubic lattice with seeded
+//! jitter and radii, settled under gravity, trimmed to H, settled again), then lifted at constant speed v.
+//! The run goes on until the cylinder's lower rim has cleared the fill height and the particles' RMS speed
+//! is below `rest_speed_m_s` (or `max_rest_time_s` has passed), and the heap angle is fitted
+//! ([`super::heap`]).
+//!
+//! The cylinder is steel with the soil–tool interaction of the soil file (the paper's Γ_sp = 0: no adhesion
+//! to the wall); the floor is a steel plane with the same interaction. A far box (half-width 3 D) only
+//! catches stray particles. The lift starts from the settled positions at rest in a fresh simulation, so
+//! tangential contact springs start from zero (as when a cached soil bed is reused in the ploughing scene).
+
+use super::heap::{heap_angle, HeapAngle, HeapFit};
+use super::{check_range, cylinder::cylinder_mesh, ReposeError};
+use crate::config::soil::SoilFile;
+use crate::dem::{
+    rayleigh_time, AxisWall, ParticleInit, RigidMotion, SimConfig, Simulation, SOIL, STEEL,
+};
+use crate::scene::materials::material_table;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+/// Everything that defines one lift test.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LiftSpec {
+    /// Soil and tool materials (the soil–soil cohesion Γ is the swept parameter).
+    pub soil: SoilFile,
+    /// Mean particle radius [m] (may be coarser than the soil file's radius).
+    pub radius_m: f64,
+    /// Half-width of the uniform radius distribution, relative.
+    pub radius_spread: f64,
+    /// Cylinder inner diameter D [m].
+    pub cylinder_diameter_m: f64,
+    /// Cylinder height H [m] = fill height.
+    pub cylinder_height_m: f64,
+    /// Lift speed [m/s].
+    pub lift_speed_m_s: f64,
+    /// Time step as a fraction of the Rayleigh time of the smallest particle (capped at the engine limit).
+    pub dt_factor: f64,
+    /// RMS particle speed below which a pile is at rest [m/s].
+    pub rest_speed_m_s: f64,
+    /// Longest time allowed for each settling stage and for the heap to come to rest [s].
+    pub max_rest_time_s: f64,
+    /// Random seed of lattice jitter and radii.
+    pub seed: u64,
+}
+
+/// A filled, settled cylinder (positions and radii at rest); reusable for every lift speed.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Filled {
+    pub positions: Vec<[f64; 3]>,
+    pub radii: Vec<f64>,
+    /// Time step used [s].
+    pub dt: f64,
+    /// Steps the filling took.
+    pub steps: u64,
+}
+
+/// Outcome of one lift test.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LiftResult {
+    /// The fitted heap angle.
+    pub heap: HeapAngle,
+    /// Final particle centres and radii.
+    pub positions: Vec<[f64; 3]>,
+    pub radii: Vec<f64>,
+    /// Steps of the lift stage.
+    pub steps: u64,
+    /// Simulated time of the lift stage [s].
+    pub sim_time_s: f64,
+    /// Whether the RMS speed fell below the rest speed (false: stopped at `max_rest_time_s`).
+    pub at_rest: bool,
+    /// RMS particle speed at the end [m/s].
+    pub rms_speed_m_s: f64,
+}
+
+impl LiftSpec {
+    /// Range checks (the config file checks the same with file and field names).
+    pub fn validate(&self) -> Result<(), ReposeError> {
+        check_range("radius_m", self.radius_m, 2e-4, 0.05)?;
+        check_range("radius_spread", self.radius_spread, 0.0, 0.5)?;
+        check_range(
+            "cylinder_diameter_m",
+            self.cylinder_diameter_m,
+            12.0 * self.radius_m,
+            2.0,
+        )?;
+        check_range(
+            "cylinder_height_m",
+            self.cylinder_height_m,
+            6.0 * self.radius_m,
+            4.0 * self.cylinder_diameter_m,
+        )?;
+        check_range("lift_speed_m_s", self.lift_speed_m_s, 0.01, 3.0)?;
+        check_range("dt_factor", self.dt_factor, 1e-3, 0.5)?;
+        check_range("rest_speed_m_s", self.rest_speed_m_s, 1e-5, 1.0)?;
+        check_range("max_rest_time_s", self.max_rest_time_s, 0.01, 60.0)?;
+        Ok(())
+    }
+
+    fn rmax(&self) -> f64 {
+        self.radius_m * (1.0 + self.radius_spread)
+    }
+
+    /// Half-width of the catch box [m].
+    pub fn box_half_width(&self) -> f64 {
+        3.0 * self.cylinder_diameter_m
+    }
+
+    /// The cylinder mesh (axis at the origin, base on the floor) of height `h`: panels about one mean
+    /// radius wide, rows about four panels tall.
+    fn cylinder(&self, h: f64) -> Result<crate::mesh::TriMesh, ReposeError> {
+        let d = self.cylinder_diameter_m;
+        let segments = ((std::f64::consts::PI * d / self.radius_m).ceil() as usize).clamp(16, 512);
+        let w = std::f64::consts::PI * d / segments as f64;
+        let rings = ((h / (4.0 * w)).ceil() as usize).max(1);
+        cylinder_mesh([0.0, 0.0], 0.5 * d, 0.0, h, segments, rings)
+    }
+
+    /// Engine settings: floor and catch box, domain up to `z_top`, time step capped at the stable limit.
+    fn sim_config(&self, z_top: f64) -> Result<SimConfig, ReposeError> {
+        let (materials, rolling) = material_table(&self.soil)?;
+        let l = self.box_half_width();
+        let p = &self.soil.particles;
+        let g = p.youngs_modulus_pa / (2.0 * (1.0 + p.poisson_ratio));
+        let rmin = self.radius_m * (1.0 - self.radius_spread);
+        let dt = self.dt_factor * rayleigh_time(rmin, p.density_kg_m3, g, p.poisson_ratio);
+        let mut cfg = SimConfig::new(
+            dt,
+            [-l - 0.01, -l - 0.01, -0.01],
+            [l + 0.01, l + 0.01, z_top],
+        );
+        cfg.materials = materials;
+        cfg.rolling = rolling;
+        cfg.skin = 0.4 * self.radius_m;
+        cfg.walls = AxisWall::open_box([-l, -l, 0.0], [l, l, 0.0]);
+        cfg.wall_material = STEEL;
+        let probe = Simulation::new(cfg.clone())?;
+        let (limit, _) = probe.stable_dt(rmin, SOIL)?;
+        cfg.dt = cfg.dt.min(0.999 * limit);
+        Ok(cfg)
+    }
+
+    /// Lattice points inside the cylinder: spacing 2.2 r_max, enough layers for a solid volume 0.68 × the
+    /// cylinder volume (above random close packing 0.64, so the trimmed fill reaches H). Returns the
+    /// particles and the lattice top [m].
+    fn lattice(&self) -> (Vec<ParticleInit>, f64) {
+        let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
+        let rmax = self.rmax();
+        let a = 2.2 * rmax;
+        let r_in = 0.5 * self.cylinder_diameter_m - 1.2 * rmax;
+        let n = (r_in / a).floor() as i64;
+        let mut xy = Vec::new();
+        for i in -n..=n {
+            for j in -n..=n {
+                let (x, y) = (i as f64 * a, j as f64 * a);
+                if x.hypot(y) <= r_in {
+                    xy.push((x, y));
+                }
+            }
+        }
+        // Mean r³ for r uniform in R(1 ± s): R³ (1 + s²).
+        let v_mean = 4.0 / 3.0
+            * std::f64::consts::PI
+            * self.radius_m.powi(3)
+            * (1.0 + self.radius_spread.powi(2));
+        let v_cyl = std::f64::consts::PI
+            * (0.5 * self.cylinder_diameter_m).powi(2)
+            * self.cylinder_height_m;
+        let nz = (0.68 * v_cyl / v_mean / xy.len() as f64).ceil().max(1.0) as usize;
+        let jitter = 0.1 * self.radius_m;
+        let mut out = Vec::with_capacity(nz * xy.len());
+        for k in 0..nz {
+            for &(x, y) in &xy {
+                let r = self.radius_m * (1.0 + self.radius_spread * rng.random_range(-1.0..=1.0));
+                let mut p = [x, y, 1.2 * rmax + k as f64 * a];
+                for c in p.iter_mut() {
+                    *c += rng.random_range(-jitter..=jitter);
+                }
+                out.push(ParticleInit::at_rest(p, r, SOIL));
+            }
+        }
+        (out, 1.2 * rmax + nz as f64 * a + rmax)
+    }
+}
+
+/// RMS speed of the particles [m/s] (fixed-order sum).
+fn rms_speed(sim: &Simulation) -> f64 {
+    let v = &sim.particles().velocity;
+    (v.iter()
+        .map(|v| v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+        .sum::<f64>()
+        / v.len().max(1) as f64)
+        .sqrt()
+}
+
+/// Run in chunks of 200 steps until `t_min` has passed and the RMS speed is below `v_rest`, or until
+/// `t_max`; returns (at rest, final RMS speed). `progress` gets the elapsed fraction of `t_max`.
+fn run_to_rest(
+    sim: &mut Simulation,
+    v_rest: f64,
+    t_min: f64,
+    t_max: f64,
+    progress: &mut dyn FnMut(f64),
+) -> Result<(bool, f64), ReposeError> {
+    let t0 = sim.time();
+    loop {
+        sim.run(200)?;
+        let t = sim.time() - t0;
+        let v = rms_speed(sim);
+        progress((t / t_max).min(1.0));
+        if t >= t_min && v < v_rest {
+            return Ok((true, v));
+        }
+        if t >= t_max {
+            return Ok((false, v));
+        }
+    }
+}
+
+/// Fill and settle the cylinder (module doc). `progress` gets 0…1.
+pub fn fill(spec: &LiftSpec, progress: &mut dyn FnMut(f64)) -> Result<Filled, ReposeError> {
+    spec.validate()?;
+    let (lattice, top) = spec.lattice();
+    let tall = top.max(spec.cylinder_height_m) + 2.0 * spec.rmax();
+    let mut sim = Simulation::new(spec.sim_config(tall + 0.05)?)?;
+    sim.add_tool(spec.cylinder(tall)?, STEEL, RigidMotion::default())?;
+    sim.add_particles(&lattice)?;
+    // Free fall of the lattice top takes √(2 top / g); allow the pile ample time to come to rest.
+    let t_fall = (2.0 * top / 9.81).sqrt();
+    let t_max = (3.0 * t_fall + 0.2).max(spec.max_rest_time_s);
+    run_to_rest(&mut sim, spec.rest_speed_m_s, t_fall, t_max, &mut |f| {
+        progress(0.7 * f)
+    })?;
+    let snap = sim.snapshot();
+    let keep: Vec<ParticleInit> = snap
+        .position
+        .iter()
+        .zip(&snap.radius)
+        .filter(|(x, r)| x[2] + **r <= spec.cylinder_height_m)
+        .map(|(x, r)| ParticleInit::at_rest(*x, *r, SOIL))
+        .collect();
+    let h = spec.cylinder_height_m;
+    let mut sim2 = Simulation::new(spec.sim_config(h + 0.05)?)?;
+    sim2.add_tool(
+        spec.cylinder(h + 2.0 * spec.rmax())?,
+        STEEL,
+        RigidMotion::default(),
+    )?;
+    sim2.add_particles(&keep)?;
+    run_to_rest(&mut sim2, spec.rest_speed_m_s, 0.02, 0.3, &mut |f| {
+        progress(0.7 + 0.3 * f)
+    })?;
+    let snap = sim2.snapshot();
+    Ok(Filled {
+        positions: snap.position,
+        radii: snap.radius,
+        dt: sim2.config().dt,
+        steps: sim.step_count() + sim2.step_count(),
+    })
+}
+
+/// Lift the cylinder at `spec.lift_speed_m_s` from a filled state and fit the heap angle with `fit`
+/// (module doc). `progress` gets 0…1.
+pub fn lift(
+    spec: &LiftSpec,
+    filled: &Filled,
+    fit: &HeapFit,
+    progress: &mut dyn FnMut(f64),
+) -> Result<LiftResult, ReposeError> {
+    spec.validate()?;
+    let h = spec.cylinder_height_m;
+    let mut sim = Simulation::new(spec.sim_config(1.5 * h + 0.05)?)?;
+    let init: Vec<ParticleInit> = filled
+        .positions
+        .iter()
+        .zip(&filled.radii)
+        .map(|(x, r)| ParticleInit::at_rest(*x, *r, SOIL))
+        .collect();
+    sim.add_particles(&init)?;
+    let motion = RigidMotion {
+        velocity: [0.0, 0.0, spec.lift_speed_m_s],
+        ..RigidMotion::default()
+    };
+    sim.add_tool(spec.cylinder(h + 2.0 * spec.rmax())?, STEEL, motion)?;
+    // The rim clears the fill top after (H + 2 r_max) / v.
+    let t_clear = (h + 2.0 * spec.rmax()) / spec.lift_speed_m_s;
+    let t_max = t_clear + spec.max_rest_time_s;
+    let (at_rest, rms) = run_to_rest(&mut sim, spec.rest_speed_m_s, t_clear, t_max, progress)?;
+    let snap = sim.snapshot();
+    let heap = heap_angle(
+        &snap.position,
+        &snap.radius,
+        [0.0, 0.0],
+        0.0,
+        &HeapFit {
+            r_max: fit.r_max.min(spec.box_half_width()),
+            ..fit.clone()
+        },
+    )?;
+    Ok(LiftResult {
+        heap,
+        positions: snap.position,
+        radii: snap.radius,
+        steps: sim.step_count(),
+        sim_time_s: sim.time(),
+        at_rest,
+        rms_speed_m_s: rms,
+    })
+}

@@ -1,0 +1,58 @@
+//! The angle-of-repose calibration test of the paper's "Model validation" section: a thin-walled cylinder
+//! standing on a steel floor is filled with soil particles and lifted at constant speed; the soil slumps into
+//! a heap whose flank angle is measured. Physics only (no file I/O): `commands::repose` runs the sweep and
+//! writes the results.
+//!
+//! - [`cylinder`]: the open cylinder as a triangle mesh.
+//! - [`heap`]: the heap-angle fit on a particle snapshot (vertical-ray height map, sector line fits).
+//! - [`lift`]: the scene: fill, settle, lift, come to rest, measure.
+//! - [`config`]: the sweep file (`configs/repose.toml`) schema and its range checks.
+
+pub mod config;
+pub mod cylinder;
+pub mod heap;
+pub mod lift;
+
+pub use config::ReposeFile;
+pub use cylinder::cylinder_mesh;
+pub use heap::{heap_angle, HeapAngle, HeapFit, SectorFit};
+pub use lift::{fill, lift, Filled, LiftResult, LiftSpec};
+
+/// Errors of the repose scene and the heap fit.
+#[derive(Debug, thiserror::Error)]
+pub enum ReposeError {
+    /// The DEM engine refused an input or detected a blow-up.
+    #[error(transparent)]
+    Dem(#[from] crate::dem::DemError),
+    /// The material table could not be built from the soil.
+    #[error(transparent)]
+    Scene(#[from] crate::scene::SceneError),
+    /// A parameter outside its allowed range.
+    #[error("{name} = {value} is not allowed: {allowed}")]
+    Invalid {
+        name: &'static str,
+        value: f64,
+        allowed: String,
+    },
+    /// The snapshot has no heap flank to fit.
+    #[error("heap fit: {0}")]
+    NoHeap(String),
+}
+
+/// `Err(Invalid)` unless `lo ≤ value ≤ hi` and finite.
+pub(crate) fn check_range(
+    name: &'static str,
+    value: f64,
+    lo: f64,
+    hi: f64,
+) -> Result<(), ReposeError> {
+    if value.is_finite() && value >= lo && value <= hi {
+        Ok(())
+    } else {
+        Err(ReposeError::Invalid {
+            name,
+            value,
+            allowed: format!("{lo} … {hi}"),
+        })
+    }
+}
