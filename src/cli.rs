@@ -32,4 +32,14 @@ pub enum Command {
         /// A design, soil, fidelity or study file (TOML).
         file: PathBuf,
     },
+    /// Angle-of-repose calibration (the paper's cylinder lift): sweep cohesion energy density × lift speed,
+    /// write the angle-of-repose surface (CSV, JSON, plot) and compare the paper's soil with its 28.5°.
+    Repose {
+        /// Sweep file (TOML); configs/repose-paper.toml is the paper's grid at R = 2 mm (hours).
+        #[arg(default_value = "configs/repose.toml")]
+        config: PathBuf,
+        /// Output directory [default: out/repose-<name>].
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
 }

@@ -7,6 +7,7 @@ fn main() {
     let result = match cli.command {
         Command::Surface { design, out } => commands::surface::run(&design, out.as_deref()),
         Command::Check { file } => commands::check::run(&file),
+        Command::Repose { config, out } => commands::repose::run(&config, out.as_deref()),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

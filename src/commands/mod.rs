@@ -3,6 +3,7 @@
 
 pub mod check;
 pub mod progress;
+pub mod repose;
 pub mod surface;
 
 /// Version string recorded in every output.
