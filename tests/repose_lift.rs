@@ -29,6 +29,15 @@ fn tiny_lift_gives_a_physical_heap_and_cohesion_does_not_flatten_it() {
         let t = Instant::now();
         let filled = fill(&s, &mut |_| {}).unwrap();
         let t_fill = t.elapsed().as_secs_f64();
+        if gamma == 0.0 {
+            // Determinism: the same fill, bit for bit, on one thread.
+            let one = rayon::ThreadPoolBuilder::new()
+                .num_threads(1)
+                .build()
+                .unwrap()
+                .install(|| fill(&s, &mut |_| {}).unwrap());
+            assert_eq!(one, filled);
+        }
         let fit = HeapFit::for_radius(s.radius_m, 3.0 * s.cylinder_diameter_m);
         let r = lift(&s, &filled, &fit, &mut |_| {}).unwrap();
         eprintln!(

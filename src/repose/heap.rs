@@ -133,7 +133,8 @@ fn fit_profile(h: &[f64], dr: f64, band: (f64, f64)) -> Option<SectorFit> {
             (0, f64::NEG_INFINITY),
             |a, (k, v)| if v > a.1 { (k, v) } else { a },
         );
-    if !(top > 0.0) {
+    // Heights are ≥ 0 by construction; a profile with no sphere at all (top 0) has nothing to fit.
+    if top <= 0.0 {
         return None;
     }
     let (lo, hi) = (band.0 * top, band.1 * top);
@@ -323,6 +324,20 @@ mod tests {
         eprintln!("flat layer: {:.3}° ± {:.3}°", a.mean_deg, a.std_deg);
         assert!(a.mean_deg.abs() < 0.5, "{a:?}");
         assert!(a.sectors.iter().all(|s| !s.flank_complete));
+    }
+
+    #[test]
+    fn same_result_on_one_and_two_threads() {
+        let (p, r) = cone_tops(28.5, 0.06, 0.003, 0.2);
+        let fit = HeapFit::for_radius(0.003, 0.2);
+        let run = |n| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build()
+                .unwrap()
+                .install(|| heap_angle(&p, &r, [0.0, 0.0], 0.0, &fit).unwrap())
+        };
+        assert_eq!(run(1), run(2));
     }
 
     #[test]

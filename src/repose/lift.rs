@@ -309,3 +309,64 @@ pub fn lift(
         rms_speed_m_s: rms,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn spec() -> LiftSpec {
+        LiftSpec {
+            soil: SoilFile::paper(),
+            radius_m: 0.004,
+            radius_spread: 0.1,
+            cylinder_diameter_m: 0.08,
+            cylinder_height_m: 0.16,
+            lift_speed_m_s: 0.1,
+            dt_factor: 0.25,
+            rest_speed_m_s: 0.01,
+            max_rest_time_s: 0.6,
+            seed: 1,
+        }
+    }
+
+    #[test]
+    fn lattice_overfills_the_cylinder_inside_its_wall() {
+        let s = spec();
+        let (p, top) = s.lattice();
+        // Solid volume ≥ 0.68 × cylinder volume, so the settled random packing (≤ 0.64) overfills it.
+        let solid: f64 = p
+            .iter()
+            .map(|q| 4.0 / 3.0 * std::f64::consts::PI * q.radius.powi(3))
+            .sum();
+        let v = std::f64::consts::PI * 0.04f64.powi(2) * 0.16;
+        assert!(solid >= 0.66 * v, "solid fraction {}", solid / v);
+        for q in &p {
+            let rho = q.position[0].hypot(q.position[1]);
+            assert!(
+                rho + q.radius < 0.04,
+                "particle crosses the wall at ρ = {rho}"
+            );
+            assert!(q.position[2] - q.radius > 0.0 && q.position[2] + q.radius < top);
+        }
+    }
+
+    #[test]
+    fn bad_specs_are_refused_with_the_value() {
+        let mut s = spec();
+        s.lift_speed_m_s = 0.0;
+        let e = s.validate().unwrap_err().to_string();
+        assert!(e.contains("lift_speed_m_s") && e.contains("0.01"), "{e}");
+        let mut s = spec();
+        s.cylinder_diameter_m = 0.03; // under 6 particle diameters
+        assert!(matches!(
+            s.validate(),
+            Err(ReposeError::Invalid {
+                name: "cylinder_diameter_m",
+                ..
+            })
+        ));
+        let mut s = spec();
+        s.dt_factor = f64::NAN;
+        assert!(fill(&s, &mut |_| {}).is_err());
+    }
+}
