@@ -47,6 +47,7 @@ fn main() {
             out: out.as_deref(),
             bed_cache: &bed_cache,
         }),
+        Command::Repose { config, out } => commands::repose::run(&config, out.as_deref()),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

@@ -6,6 +6,7 @@ pub mod paper_data;
 pub mod progress;
 pub mod reproduce;
 pub mod simulate;
+pub mod repose;
 pub mod surface;
 
 /// Version string recorded in every output.
