@@ -57,8 +57,8 @@ fn plough(bed: &Bed, v: f64, margin: f64) -> (PloughMetrics, f64) {
 #[test]
 fn three_bottoms_plough_with_physical_forces() {
     let b1 = bed(1);
-    let (slow, vmax_slow) = plough(&b1, 0.5, 0.03);
-    let (fast, vmax_fast) = plough(&b1, 1.5, 0.03);
+    let (slow, vmax_slow) = plough(&b1, 0.5, 0.06);
+    let (fast, vmax_fast) = plough(&b1, 1.5, 0.06);
     for (m, v, vmax) in [(&slow, 0.5, vmax_slow), (&fast, 1.5, vmax_fast)] {
         let d: Vec<f64> = m.bottoms.iter().map(|b| b.force.draft.mean).collect();
         let se: Vec<f64> = m.bottoms.iter().map(|b| b.force.draft.std_error).collect();
@@ -83,7 +83,7 @@ fn three_bottoms_plough_with_physical_forces() {
     let spread = (all.draft_total_n - all2.draft_total_n).abs();
     let change = (all.draft_total_n - fast.draft_total_n).abs();
     eprintln!(
-        "total draft: margin 0 seed 1 {:.3} N, seed 2 {:.3} N, margin 0.03 seed 1 {:.3} N",
+        "total draft: margin 0 seed 1 {:.3} N, seed 2 {:.3} N, margin 0.06 seed 1 {:.3} N",
         all.draft_total_n, all2.draft_total_n, fast.draft_total_n
     );
     assert!(

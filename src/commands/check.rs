@@ -76,6 +76,11 @@ pub fn run(file: &Path) -> Result<()> {
                 f.metrics
             );
         }
+        FileKind::Repose => {
+            let (f, soil) = crate::repose::config::ReposeFile::load(file)?;
+            println!("angle-of-repose sweep with soil `{}`:", soil.name);
+            println!("{}", toml::to_string_pretty(&f).unwrap_or_default());
+        }
         FileKind::Study => {
             let s = config::study::StudyFile::load(file)?;
             let st = &s.study;

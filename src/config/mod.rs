@@ -57,6 +57,7 @@ pub enum FileKind {
     Soil,
     Fidelity,
     Study,
+    Repose,
 }
 
 /// Detect the kind of a config file from its top-level tables (`[design]`, `[particles]`, `[fidelity]`,
@@ -72,6 +73,7 @@ pub fn detect_kind(path: &Path) -> Result<FileKind, ConfigError> {
         ("particles", FileKind::Soil),
         ("fidelity", FileKind::Fidelity),
         ("study", FileKind::Study),
+        ("repose", FileKind::Repose),
     ];
     kinds
         .iter()
@@ -81,7 +83,7 @@ pub fn detect_kind(path: &Path) -> Result<FileKind, ConfigError> {
             file: path.to_path_buf(),
             message:
                 "not an mbopt file: expected a top-level [design], [particles] (soil), [fidelity] \
-                      or [study] table"
+                      [study] or [repose] table"
                     .into(),
         })
 }
