@@ -1,9 +1,7 @@
 //! End-to-end ploughing sanity on a tiny scene (issue 4, item 6; issue 4, item 2 for the active region).
 //!
-//! Scene: the modified design at model scale 0.12 (a = 18 mm, b = 30 mm), a 0.45 × 0.2 × 0.04 m bed of
-//! R = 3.5 mm spheres. The soil is the paper's but with E = 1e7 Pa (10× softer) so the Rayleigh step is 3×
-//! longer and the test fits CI; stiffness changes contact duration, not the sign or the ordering of forces,
-//! which is all this test asserts. Physical expectations:
+//! Scene: the modified design at model scale 0.15 (a = 22.5 mm, b = 37.5 mm), a 0.5 × 0.3 × 0.05 m bed of
+//! R = 5 mm spheres (±10 %) of the paper's soil. Physical expectations:
 //! - draft (soil on tool, Y) opposes travel: negative on every bottom;
 //! - the leading (right) bottom lifts the most soil (no open furrow beside it): largest draft magnitude;
 //! - draft grows with speed (the soil's momentum flux ρ v² adds to the quasi-static cutting force);
@@ -17,27 +15,25 @@ use mbopt::scene::bed::{prepare, Bed, BedSpec, BED_ALGORITHM};
 use mbopt::scene::evaluate::{evaluate, PloughMetrics};
 use mbopt::scene::plough::{run, Layout, PloughSpec};
 
-const SCALE: f64 = 0.12;
+const SCALE: f64 = 0.15;
 
 fn bed(seed: u64) -> Bed {
-    let mut soil = SoilFile::paper();
-    soil.particles.youngs_modulus_pa = 1e7;
     let spec = BedSpec {
-        length_m: 0.45,
-        width_m: 0.2,
-        depth_m: 0.04,
-        radius_m: 0.0035,
+        length_m: 0.5,
+        width_m: 0.3,
+        depth_m: 0.05,
+        radius_m: 0.005,
         radius_spread: 0.1,
         seed,
         dt_factor: 0.2,
-        soil,
+        soil: SoilFile::paper(),
         algorithm: BED_ALGORITHM,
     };
     prepare(&spec, &mut |_| {}).unwrap()
 }
 
 fn plough(bed: &Bed, v: f64, margin: f64) -> (PloughMetrics, f64) {
-    let surf = paper::modified(SCALE, 0.003).generate().unwrap();
+    let surf = paper::modified(SCALE, 0.0024).generate().unwrap();
     let spec = PloughSpec {
         tool: surf.mesh,
         working_depth_m: 0.150 * SCALE,

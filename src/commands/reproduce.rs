@@ -34,8 +34,14 @@ struct Saved<'a> {
     modified: (&'a EvalRequest, &'a EvalResult),
 }
 
-fn rel(ours_lit: f64, ours_mod: f64) -> f64 {
-    100.0 * (ours_mod - ours_lit) / ours_lit.abs()
+/// Relative change of the modified design over the literature one [%].
+fn rel(lit: f64, md: f64) -> f64 {
+    100.0 * (md - lit) / lit.abs()
+}
+
+/// Relative change of a force's magnitude [%] (the paper quotes "+15.28 % draft" for −97.4 → −112.3 N).
+fn rel_mag(lit: f64, md: f64) -> f64 {
+    rel(lit.abs(), md.abs())
 }
 
 /// Index of `v` among the paper's speeds, if it is one.
@@ -87,8 +93,8 @@ pub fn tables(lit: &EvalResult, md: &EvalResult) -> String {
                     m.mean,
                     m.std_error,
                     pm,
-                    rel(l.mean, m.mean),
-                    rel(pl, pm)
+                    rel_mag(l.mean, m.mean),
+                    rel_mag(pl, pm)
                 );
             }
         }

@@ -84,7 +84,12 @@ pub fn evaluate(
     let mut bottoms = Vec::new();
     for t in &run.bottoms {
         let series = ForceSeries::from_vectors(&t.travel_m, &t.force_n, ForceSource::SoilOnTool)?;
-        let force = series.steady(&steady_window(t.final_travel_m, run.tool_length_m))?;
+        // Batch means need at least two samples a batch: short windows get fewer batches (≥ 2, ≤ 20).
+        let mut window = steady_window(t.final_travel_m, run.tool_length_m);
+        let (ws, we) = window.bounds()?;
+        let n = t.travel_m.iter().filter(|&&y| y >= ws && y <= we).count();
+        window.batches = (n / 4).clamp(2, 20);
+        let force = series.steady(&window)?;
         let wear = archard_wear(&spec.tool, &t.tri_archard, archard)?;
         let furrow = mean_furrow_width(
             &run.final_positions,

@@ -252,7 +252,10 @@ pub fn run_observed(
         .collect();
     let mut win_start: Vec<Option<(Vec<[f64; 3]>, u64)>> = vec![None; 3];
     let mut win_end: Vec<Option<(Vec<[f64; 3]>, u64)>> = vec![None; 3];
-    let sample = lay.sample_steps.max(1);
+    // At least ~100 force samples in the shortest (the left bottom's) steady window.
+    let (lw0, lw1) = windows[2];
+    let window_steps = if lw1.is_finite() { (lw1 - lw0) / spec.speed_m_s / dt } else { 0.0 };
+    let sample = lay.sample_steps.min((window_steps / 100.0) as u64).max(5);
     let mut active_steps = 0u64;
     let mut n_active = if margin > 0.0 {
         0u64
