@@ -32,4 +32,35 @@ pub enum Command {
         /// A design, soil, fidelity or study file (TOML).
         file: PathBuf,
     },
+    /// Search the design space of a study file (Nelder–Mead with clarabel trust-region sub-steps, common
+    /// random numbers, seed spread at the anchors); outputs in the study's output_dir; a killed search
+    /// resumes from its cache when rerun.
+    Search {
+        /// Study file (TOML), e.g. studies/search.toml.
+        study: PathBuf,
+        /// Directory of cached beds [default: <output_dir>/beds].
+        #[arg(long)]
+        bed_cache: Option<PathBuf>,
+    },
+    /// One ploughing evaluation in one process: request JSON (design, soil, fidelity, speeds, seed) in,
+    /// result JSON out (written atomically).
+    Eval {
+        /// Request file (JSON).
+        request: PathBuf,
+        /// Result file [default: <request stem>.result.json beside the request].
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Directory of cached beds [default: none, the bed is prepared and not kept].
+        #[arg(long)]
+        bed_cache: Option<PathBuf>,
+    },
+    /// Refine a study's draft–inversion Pareto front by an ε-constraint sweep over a ladder of draft limits,
+    /// reusing the search's evaluation cache.
+    Pareto {
+        /// Study file (TOML).
+        study: PathBuf,
+        /// Directory of cached beds [default: <output_dir>/beds].
+        #[arg(long)]
+        bed_cache: Option<PathBuf>,
+    },
 }

@@ -2,7 +2,10 @@
 //! All file I/O of mbopt happens here and in `crate::io`.
 
 pub mod check;
+pub mod eval;
+pub mod pareto;
 pub mod progress;
+pub mod search;
 pub mod surface;
 
 /// Version string recorded in every output.

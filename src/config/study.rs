@@ -108,6 +108,18 @@ fn one() -> u64 {
     1
 }
 
+/// `[pareto]` (optional): the ε-constraint sweep of `mbopt pareto`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct ParetoSection {
+    /// Ladder of total-draft limits [N], ascending; omitted = 0.8, 0.9, 1.0, 1.1, 1.2 × `limits.draft_total_n.max`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub draft_limits_n: Option<Vec<f64>>,
+    /// Search budget per level; omitted = `study.max_evaluations` / number of levels (at least 3).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub evaluations_per_level: Option<u64>,
+}
+
 /// A whole study file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -117,6 +129,11 @@ pub struct StudyFile {
     pub objective: Objective,
     #[serde(default)]
     pub limits: Limits,
+    #[serde(default)]
+    pub pareto: ParetoSection,
+    /// Directory of the study file (set by [`StudyFile::load`]; preset names resolve from it).
+    #[serde(skip)]
+    pub source_dir: PathBuf,
 }
 
 impl StudyFile {
@@ -124,6 +141,10 @@ impl StudyFile {
     pub fn load(path: &Path) -> Result<StudyFile, ConfigError> {
         let mut f: StudyFile = load_toml(path)?;
         let dir = path.parent().unwrap_or(Path::new("."));
+        f.source_dir = dir.to_path_buf();
+        if f.study.fidelity.ends_with(".toml") && Path::new(&f.study.fidelity).is_relative() {
+            f.study.fidelity = dir.join(&f.study.fidelity).display().to_string();
+        }
         for p in [
             &mut f.study.literature_design,
             &mut f.study.modified_design,
@@ -190,6 +211,12 @@ impl StudyFile {
                 continue;
             };
             let f = format!("variables.{name}");
+            c.rule(
+                !name.starts_with("ellipse_") || s.base == "modified",
+                &f,
+                format!("(with study.base = \"{}\")", s.base),
+                "the tip-ellipse semi-axes exist only for the modified profile: set study.base = \"modified\"",
+            );
             match (var.min, var.max, var.fixed) {
                 (None, None, Some(x)) => {
                     c.range(&format!("{f}.fixed"), x, *lo, *hi, "");
@@ -224,10 +251,54 @@ impl StudyFile {
                     .range(&format!("{name}.weight"), l.weight, 0.0, 1e6, "");
             }
         }
+        if let Some(ladder) = &self.pareto.draft_limits_n {
+            c.rule(
+                !ladder.is_empty(),
+                "pareto.draft_limits_n",
+                "[]".into(),
+                "list at least one draft limit",
+            );
+            for (i, v) in ladder.iter().enumerate() {
+                c.range_open_low(&format!("pareto.draft_limits_n[{i}]"), *v, 0.0, 1e9, "N");
+            }
+        }
+        if let Some(n) = self.pareto.evaluations_per_level {
+            c.int_range("pareto.evaluations_per_level", n, 3, 100_000);
+        }
         c.finish()?;
         DesignFile::load(&s.literature_design)?;
         DesignFile::load(&s.modified_design)?;
         super::soil::SoilFile::load(&s.soil)?;
+        super::fidelity::FidelityFile::load(&self.fidelity_path(path)?)?;
         Ok(())
+    }
+
+    /// The fidelity file of `study.fidelity`: a path ending in `.toml` (relative to the study file), or a
+    /// preset name looked up as `configs/fidelity/<name>.toml` beside or above the study file's directory,
+    /// then under the working directory.
+    pub fn fidelity_path(&self, path: &Path) -> Result<PathBuf, ConfigError> {
+        let name = &self.study.fidelity;
+        if name.ends_with(".toml") {
+            return Ok(PathBuf::from(name));
+        }
+        let rel = Path::new("configs")
+            .join("fidelity")
+            .join(format!("{name}.toml"));
+        let tried = [
+            self.source_dir.join("..").join(&rel),
+            self.source_dir.join(&rel),
+            rel.clone(),
+        ];
+        tried
+            .iter()
+            .find(|p| p.is_file())
+            .cloned()
+            .ok_or_else(|| ConfigError::Invalid {
+                file: path.to_path_buf(),
+                message: format!(
+                    "field `study.fidelity` = \"{name}\": no preset file found (tried {}); give a preset name or a path to a .toml fidelity file",
+                    tried.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
+                ),
+            })
     }
 }

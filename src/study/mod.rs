@@ -3,3 +3,4 @@
 pub mod bed_cache;
 pub mod cache;
 pub mod evaluation;
+pub mod search;
