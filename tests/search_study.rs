@@ -1,0 +1,290 @@
+//! The study → optimizer glue without the DEM: study-file errors, the variable mapping and pre-check, the
+//! objective and constraints, cache keys of requests, the seed spread, and thread-count independence (with
+//! the analytic backend, which exercises the plumbing, not physics).
+
+use mbopt::config::study::StudyFile;
+use mbopt::optimize::Outcome;
+use mbopt::study::cache::cache_key;
+use mbopt::study::search::{
+    anchors, pooled_std, run_search, sample_std, EvalSummary, ProgressState, SpeedMetrics,
+    StudyEvaluator, StudyPlan, SyntheticBackend, DRAFT, STRESS, WEAR,
+};
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A valid study in `dir` with `edit` applied to its text; returns its path.
+fn study(dir: &Path, edit: &dyn Fn(String) -> String) -> PathBuf {
+    let r = root();
+    let text = format!(
+        r#"[study]
+name = "t"
+literature_design = "{lit}"
+modified_design = "{m}"
+base = "modified"
+soil = "{soil}"
+fidelity = "{fid}"
+speeds_m_s = [1.0, 1.5]
+seed = 1
+spread_seeds = [2, 3]
+max_evaluations = 16
+parallel_evaluations = 1
+output_dir = "out"
+
+[variables]
+gamma0_deg = {{ min = 22.0, max = 40.0 }}
+theta0_deg = {{ min = 38.0, max = 52.0 }}
+dtheta_deg = {{ min = 8.0, max = 28.0 }}
+q_mm = {{ fixed = 250.0 }}
+ellipse_x_mm = {{ min = 140.0, max = 280.0 }}
+
+[objective]
+furrows = ["left", "centre"]
+combine_furrows = "mean"
+combine_speeds = "min"
+
+[limits]
+draft_total_n = {{ max = 320.0, weight = 10.0 }}
+wear_total_mm = {{ max = 0.5, weight = 1.0 }}
+stress_max_mpa = {{ max = 120.0, weight = 10.0 }}
+"#,
+        lit = r.join("configs/literature.toml").display(),
+        m = r.join("configs/modified.toml").display(),
+        soil = r.join("configs/soil-paper.toml").display(),
+        fid = r.join("configs/fidelity/screening.toml").display(),
+    );
+    let p = dir.join("study.toml");
+    std::fs::write(&p, edit(text)).unwrap();
+    p
+}
+
+#[test]
+fn bad_study_files_name_file_field_value_and_range() {
+    let dir = tempfile::tempdir().unwrap();
+    let ok = study(dir.path(), &|s| s);
+    StudyPlan::load(&ok).expect("the template study is valid");
+    // (edit, fragments the message must contain)
+    let cases: Vec<(Box<dyn Fn(String) -> String>, Vec<&str>)> = vec![
+        (
+            Box::new(|s: String| s.replace("min = 22.0, max = 40.0", "min = 10.0, max = 40.0")),
+            vec!["variables.gamma0_deg.min", "10", "15 … 50"],
+        ),
+        (
+            Box::new(|s: String| s.replace("min = 38.0, max = 52.0", "min = 52.0, max = 38.0")),
+            vec!["variables.theta0_deg.min", "52", "min must be below max"],
+        ),
+        (
+            Box::new(|s: String| s.replace("q_mm = { fixed", "qq_mm = { fixed")),
+            vec!["variables.qq_mm", "unknown design variable", "gamma0_deg"],
+        ),
+        (
+            Box::new(|s: String| s.replace("base = \"modified\"", "base = \"literature\"")),
+            vec!["variables.ellipse_x_mm", "modified profile"],
+        ),
+        (
+            Box::new(|s: String| s.replace("max_evaluations = 16", "max_evaluations = 2")),
+            vec!["study.max_evaluations", "2", "3 … 100000"],
+        ),
+        (
+            Box::new(|s: String| s.replace("speeds_m_s = [1.0, 1.5]", "speeds_m_s = [1.0, 9.0]")),
+            vec!["study.speeds_m_s[1]", "9", "0.1 … 3 m/s"],
+        ),
+        (
+            Box::new(|s: String| {
+                let i = s.find("fidelity = \"").unwrap();
+                let j = s[i + 12..].find('"').unwrap() + i + 12;
+                format!("{}fidelity = \"nosuchpreset\"{}", &s[..i], &s[j + 1..])
+            }),
+            vec!["study.fidelity", "nosuchpreset", "no preset file found"],
+        ),
+        (
+            Box::new(|s: String| s + "\n[pareto]\ndraft_limits_n = [300.0, -1.0]\n"),
+            vec!["pareto.draft_limits_n[1]", "-1", "greater than 0"],
+        ),
+        (
+            Box::new(|s: String| s.replace("weight = 1.0", "weight = -1.0")),
+            vec!["limits.wear_total_mm.weight", "-1"],
+        ),
+        (
+            Box::new(|s: String| s.replace("combine_speeds = \"min\"", "combine_speeds = \"max\"")),
+            vec!["study.toml", "combine_speeds"],
+        ),
+    ];
+    for (k, (edit, want)) in cases.iter().enumerate() {
+        let sub = dir.path().join(format!("case{k}"));
+        std::fs::create_dir_all(&sub).unwrap();
+        let p = study(&sub, edit.as_ref());
+        let msg = StudyPlan::load(&p)
+            .err()
+            .unwrap_or_else(|| panic!("case {k} must be refused"))
+            .to_string();
+        assert!(msg.contains(&p.display().to_string()) || msg.contains("study.toml"), "case {k}: {msg}");
+        for w in want {
+            assert!(msg.contains(w), "case {k}: `{w}` missing in: {msg}");
+        }
+    }
+}
+
+#[test]
+fn variables_map_onto_design_fields_and_anchors_coincide() {
+    let dir = tempfile::tempdir().unwrap();
+    let plan = StudyPlan::load(&study(dir.path(), &|s| s)).unwrap();
+    assert_eq!(
+        plan.names(),
+        ["gamma0_deg", "theta0_deg", "dtheta_deg", "q_mm", "ellipse_x_mm"]
+    );
+    assert_eq!(plan.space.dim(), 4, "q_mm is fixed");
+    let d = plan.design_at(&[33.0, 41.0, 12.0, 250.0, 190.0], "x");
+    assert_eq!(
+        (d.design.gamma0_deg, d.design.theta0_deg, d.design.dtheta_deg, d.design.q_mm),
+        (33.0, 41.0, 12.0, 250.0)
+    );
+    assert_eq!(d.profile.ellipse_x_mm, Some(190.0));
+    // Not a study variable: stays at the base (modified) design's value, i.e. the through-C default.
+    assert_eq!(d.profile.ellipse_z_mm, None);
+    assert_eq!(d.design.dh_mm, plan.modified.design.dh_mm);
+    // Through-C default semi-axis √(b² − a²) = √(250² − 150²) = 200 mm exactly.
+    let an = anchors(&plan);
+    assert_eq!(an[0].2, vec![30.0, 45.0, 17.0, 250.0, 200.0]);
+    assert_eq!(an[0].2, an[1].2, "Table 1 anchors share every variable");
+    assert_eq!(an[0].1.profile.kind, plan.literature.profile.kind);
+    // Pre-check: the anchors are constructible; θ0 + Δθ ≥ 90° is not (design-file rule).
+    assert!(plan.precheck(&an[1].2).is_ok());
+    let e = plan.precheck(&[30.0, 52.0, 40.0, 250.0, 200.0]).unwrap_err();
+    assert!(e.contains("theta0") || e.contains("θ"), "{e}");
+    // Linear constraint θ0 + Δθ ≤ 89° is part of the space.
+    assert_eq!(plan.space.linear_constraints().len(), 1);
+}
+
+fn summary(speeds: &[(f64, f64, f64, f64, f64, f64)]) -> EvalSummary {
+    EvalSummary {
+        mbopt_version: "t".into(),
+        request_key: "k".into(),
+        backend: "t".into(),
+        fidelity: "t".into(),
+        seed: 1,
+        particles: 0,
+        speeds: speeds
+            .iter()
+            .map(|&(v, l, c, d, w, s)| SpeedMetrics {
+                speed_m_s: v,
+                inversion_left: l,
+                inversion_centre: c,
+                draft_total_n: d,
+                wear_total_mm: w,
+                stress_max_mpa: Some(s),
+            })
+            .collect(),
+        failure: None,
+        wall_s: 0.0,
+    }
+}
+
+#[test]
+fn objective_and_constraints_combine_as_the_study_says() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut plan = StudyPlan::load(&study(dir.path(), &|s| s)).unwrap();
+    // Speed 1.5 is listed first: "fastest" must be found by value, not position.
+    let s = summary(&[
+        (1.5, 1.0, 0.5, 300.0, 0.2, 90.0),
+        (1.0, 1.2, 1.0, 250.0, 0.3, 80.0),
+    ]);
+    // mean over furrows then min over speeds: min(0.75, 1.1) = 0.75 (exact in binary).
+    assert_eq!(plan.objective(&s), Some(0.75));
+    let o = plan.outcome(&s);
+    assert_eq!(o.constraint(DRAFT).unwrap().value, 300.0, "draft at the fastest speed");
+    assert_eq!(o.constraint(WEAR).unwrap().value, 0.3, "largest wear over speeds");
+    assert_eq!(o.constraint(STRESS).unwrap().value, 90.0, "largest stress over speeds");
+    assert!(o.is_feasible());
+    plan.study.objective.combine_furrows = mbopt::config::study::Combine::Min;
+    plan.study.objective.combine_speeds = mbopt::config::study::Combine::Mean;
+    // min over furrows (0.5, 1.0) then mean = 0.75.
+    assert_eq!(plan.objective(&s), Some(0.75));
+    plan.study.objective.furrows = vec![mbopt::config::study::Furrow::Left];
+    assert_eq!(plan.objective(&s), Some(1.1));
+    let mut f = s.clone();
+    f.failure = Some("unstable".into());
+    assert!(matches!(plan.outcome(&f), Outcome::Failed { .. }));
+    let over = summary(&[(1.0, 1.0, 1.0, 330.0, 0.1, 10.0)]);
+    assert!(!plan.outcome(&over).is_feasible(), "330 N > 320 N limit");
+}
+
+#[test]
+fn request_keys_change_with_every_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let plan = StudyPlan::load(&study(dir.path(), &|s| s)).unwrap();
+    let x = [30.0, 45.0, 17.0, 250.0, 200.0];
+    let base = plan.request_at(&x, 1);
+    let k0 = cache_key(&base).unwrap();
+    assert_eq!(k0, cache_key(&plan.request_at(&x, 1)).unwrap(), "same input, same key");
+    type Edit = fn(&mut mbopt::study::evaluation::EvalRequest);
+    let edits: Vec<(&str, Edit)> = vec![
+        ("design γ0 by one ulp", |r| {
+            r.design.design.gamma0_deg = f64::from_bits(r.design.design.gamma0_deg.to_bits() + 1)
+        }),
+        ("design name", |r| r.design.design.name.push('x')),
+        ("mesh edge", |r| r.design.mesh.edge_mm = 3.0),
+        ("profile ellipse", |r| r.design.profile.ellipse_z_mm = Some(150.0)),
+        ("soil friction", |r| r.soil.soil_soil.friction_coefficient = 0.51),
+        ("tool Archard", |r| r.soil.tool.archard_w_per_pa = 2e-8),
+        ("fidelity radius", |r| r.fidelity.particle_radius_mm = 6.0),
+        ("fidelity margin", |r| r.fidelity.active_margin_m = 0.2),
+        ("speeds", |r| r.speeds_m_s.push(2.0)),
+        ("seed", |r| r.seed = 2),
+        ("layout", |r| r.layout = Some(Default::default())),
+        ("stress options", |r| r.stress = Some(Default::default())),
+    ];
+    let mut keys = vec![k0];
+    for (what, e) in edits {
+        let mut r = base.clone();
+        e(&mut r);
+        let k = cache_key(&r).unwrap();
+        assert!(!keys.contains(&k), "{what} did not change the key");
+        keys.push(k);
+    }
+}
+
+#[test]
+fn seed_spread_statistics() {
+    // Sample std of 1, 2, 3, 4: √(5/3).
+    assert!((sample_std(&[1.0, 2.0, 3.0, 4.0]) - (5.0f64 / 3.0).sqrt()).abs() < 1e-15);
+    assert_eq!(sample_std(&[7.0]), 0.0);
+    // Pooled: (1·s₁² + 2·s₂²) / 3 with s₁² = 0.5 (1, 2) and s₂² = 1 (0, 1, 2) → √(2.5/3).
+    let p = pooled_std(&[vec![1.0, 2.0], vec![0.0, 1.0, 2.0]]);
+    assert!((p - (2.5f64 / 3.0).sqrt()).abs() < 1e-15);
+}
+
+fn search_with(parallel: u64, threads: usize) -> String {
+    let dir = tempfile::tempdir().unwrap();
+    let p = study(dir.path(), &|s| {
+        s.replace("parallel_evaluations = 1", &format!("parallel_evaluations = {parallel}"))
+    });
+    let plan = StudyPlan::new(StudyFile::load(&p).unwrap(), &p).unwrap();
+    let backend = SyntheticBackend {
+        delay: Duration::ZERO,
+    };
+    let cb = |_: &ProgressState| {};
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    pool.install(|| {
+        let ev = StudyEvaluator::new(&plan, &backend, &dir.path().join("cache"), &cb).unwrap();
+        let r = run_search(&ev).unwrap();
+        assert_eq!(r.computed, ev.computed());
+        assert!(r.result.evaluations <= 16);
+        assert!(r.seed_spread > 0.0, "synthetic seeds differ");
+        // Only the design vectors and outcomes: wall times differ between runs.
+        serde_json::to_string(&(&r.history, &r.best_x, &r.best_fresh, r.seed_spread)).unwrap()
+    })
+}
+
+#[test]
+fn results_do_not_depend_on_parallel_evaluations_or_threads() {
+    let a = search_with(1, 1);
+    assert_eq!(a, search_with(3, 2));
+    assert_eq!(a, search_with(8, 4));
+}
