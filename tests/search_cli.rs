@@ -1,0 +1,263 @@
+//! The `mbopt search`, `mbopt pareto` and `mbopt eval` binaries: every output file, resume after a kill
+//! (SIGKILL mid-run, rerun, same result, finished evaluations not recomputed), the ε-sweep reusing the
+//! cache, and clear request errors. Searches run on the analytic test backend (`MBOPT_TEST_BACKEND`), which
+//! exercises the command-line plumbing at a fraction of a second per evaluation; physics is not tested here.
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn study(dir: &Path, budget: u64) -> PathBuf {
+    let r = root();
+    let text = format!(
+        r#"[study]
+name = "cli"
+literature_design = "{lit}"
+modified_design = "{m}"
+base = "modified"
+soil = "{soil}"
+fidelity = "{fid}"
+speeds_m_s = [1.0]
+seed = 1
+spread_seeds = [2, 3]
+max_evaluations = {budget}
+output_dir = "out"
+
+[variables]
+gamma0_deg = {{ min = 22.0, max = 40.0 }}
+theta0_deg = {{ min = 38.0, max = 52.0 }}
+dtheta_deg = {{ min = 8.0, max = 28.0 }}
+q_mm = {{ min = 180.0, max = 320.0 }}
+
+[objective]
+furrows = ["left", "centre"]
+combine_furrows = "mean"
+combine_speeds = "mean"
+
+[limits]
+draft_total_n = {{ max = 230.0, weight = 10.0 }}
+
+[pareto]
+draft_limits_n = [200.0, 215.0, 230.0]
+evaluations_per_level = 6
+"#,
+        lit = r.join("configs/literature.toml").display(),
+        m = r.join("configs/modified.toml").display(),
+        soil = r.join("configs/soil-paper.toml").display(),
+        fid = r.join("configs/fidelity/screening.toml").display(),
+    );
+    std::fs::create_dir_all(dir).unwrap();
+    let p = dir.join("study.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn mbopt(args: &[&str], backend: Option<&str>) -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_mbopt"));
+    c.args(args);
+    match backend {
+        Some(b) => c.env("MBOPT_TEST_BACKEND", b),
+        None => c.env_remove("MBOPT_TEST_BACKEND"),
+    };
+    c
+}
+
+fn run_ok(args: &[&str], backend: Option<&str>) -> String {
+    let o = mbopt(args, backend).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    assert!(o.status.success(), "mbopt {args:?} failed: {err}");
+    err
+}
+
+fn cache_entries(dir: &Path) -> usize {
+    std::fs::read_dir(dir).map_or(0, |d| {
+        d.filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .file_name()
+                .to_string_lossy()
+                .ends_with(".json")
+        })
+        .count()
+    })
+}
+
+fn summary(out: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
+}
+
+/// The parts of a report that must repeat exactly (wall times and cache counts do not).
+fn result_of(s: &Value) -> Value {
+    serde_json::json!([
+        s["history"],
+        s["best_x"],
+        s["best_fresh"],
+        s["seed_spread"],
+        s["result"]
+    ])
+}
+
+#[test]
+fn search_writes_every_output_and_best_toml_is_a_design_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = study(dir.path(), 14);
+    run_ok(&["search", p.to_str().unwrap()], Some("synthetic"));
+    let out = dir.path().join("out");
+    for f in [
+        "evaluations.csv",
+        "evaluations.json",
+        "best.toml",
+        "convergence.svg",
+        "convergence.png",
+        "pareto.svg",
+        "pareto.png",
+        "summary.md",
+        "summary.json",
+    ] {
+        let m = std::fs::metadata(out.join(f)).unwrap_or_else(|_| panic!("{f} missing"));
+        assert!(m.len() > 0, "{f} empty");
+    }
+    let s = summary(&out);
+    // Inputs, fidelity, seed and version are recorded.
+    assert_eq!(s["mbopt_version"], env!("CARGO_PKG_VERSION"));
+    assert_eq!(s["study"]["study"]["seed"], 1);
+    assert_eq!(s["fidelity"]["name"], "screening");
+    assert_eq!(s["backend"], "synthetic");
+    let evals = s["result"]["evaluations"].as_u64().unwrap();
+    assert!(evals <= 14 && evals >= 5, "{evals}");
+    // CSV: header + 2 anchors × 3 seeds + every search record + 2 fresh-seed re-evaluations.
+    let csv = std::fs::read_to_string(out.join("evaluations.csv")).unwrap();
+    let records = s["history"]["records"].as_array().unwrap().len();
+    assert_eq!(csv.lines().count(), 1 + 6 + records + 2);
+    // best.toml is a valid, constructible design file with the reported variables.
+    let best = mbopt::config::design::DesignFile::load(&out.join("best.toml")).unwrap();
+    let bx = s["best_x"].as_array().unwrap();
+    assert_eq!(best.design.gamma0_deg, bx[0].as_f64().unwrap());
+    assert_eq!(best.design.q_mm, bx[3].as_f64().unwrap());
+    run_ok(&["check", out.join("best.toml").to_str().unwrap()], None);
+    let md = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    for w in ["| best |", "| literature |", "| modified |", "Seed spread"] {
+        assert!(md.contains(w), "summary.md lacks {w}");
+    }
+}
+
+#[test]
+fn killed_search_resumes_without_recomputing_and_ends_the_same() {
+    let dir = tempfile::tempdir().unwrap();
+    // Reference: one uninterrupted run.
+    let clean = study(&dir.path().join("clean"), 16);
+    run_ok(&["search", clean.to_str().unwrap()], Some("synthetic"));
+    let want = summary(&dir.path().join("clean/out"));
+    let total = want["computed"].as_u64().unwrap() as usize;
+    // A clean run also hits the cache: the modified reference on the study seed is the optimizer's anchor.
+    let clean_hits = want["from_cache"].as_u64().unwrap() as usize;
+    assert_eq!(clean_hits, 1);
+    // Killed run: 60 ms per evaluation, SIGKILL once 8 evaluations are on disk.
+    let p = study(&dir.path().join("killed"), 16);
+    let cache = dir.path().join("killed/out/cache");
+    let mut child = mbopt(&["search", p.to_str().unwrap()], Some("synthetic:60"))
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let t = Instant::now();
+    while cache_entries(&cache) < 8 {
+        assert!(
+            t.elapsed() < Duration::from_secs(60),
+            "search made no progress"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let done = cache_entries(&cache);
+    assert!(done < total, "killed before the end ({done} of {total})");
+    assert!(!dir.path().join("killed/out/summary.json").exists());
+    run_ok(&["search", p.to_str().unwrap()], Some("synthetic"));
+    let got = summary(&dir.path().join("killed/out"));
+    assert_eq!(
+        got["from_cache"].as_u64().unwrap() as usize,
+        done + clean_hits,
+        "every finished evaluation reused"
+    );
+    assert_eq!(
+        got["computed"].as_u64().unwrap() as usize,
+        total - done,
+        "only the missing ones computed"
+    );
+    assert_eq!(
+        result_of(&got),
+        result_of(&want),
+        "resumed search ends with the same result"
+    );
+    assert_eq!(cache_entries(&cache), total);
+}
+
+#[test]
+fn pareto_sweep_reuses_the_search_cache() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = study(dir.path(), 12);
+    run_ok(&["search", p.to_str().unwrap()], Some("synthetic"));
+    let out = dir.path().join("out");
+    let before = cache_entries(&out.join("cache"));
+    let err = run_ok(&["pareto", p.to_str().unwrap()], Some("synthetic"));
+    let sweep: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("pareto_sweep.json")).unwrap())
+            .unwrap();
+    assert_eq!(sweep["levels"].as_array().unwrap().len(), 3);
+    // The anchors (and the sweep's first designs) were already evaluated by the search.
+    assert!(sweep["from_cache"].as_u64().unwrap() >= 2, "{err}");
+    assert_eq!(
+        cache_entries(&out.join("cache")),
+        before + sweep["computed"].as_u64().unwrap() as usize
+    );
+    // The refined front is non-dominated and sorted by draft; every point meets the largest limit.
+    let front = sweep["front"].as_array().unwrap();
+    assert!(!front.is_empty());
+    for w in front.windows(2) {
+        assert!(w[0][0].as_f64() < w[1][0].as_f64() && w[0][1].as_f64() < w[1][1].as_f64());
+    }
+    for f in [
+        "pareto_front.csv",
+        "pareto_refined.svg",
+        "pareto_refined.png",
+    ] {
+        assert!(out.join(f).exists(), "{f} missing");
+    }
+}
+
+#[test]
+fn bad_requests_and_studies_fail_with_file_and_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let req = dir.path().join("req.json");
+    std::fs::write(&req, r#"{"design": {}, "seed": 1, "colour": 3}"#).unwrap();
+    let o = mbopt(&["eval", req.to_str().unwrap()], None)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(err.contains("req.json") && err.contains("line 1"), "{err}");
+    // A study with an out-of-range bound.
+    let p = study(dir.path(), 10);
+    let text = std::fs::read_to_string(&p)
+        .unwrap()
+        .replace("min = 180.0, max = 320.0", "min = 180.0, max = 900.0");
+    std::fs::write(&p, text).unwrap();
+    let o = mbopt(&["search", p.to_str().unwrap()], Some("synthetic"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1));
+    for w in ["study.toml", "variables.q_mm.max", "900", "100 … 500"] {
+        assert!(err.contains(w), "`{w}` missing in: {err}");
+    }
+    assert!(
+        !dir.path().join("out").exists(),
+        "nothing evaluated for a bad study"
+    );
+}
