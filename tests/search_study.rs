@@ -121,7 +121,10 @@ fn bad_study_files_name_file_field_value_and_range() {
             .err()
             .unwrap_or_else(|| panic!("case {k} must be refused"))
             .to_string();
-        assert!(msg.contains(&p.display().to_string()) || msg.contains("study.toml"), "case {k}: {msg}");
+        assert!(
+            msg.contains(&p.display().to_string()) || msg.contains("study.toml"),
+            "case {k}: {msg}"
+        );
         for w in want {
             assert!(msg.contains(w), "case {k}: `{w}` missing in: {msg}");
         }
@@ -134,12 +137,23 @@ fn variables_map_onto_design_fields_and_anchors_coincide() {
     let plan = StudyPlan::load(&study(dir.path(), &|s| s)).unwrap();
     assert_eq!(
         plan.names(),
-        ["gamma0_deg", "theta0_deg", "dtheta_deg", "q_mm", "ellipse_x_mm"]
+        [
+            "gamma0_deg",
+            "theta0_deg",
+            "dtheta_deg",
+            "q_mm",
+            "ellipse_x_mm"
+        ]
     );
     assert_eq!(plan.space.dim(), 4, "q_mm is fixed");
     let d = plan.design_at(&[33.0, 41.0, 12.0, 250.0, 190.0], "x");
     assert_eq!(
-        (d.design.gamma0_deg, d.design.theta0_deg, d.design.dtheta_deg, d.design.q_mm),
+        (
+            d.design.gamma0_deg,
+            d.design.theta0_deg,
+            d.design.dtheta_deg,
+            d.design.q_mm
+        ),
         (33.0, 41.0, 12.0, 250.0)
     );
     assert_eq!(d.profile.ellipse_x_mm, Some(190.0));
@@ -153,7 +167,9 @@ fn variables_map_onto_design_fields_and_anchors_coincide() {
     assert_eq!(an[0].1.profile.kind, plan.literature.profile.kind);
     // Pre-check: the anchors are constructible; θ0 + Δθ ≥ 90° is not (design-file rule).
     assert!(plan.precheck(&an[1].2).is_ok());
-    let e = plan.precheck(&[30.0, 52.0, 40.0, 250.0, 200.0]).unwrap_err();
+    let e = plan
+        .precheck(&[30.0, 52.0, 40.0, 250.0, 200.0])
+        .unwrap_err();
     assert!(e.contains("theta0") || e.contains("θ"), "{e}");
     // Linear constraint θ0 + Δθ ≤ 89° is part of the space.
     assert_eq!(plan.space.linear_constraints().len(), 1);
@@ -195,9 +211,21 @@ fn objective_and_constraints_combine_as_the_study_says() {
     // mean over furrows then min over speeds: min(0.75, 1.1) = 0.75 (exact in binary).
     assert_eq!(plan.objective(&s), Some(0.75));
     let o = plan.outcome(&s);
-    assert_eq!(o.constraint(DRAFT).unwrap().value, 300.0, "draft at the fastest speed");
-    assert_eq!(o.constraint(WEAR).unwrap().value, 0.3, "largest wear over speeds");
-    assert_eq!(o.constraint(STRESS).unwrap().value, 90.0, "largest stress over speeds");
+    assert_eq!(
+        o.constraint(DRAFT).unwrap().value,
+        300.0,
+        "draft at the fastest speed"
+    );
+    assert_eq!(
+        o.constraint(WEAR).unwrap().value,
+        0.3,
+        "largest wear over speeds"
+    );
+    assert_eq!(
+        o.constraint(STRESS).unwrap().value,
+        90.0,
+        "largest stress over speeds"
+    );
     assert!(o.is_feasible());
     plan.study.objective.combine_furrows = mbopt::config::study::Combine::Min;
     plan.study.objective.combine_speeds = mbopt::config::study::Combine::Mean;
@@ -219,7 +247,11 @@ fn request_keys_change_with_every_input() {
     let x = [30.0, 45.0, 17.0, 250.0, 200.0];
     let base = plan.request_at(&x, 1);
     let k0 = cache_key(&base).unwrap();
-    assert_eq!(k0, cache_key(&plan.request_at(&x, 1)).unwrap(), "same input, same key");
+    assert_eq!(
+        k0,
+        cache_key(&plan.request_at(&x, 1)).unwrap(),
+        "same input, same key"
+    );
     type Edit = fn(&mut mbopt::study::evaluation::EvalRequest);
     let edits: Vec<(&str, Edit)> = vec![
         ("design γ0 by one ulp", |r| {
@@ -227,8 +259,12 @@ fn request_keys_change_with_every_input() {
         }),
         ("design name", |r| r.design.design.name.push('x')),
         ("mesh edge", |r| r.design.mesh.edge_mm = 3.0),
-        ("profile ellipse", |r| r.design.profile.ellipse_z_mm = Some(150.0)),
-        ("soil friction", |r| r.soil.soil_soil.friction_coefficient = 0.51),
+        ("profile ellipse", |r| {
+            r.design.profile.ellipse_z_mm = Some(150.0)
+        }),
+        ("soil friction", |r| {
+            r.soil.soil_soil.friction_coefficient = 0.51
+        }),
         ("tool Archard", |r| r.soil.tool.archard_w_per_pa = 2e-8),
         ("fidelity radius", |r| r.fidelity.particle_radius_mm = 6.0),
         ("fidelity margin", |r| r.fidelity.active_margin_m = 0.2),
@@ -260,7 +296,10 @@ fn seed_spread_statistics() {
 fn search_with(parallel: u64, threads: usize) -> String {
     let dir = tempfile::tempdir().unwrap();
     let p = study(dir.path(), &|s| {
-        s.replace("parallel_evaluations = 1", &format!("parallel_evaluations = {parallel}"))
+        s.replace(
+            "parallel_evaluations = 1",
+            &format!("parallel_evaluations = {parallel}"),
+        )
     });
     let plan = StudyPlan::new(StudyFile::load(&p).unwrap(), &p).unwrap();
     let backend = SyntheticBackend {
