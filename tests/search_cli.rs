@@ -129,7 +129,7 @@ fn search_writes_every_output_and_best_toml_is_a_design_file() {
     assert_eq!(s["fidelity"]["name"], "screening");
     assert_eq!(s["backend"], "synthetic");
     let evals = s["result"]["evaluations"].as_u64().unwrap();
-    assert!(evals <= 14 && evals >= 5, "{evals}");
+    assert!((5..=14).contains(&evals), "{evals}");
     // CSV: header + 2 anchors × 3 seeds + every search record + 2 fresh-seed re-evaluations.
     let csv = std::fs::read_to_string(out.join("evaluations.csv")).unwrap();
     let records = s["history"]["records"].as_array().unwrap().len();

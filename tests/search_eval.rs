@@ -47,7 +47,11 @@ fn eval_runs_one_real_evaluation_and_records_its_inputs() {
     assert_eq!(result.fidelity, "tiny");
     // 0.6 × 0.25 × 0.04 m = 6e-3 m³ of spheres of 5.24e-7 m³ (R = 5 mm): 2000–10000 spheres is a packing
     // fraction of 0.17–0.87 of the nominal box, wide because the bed settles below its nominal height.
-    assert!(result.particles > 2000 && result.particles < 10000, "{}", result.particles);
+    assert!(
+        result.particles > 2000 && result.particles < 10000,
+        "{}",
+        result.particles
+    );
     let s = summarize(&result, "dem");
     let m = &s.speeds[0];
     // The inversion index is a sum of four mass fractions (DESIGN.md §5): within [0, 4].

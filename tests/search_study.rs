@@ -67,7 +67,8 @@ fn bad_study_files_name_file_field_value_and_range() {
     let ok = study(dir.path(), &|s| s);
     StudyPlan::load(&ok).expect("the template study is valid");
     // (edit, fragments the message must contain)
-    let cases: Vec<(Box<dyn Fn(String) -> String>, Vec<&str>)> = vec![
+    type Edit = Box<dyn Fn(String) -> String>;
+    let cases: Vec<(Edit, Vec<&str>)> = vec![
         (
             Box::new(|s: String| s.replace("min = 22.0, max = 40.0", "min = 10.0, max = 40.0")),
             vec!["variables.gamma0_deg.min", "10", "15 … 50"],
