@@ -328,3 +328,33 @@ fn results_do_not_depend_on_parallel_evaluations_or_threads() {
     assert_eq!(a, search_with(3, 2));
     assert_eq!(a, search_with(8, 4));
 }
+
+/// A backend whose result has a NaN metric (a broken simulation).
+struct NanBackend;
+
+impl mbopt::study::search::Backend for NanBackend {
+    fn name(&self) -> &str {
+        "nan"
+    }
+    fn run(&self, req: &mbopt::study::evaluation::EvalRequest) -> anyhow::Result<EvalSummary> {
+        let mut s = summary(&[(1.0, f64::NAN, 1.0, 5.0, 0.1, 1.0)]);
+        s.seed = req.seed;
+        Ok(s)
+    }
+}
+
+#[test]
+fn non_finite_results_are_cached_failures() {
+    let dir = tempfile::tempdir().unwrap();
+    let plan = StudyPlan::load(&study(dir.path(), &|s| s)).unwrap();
+    let cb = |_: &ProgressState| {};
+    let ev = StudyEvaluator::new(&plan, &NanBackend, &dir.path().join("cache"), &cb).unwrap();
+    let req = plan.request_at(&[30.0, 45.0, 17.0, 250.0, 200.0], 1);
+    let s = ev.summary(&req).unwrap();
+    let why = s.failure.clone().expect("NaN inversion is a failure");
+    assert!(why.contains("inversion_left"), "{why}");
+    assert!(matches!(plan.outcome(&s), Outcome::Failed { .. }));
+    // Stored and read back, not recomputed.
+    assert_eq!(ev.summary(&req).unwrap(), s);
+    assert_eq!(ev.computed(), 1);
+}

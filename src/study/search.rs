@@ -133,6 +133,25 @@ pub fn summarize(r: &EvalResult, backend: &str) -> EvalSummary {
     }
 }
 
+/// A summary with a non-finite metric is a failed evaluation (a broken simulation, and JSON has no form
+/// for it, so it could not be cached and read back).
+fn finite(s: EvalSummary) -> anyhow::Result<EvalSummary> {
+    for m in &s.speeds {
+        let vals = [
+            ("inversion_left", m.inversion_left),
+            ("inversion_centre", m.inversion_centre),
+            ("draft_total_n", m.draft_total_n),
+            ("wear_total_mm", m.wear_total_mm),
+            ("stress_max_mpa", m.stress_max_mpa.unwrap_or(0.0)),
+            ("wall_s", s.wall_s),
+        ];
+        if let Some((n, v)) = vals.iter().find(|(_, v)| !v.is_finite()) {
+            anyhow::bail!("{n} at {} m/s is {v}", m.speed_m_s);
+        }
+    }
+    Ok(s)
+}
+
 /// What computes an evaluation.
 pub trait Backend: Sync {
     /// Name recorded in every summary (part of nothing else: the request is the key).
@@ -630,7 +649,7 @@ impl<'a> StudyEvaluator<'a> {
         let (s, was_cached) = match hit {
             Some(s) => (s, true),
             None => {
-                let s = match self.backend.run(req) {
+                let s = match self.backend.run(req).and_then(finite) {
                     Ok(s) => s,
                     Err(e) => EvalSummary {
                         mbopt_version: env!("CARGO_PKG_VERSION").into(),
