@@ -48,6 +48,13 @@ fn main() {
             bed_cache: &bed_cache,
         }),
         Command::Repose { config, out } => commands::repose::run(&config, out.as_deref()),
+        Command::Search { study, bed_cache } => commands::search::run(&study, bed_cache.as_deref()),
+        Command::Eval {
+            request,
+            out,
+            bed_cache,
+        } => commands::eval::run(&request, out.as_deref(), bed_cache.as_deref()),
+        Command::Pareto { study, bed_cache } => commands::pareto::run(&study, bed_cache.as_deref()),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

@@ -59,11 +59,22 @@ fn three_bottoms_plough_with_physical_forces() {
         let d: Vec<f64> = m.bottoms.iter().map(|b| b.force.draft.mean).collect();
         let se: Vec<f64> = m.bottoms.iter().map(|b| b.force.draft.std_error).collect();
         for k in 0..3 {
-            assert!(d[k] + 2.0 * se[k] < 0.0, "v = {v}: draft of bottom {k} = {} ± {}", d[k], se[k]);
+            assert!(
+                d[k] + 2.0 * se[k] < 0.0,
+                "v = {v}: draft of bottom {k} = {} ± {}",
+                d[k],
+                se[k]
+            );
             assert!(m.bottoms[k].wear_total_depth_mm > 0.0);
         }
-        assert!(-d[0] > -d[1] && -d[0] > -d[2], "v = {v}: right bottom not the largest: {d:?}");
-        assert!(vmax < 3.0 * v + 1.0, "v = {v}: particles thrown at {vmax} m/s");
+        assert!(
+            -d[0] > -d[1] && -d[0] > -d[2],
+            "v = {v}: right bottom not the largest: {d:?}"
+        );
+        assert!(
+            vmax < 3.0 * v + 1.0,
+            "v = {v}: particles thrown at {vmax} m/s"
+        );
         assert!(m.inversion.left.index.is_finite() && m.inversion.centre.index.is_finite());
     }
     assert!(

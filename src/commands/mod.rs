@@ -2,11 +2,14 @@
 //! All file I/O of mbopt happens here and in `crate::io`.
 
 pub mod check;
+pub mod eval;
 pub mod paper_data;
+pub mod pareto;
 pub mod progress;
-pub mod reproduce;
-pub mod simulate;
 pub mod repose;
+pub mod reproduce;
+pub mod search;
+pub mod simulate;
 pub mod surface;
 
 /// Version string recorded in every output.

@@ -84,7 +84,8 @@ impl FidelityFile {
 }
 
 /// The shipped presets, embedded so a name resolves from any working directory.
-pub const EMBEDDED: [(&str, &str); 4] = [
+pub const EMBEDDED: [(&str, &str); 5] = [
+    ("micro", include_str!("../../configs/fidelity/micro.toml")),
     ("tiny", include_str!("../../configs/fidelity/tiny.toml")),
     (
         "screening",
