@@ -208,8 +208,13 @@ pub fn prepare(spec: &BedSpec, progress: &mut dyn FnMut(f64)) -> Result<Bed, Sce
 /// Solid fraction of the bed interior, two mean diameters away from the walls, the floor and the top: the
 /// volume of every sphere centred there over the interior volume (unbiased for a homogeneous packing).
 pub fn interior_packing(spec: &BedSpec, positions: &[[f64; 3]], radii: &[f64]) -> f64 {
-    // Two mean diameters, or a quarter of the depth for shallow beds (so the interior is never empty).
-    let m = (4.0 * spec.radius_m).min(0.25 * spec.depth_m);
+    // Two mean diameters, or a quarter of the depth for beds shallower than five diameters (so the interior
+    // is never empty).
+    let m = if spec.depth_m > 10.0 * spec.radius_m {
+        4.0 * spec.radius_m
+    } else {
+        0.25 * spec.depth_m
+    };
     let lo = [m, m, m];
     let hi = [spec.width_m - m, spec.length_m - m, spec.depth_m - m];
     let vol: f64 = positions
