@@ -103,8 +103,9 @@ impl SimConfig {
 /// Per-pair force slot (filled in parallel, gathered in a fixed order).
 #[derive(Clone, Copy, Default)]
 struct PairOut {
+    /// Force on the first particle (the second gets −f) [N].
     f: V3,
-    ti: V3,
+    /// Torque on the second particle [N m].
     tj: V3,
 }
 
@@ -707,74 +708,123 @@ impl Simulation {
         self.final_kick_and_check()
     }
 
+    /// Pair forces, parallel over blocks of first particles: each particle sums its own (first-side)
+    /// pairs into `force`/`torque` in list order and leaves the partner's share in the pair slot.
+    /// Returns the lowest pair index with an overlap beyond the blow-up limit.
     fn pair_forces(&mut self, frac: f64) -> Option<usize> {
+        const BLOCK: usize = 256;
         let dt = self.cfg.dt;
         let rolling = self.cfg.rolling;
-        let p = &self.p;
         let params = &self.params;
         let nmat = self.nmat;
-        let (pi, pj) = (&self.pairs.i, &self.pairs.j);
-        self.pairs
-            .hist
-            .par_iter_mut()
-            .zip(self.pair_out.par_iter_mut())
-            .zip(self.pairs.touch.par_iter_mut())
-            .enumerate()
-            .with_min_len(1024)
-            .filter_map(|(k, ((h, o), touch))| {
-                let i = pi[k] as usize;
-                let j = pj[k] as usize;
-                let d = sub(p.position[j], p.position[i]);
-                let d2 = norm2(d);
-                let (ri, rj) = (p.radius[i], p.radius[j]);
-                let rs = ri + rj;
-                if d2 >= rs * rs {
-                    // Separated: forget the history once; untouched slots are never read.
-                    if *touch {
-                        *h = ContactHistory::default();
-                        *touch = false;
+        let n = self.p.len();
+        let Particles {
+            position,
+            velocity,
+            angular_velocity,
+            radius,
+            mass,
+            material,
+            active,
+            force,
+            torque,
+            ..
+        } = &mut self.p;
+        let (position, velocity, angular_velocity) = (&*position, &*velocity, &*angular_velocity);
+        let (radius, mass, material, active) = (&*radius, &*mass, &*material, &*active);
+        let fs = &self.pairs.first_start;
+        let pj = &self.pairs.j;
+        let mut blocks = Vec::with_capacity(n / BLOCK + 1);
+        {
+            let mut h_rest = &mut self.pairs.hist[..];
+            let mut o_rest = &mut self.pair_out[..];
+            let mut t_rest = &mut self.pairs.touch[..];
+            for b in (0..n).step_by(BLOCK) {
+                let e = (b + BLOCK).min(n);
+                let len = (fs[e] - fs[b]) as usize;
+                let (h1, h2) = std::mem::take(&mut h_rest).split_at_mut(len);
+                let (o1, o2) = std::mem::take(&mut o_rest).split_at_mut(len);
+                let (t1, t2) = std::mem::take(&mut t_rest).split_at_mut(len);
+                h_rest = h2;
+                o_rest = o2;
+                t_rest = t2;
+                blocks.push((b, h1, o1, t1));
+            }
+        }
+        blocks
+            .into_par_iter()
+            .zip(force.par_chunks_mut(BLOCK))
+            .zip(torque.par_chunks_mut(BLOCK))
+            .filter_map(|(((b, hs, os, ts), fblk), tblk)| {
+                let base = fs[b] as usize;
+                let mut bad: Option<usize> = None;
+                for (off, (f_out, t_out)) in fblk.iter_mut().zip(tblk.iter_mut()).enumerate() {
+                    let i = b + off;
+                    let (mut fi, mut ti) = ([0.0; 3], [0.0; 3]);
+                    for k in fs[i] as usize..fs[i + 1] as usize {
+                        let (h, o, touch) =
+                            (&mut hs[k - base], &mut os[k - base], &mut ts[k - base]);
+                        let j = pj[k] as usize;
+                        let d = sub(position[j], position[i]);
+                        let d2 = norm2(d);
+                        let (ri, rj) = (radius[i], radius[j]);
+                        let rs = ri + rj;
+                        if d2 >= rs * rs {
+                            // Separated: forget the history once; untouched slots are never read.
+                            if *touch {
+                                *h = ContactHistory::default();
+                                *touch = false;
+                            }
+                            continue;
+                        }
+                        *touch = true;
+                        let dist = d2.sqrt();
+                        let nrm = scale(d, 1.0 / dist);
+                        let delta = rs - dist;
+                        let ci = ri - 0.5 * delta;
+                        let cj = rj - 0.5 * delta;
+                        let vci = add(velocity[i], cross(angular_velocity[i], scale(nrm, ci)));
+                        let vcj = add(velocity[j], cross(angular_velocity[j], scale(nrm, -cj)));
+                        let (mi, mj) = (mass[i], mass[j]);
+                        // A frozen partner does not move: it acts as infinitely massive.
+                        let m_eff = if !active[i] {
+                            mj
+                        } else if !active[j] {
+                            mi
+                        } else {
+                            mi * mj / (mi + mj)
+                        };
+                        let pp = &params[material[i] as usize * nmat + material[j] as usize];
+                        let c = ContactIn {
+                            n: nrm,
+                            delta,
+                            r_eff: ri * rj / rs,
+                            m_eff,
+                            ci,
+                            cj,
+                            v_rel: sub(vcj, vci),
+                            w_rel: sub(angular_velocity[i], angular_velocity[j]),
+                            area: if pp.cohesion > 0.0 {
+                                pair_area(dist, ri, rj)
+                            } else {
+                                0.0
+                            },
+                        };
+                        let out = resolve(pp, rolling, dt, &c, h);
+                        fi = add(fi, out.f);
+                        ti = add(ti, out.t_self);
+                        *o = PairOut {
+                            f: out.f,
+                            tj: out.t_partner,
+                        };
+                        if bad.is_none() && delta > frac * ri.min(rj) {
+                            bad = Some(k);
+                        }
                     }
-                    return None;
+                    *f_out = fi;
+                    *t_out = ti;
                 }
-                *touch = true;
-                let dist = d2.sqrt();
-                let n = scale(d, 1.0 / dist);
-                let delta = rs - dist;
-                let ci = ri - 0.5 * delta;
-                let cj = rj - 0.5 * delta;
-                let vci = add(p.velocity[i], cross(p.angular_velocity[i], scale(n, ci)));
-                let vcj = add(p.velocity[j], cross(p.angular_velocity[j], scale(n, -cj)));
-                let (mi, mj) = (p.mass[i], p.mass[j]);
-                let m_eff = if !p.active[i] {
-                    mj
-                } else if !p.active[j] {
-                    mi
-                } else {
-                    mi * mj / (mi + mj)
-                };
-                let pp = &params[p.material[i] as usize * nmat + p.material[j] as usize];
-                let c = ContactIn {
-                    n,
-                    delta,
-                    r_eff: ri * rj / rs,
-                    m_eff,
-                    ci,
-                    cj,
-                    v_rel: sub(vcj, vci),
-                    w_rel: sub(p.angular_velocity[i], p.angular_velocity[j]),
-                    area: if pp.cohesion > 0.0 {
-                        pair_area(dist, ri, rj)
-                    } else {
-                        0.0
-                    },
-                };
-                let out = resolve(pp, rolling, dt, &c, h);
-                *o = PairOut {
-                    f: out.f,
-                    ti: out.t_self,
-                    tj: out.t_partner,
-                };
-                (delta > frac * ri.min(rj)).then_some(k)
+                bad
             })
             .min()
     }
@@ -815,18 +865,9 @@ impl Simulation {
                     *t = [0.0; 3];
                     return None;
                 }
-                let mut fa = scale(g, mass[a]);
-                let mut ta = [0.0; 3];
-                let (s, e) = (
-                    pairs.first_start[a] as usize,
-                    pairs.first_start[a + 1] as usize,
-                );
-                for (o, &touch) in out[s..e].iter().zip(&pairs.touch[s..e]) {
-                    if touch {
-                        fa = add(fa, o.f);
-                        ta = add(ta, o.ti);
-                    }
-                }
+                // `f`, `t` hold the first-side pair sums from `pair_forces`.
+                let mut fa = add(scale(g, mass[a]), *f);
+                let mut ta = *t;
                 for &k in &pairs.second_pairs
                     [pairs.second_start[a] as usize..pairs.second_start[a + 1] as usize]
                 {
