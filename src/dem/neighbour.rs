@@ -126,9 +126,11 @@ pub(crate) struct PairList {
     pub touch: Vec<bool>,
     /// CSR of pairs by first particle (len n+1).
     pub first_start: Vec<u32>,
-    /// CSR of pairs by second particle (len n+1) into `second_pairs`.
+    /// CSR start of each particle's pairs in by-second-particle slot order (len n+1).
     pub second_start: Vec<u32>,
-    pub second_pairs: Vec<u32>,
+    /// Slot of each pair in by-second-particle order (a permutation of 0..pairs): the pair kernel
+    /// writes the second particle's share there, so each particle gathers a contiguous range.
+    pub second_pos: Vec<u32>,
 }
 
 impl PairList {
@@ -205,9 +207,9 @@ impl PairList {
             count[k + 1] += count[k];
         }
         pl.second_start = count.clone();
-        pl.second_pairs = vec![0u32; total];
+        pl.second_pos = vec![0u32; total];
         for (k, &b) in pl.j.iter().enumerate() {
-            pl.second_pairs[count[b as usize] as usize] = k as u32;
+            pl.second_pos[k] = count[b as usize];
             count[b as usize] += 1;
         }
         pl
@@ -255,7 +257,7 @@ impl PairList {
 
     /// Bytes held (capacity).
     pub fn memory_bytes(&self) -> usize {
-        (self.i.capacity() + self.j.capacity() + self.second_pairs.capacity()) * 4
+        (self.i.capacity() + self.j.capacity() + self.second_pos.capacity()) * 4
             + (self.first_start.capacity() + self.second_start.capacity()) * 4
             + self.hist.capacity() * std::mem::size_of::<ContactHistory>()
             + self.touch.capacity()
@@ -314,14 +316,12 @@ mod tests {
         }
         assert_eq!(got, want);
         assert!(want.len() > 100, "test scene too sparse: {}", want.len());
-        // Second-particle CSR lists every pair once.
+        // Second-particle slots: a permutation, each inside its particle's range.
         let mut seen = vec![0; pl.i.len()];
-        for b in 0..n {
-            for &k in &pl.second_pairs[pl.second_start[b] as usize..pl.second_start[b + 1] as usize]
-            {
-                assert_eq!(pl.j[k as usize] as usize, b);
-                seen[k as usize] += 1;
-            }
+        for (k, &pos) in pl.second_pos.iter().enumerate() {
+            let b = pl.j[k] as usize;
+            assert!(pl.second_start[b] <= pos && pos < pl.second_start[b + 1]);
+            seen[pos as usize] += 1;
         }
         assert!(seen.iter().all(|&s| s == 1));
     }

@@ -109,6 +109,20 @@ struct PairOut {
     tj: V3,
 }
 
+/// Shared write access to the by-second-particle slots. Each pair owns exactly one slot
+/// (`PairList::second_pos` is a permutation), so concurrent writes never alias.
+struct SlotWriter(*mut PairOut, usize);
+// SAFETY: writes go through `SlotWriter::write` only, at distinct indices (one per pair).
+unsafe impl Sync for SlotWriter {}
+impl SlotWriter {
+    #[inline(always)]
+    fn write(&self, pos: usize, v: PairOut) {
+        assert!(pos < self.1);
+        // SAFETY: `pos` is in bounds (checked) and owned by the calling pair alone (permutation).
+        unsafe { *self.0.add(pos) = v }
+    }
+}
+
 /// One particle's contact with a tool triangle this step (booked into the tool accumulators).
 #[derive(Clone, Copy)]
 struct MeshRecord {
@@ -734,36 +748,38 @@ impl Simulation {
         let (radius, mass, material, active) = (&*radius, &*mass, &*material, &*active);
         let fs = &self.pairs.first_start;
         let pj = &self.pairs.j;
+        let spos = &self.pairs.second_pos;
+        let slots = SlotWriter(self.pair_out.as_mut_ptr(), self.pair_out.len());
+        let slots = &slots;
         let mut blocks = Vec::with_capacity(n / BLOCK + 1);
         {
             let mut h_rest = &mut self.pairs.hist[..];
-            let mut o_rest = &mut self.pair_out[..];
+
             let mut t_rest = &mut self.pairs.touch[..];
             for b in (0..n).step_by(BLOCK) {
                 let e = (b + BLOCK).min(n);
                 let len = (fs[e] - fs[b]) as usize;
                 let (h1, h2) = std::mem::take(&mut h_rest).split_at_mut(len);
-                let (o1, o2) = std::mem::take(&mut o_rest).split_at_mut(len);
+
                 let (t1, t2) = std::mem::take(&mut t_rest).split_at_mut(len);
                 h_rest = h2;
-                o_rest = o2;
+
                 t_rest = t2;
-                blocks.push((b, h1, o1, t1));
+                blocks.push((b, h1, t1));
             }
         }
         blocks
             .into_par_iter()
             .zip(force.par_chunks_mut(BLOCK))
             .zip(torque.par_chunks_mut(BLOCK))
-            .filter_map(|(((b, hs, os, ts), fblk), tblk)| {
+            .filter_map(|(((b, hs, ts), fblk), tblk)| {
                 let base = fs[b] as usize;
                 let mut bad: Option<usize> = None;
                 for (off, (f_out, t_out)) in fblk.iter_mut().zip(tblk.iter_mut()).enumerate() {
                     let i = b + off;
                     let (mut fi, mut ti) = ([0.0; 3], [0.0; 3]);
                     for k in fs[i] as usize..fs[i + 1] as usize {
-                        let (h, o, touch) =
-                            (&mut hs[k - base], &mut os[k - base], &mut ts[k - base]);
+                        let (h, touch) = (&mut hs[k - base], &mut ts[k - base]);
                         let j = pj[k] as usize;
                         let d = sub(position[j], position[i]);
                         let d2 = norm2(d);
@@ -774,6 +790,7 @@ impl Simulation {
                             if *touch {
                                 *h = ContactHistory::default();
                                 *touch = false;
+                                slots.write(spos[k] as usize, PairOut::default());
                             }
                             continue;
                         }
@@ -813,10 +830,13 @@ impl Simulation {
                         let out = resolve(pp, rolling, dt, &c, h);
                         fi = add(fi, out.f);
                         ti = add(ti, out.t_self);
-                        *o = PairOut {
-                            f: out.f,
-                            tj: out.t_partner,
-                        };
+                        slots.write(
+                            spos[k] as usize,
+                            PairOut {
+                                f: out.f,
+                                tj: out.t_partner,
+                            },
+                        );
                         if bad.is_none() && delta > frac * ri.min(rj) {
                             bad = Some(k);
                         }
@@ -868,14 +888,10 @@ impl Simulation {
                 // `f`, `t` hold the first-side pair sums from `pair_forces`.
                 let mut fa = add(scale(g, mass[a]), *f);
                 let mut ta = *t;
-                for &k in &pairs.second_pairs
-                    [pairs.second_start[a] as usize..pairs.second_start[a + 1] as usize]
-                {
-                    if pairs.touch[k as usize] {
-                        let o = &out[k as usize];
-                        fa = sub(fa, o.f);
-                        ta = add(ta, o.tj);
-                    }
+                // Second-side shares, contiguous; slots of separated pairs hold zeros.
+                for o in &out[pairs.second_start[a] as usize..pairs.second_start[a + 1] as usize] {
+                    fa = sub(fa, o.f);
+                    ta = add(ta, o.tj);
                 }
                 let mut bad = None;
                 let r = rad[a];
