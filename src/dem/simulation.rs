@@ -182,6 +182,8 @@ pub struct Simulation {
     wall_hist: Vec<ContactHistory>,
     /// Per particle: bit w set when wall w touched it last step (its history may be non-zero).
     wall_touch: Vec<u32>,
+    /// Per particle: within R + skin of some wall at the last rebuild (others skip the wall loop).
+    near_wall: Vec<bool>,
     mesh_hist: Vec<Vec<MeshContact>>,
     tools: Vec<Tool>,
     pairs: PairList,
@@ -226,6 +228,7 @@ impl Simulation {
             p: Particles::default(),
             wall_hist: Vec::new(),
             wall_touch: Vec::new(),
+            near_wall: Vec::new(),
             mesh_hist: Vec::new(),
             tools: Vec::new(),
             pairs: PairList::default(),
@@ -596,6 +599,7 @@ impl Simulation {
         self.pair_out.clear();
         self.pair_out.resize(self.pairs.i.len(), PairOut::default());
         self.x_ref.clone_from(&self.p.position);
+        self.near_wall = near_walls(&self.cfg.walls, &self.x_ref, &self.p.radius, self.cfg.skin);
         self.t_ref = self.time();
         self.build_mesh_candidates(&grid);
         self.need_rebuild = false;
@@ -877,9 +881,10 @@ impl Simulation {
             .zip(p.torque.par_iter_mut())
             .zip(self.wall_hist.par_chunks_mut(nw))
             .zip(self.wall_touch.par_iter_mut())
+            .zip(self.near_wall.par_iter())
             .enumerate()
             .with_min_len(512)
-            .filter_map(|(a, (((f, t), wh), mask))| {
+            .filter_map(|(a, ((((f, t), wh), mask), &near))| {
                 if !act[a] {
                     *f = [0.0; 3];
                     *t = [0.0; 3];
@@ -895,7 +900,8 @@ impl Simulation {
                 }
                 let mut bad = None;
                 let r = rad[a];
-                for (w, wall) in walls.iter().enumerate() {
+                let near_walls = if near { &walls[..] } else { &walls[..0] };
+                for (w, wall) in near_walls.iter().enumerate() {
                     let dist = wall.distance(pos[a]);
                     if dist >= r {
                         if *mask & (1 << w) != 0 {
@@ -1114,37 +1120,55 @@ impl Simulation {
         let (lo, hi) = (self.cfg.domain_lo, self.cfg.domain_hi);
         let p = &mut self.p;
         // Error codes: 0 position non-finite, 1 velocity, 2 angular velocity, 3 outside, 4 speed.
-        let bad = p
+        // Kinetic energy is summed in fixed chunks (independent of the thread count).
+        const CHUNK: usize = 2048;
+        let (mass, inertia, force, torque, position, active) = (
+            &p.mass,
+            &p.inertia,
+            &p.force,
+            &p.torque,
+            &p.position,
+            &p.active,
+        );
+        let chunks: Vec<(f64, Option<(usize, u8)>)> = p
             .velocity
-            .par_iter_mut()
-            .zip(p.angular_velocity.par_iter_mut())
+            .par_chunks_mut(CHUNK)
+            .zip(p.angular_velocity.par_chunks_mut(CHUNK))
             .enumerate()
-            .with_min_len(1024)
-            .filter_map(|(k, (v, w))| {
-                if !p.active[k] {
-                    return None;
+            .map(|(c, (vs, ws))| {
+                let mut ke = 0.0;
+                let mut bad = None;
+                for (off, (v, w)) in vs.iter_mut().zip(ws.iter_mut()).enumerate() {
+                    let k = c * CHUNK + off;
+                    if !active[k] {
+                        continue;
+                    }
+                    *v = axpy(*v, half / mass[k], force[k]);
+                    *w = axpy(*w, half / inertia[k], torque[k]);
+                    ke += 0.5 * mass[k] * norm2(*v) + 0.5 * inertia[k] * norm2(*w);
+                    if bad.is_some() {
+                        continue;
+                    }
+                    let x = position[k];
+                    bad = if !is_finite(x) {
+                        Some((k, 0u8))
+                    } else if !is_finite(*v) {
+                        Some((k, 1))
+                    } else if !is_finite(*w) {
+                        Some((k, 2))
+                    } else if (0..3).any(|d| x[d] < lo[d] || x[d] > hi[d]) {
+                        Some((k, 3))
+                    } else if norm2(*v) > lim.max_speed * lim.max_speed {
+                        Some((k, 4))
+                    } else {
+                        None
+                    };
                 }
-                *v = axpy(*v, half / p.mass[k], p.force[k]);
-                *w = axpy(*w, half / p.inertia[k], p.torque[k]);
-                let x = p.position[k];
-                if !is_finite(x) {
-                    return Some((k, 0u8));
-                }
-                if !is_finite(*v) {
-                    return Some((k, 1));
-                }
-                if !is_finite(*w) {
-                    return Some((k, 2));
-                }
-                if (0..3).any(|d| x[d] < lo[d] || x[d] > hi[d]) {
-                    return Some((k, 3));
-                }
-                if norm2(*v) > lim.max_speed * lim.max_speed {
-                    return Some((k, 4));
-                }
-                None
+                (ke, bad)
             })
-            .min_by(|a, b| a.0.cmp(&b.0));
+            .collect();
+        let bad = chunks.iter().find_map(|c| c.1);
+        let ke: f64 = chunks.iter().map(|c| c.0).sum();
         let step = self.step;
         if let Some((k, code)) = bad {
             let id = p.id[k];
@@ -1180,23 +1204,6 @@ impl Simulation {
                 },
             });
         }
-        // Kinetic energy in fixed chunks (order-independent of the thread count).
-        const CHUNK: usize = 4096;
-        let ke: f64 = p
-            .mass
-            .par_chunks(CHUNK)
-            .enumerate()
-            .map(|(c, ch)| {
-                (c * CHUNK..c * CHUNK + ch.len())
-                    .map(|k| {
-                        0.5 * p.mass[k] * norm2(p.velocity[k])
-                            + 0.5 * p.inertia[k] * norm2(p.angular_velocity[k])
-                    })
-                    .sum::<f64>()
-            })
-            .collect::<Vec<f64>>()
-            .iter()
-            .sum();
         let floor = 0.5 * self.total_mass * lim.ke_floor_speed * lim.ke_floor_speed;
         if ke > lim.ke_jump_factor * self.ke_last + floor {
             let mut fastest = 0;
@@ -1215,6 +1222,15 @@ impl Simulation {
         self.ke_last = ke;
         Ok(())
     }
+}
+
+/// Which particles (at positions `x`) lie within R + skin of a wall; only these can touch one
+/// before the next rebuild (a rebuild comes after skin/2 of motion).
+fn near_walls(walls: &[AxisWall], x: &[V3], r: &[f64], skin: f64) -> Vec<bool> {
+    x.iter()
+        .zip(r)
+        .map(|(&x, &r)| walls.iter().any(|w| w.distance(x) < r + skin))
+        .collect()
 }
 
 const MAGIC: u64 = u64::from_le_bytes(*b"MBDEMv01");
@@ -1564,6 +1580,7 @@ impl Simulation {
         sim.r_max = r.f64()?;
         sim.rebuilds = r.u64()?;
         sim.total_mass = sim.p.mass.iter().sum();
+        sim.near_wall = near_walls(&sim.cfg.walls, &sim.x_ref, &sim.p.radius, sim.cfg.skin);
         let ok_mesh = sim.mesh_start.len() == n + 1
             && sim.mesh_start.windows(2).all(|w| w[0] <= w[1])
             && *sim.mesh_start.last().unwrap_or(&0) as usize == sim.mesh_tri.len()
