@@ -119,8 +119,7 @@ pub fn scene(cfg: &BenchConfig) -> DemResult<Simulation> {
     c.walls = AxisWall::open_box([0.0; 3], hi);
     c.skin = cfg.skin;
     c.rolling = RollingModel::Cdt(LeverArm::EffectiveRadius);
-    // The LIGGGHTS scene runs at 0.2 T_R: accept up to 0.25 T_R here; the Hertz check at 5 m/s stands.
-    c.limits.max_rayleigh_fraction = 0.25;
+
     let mut sim = Simulation::new(c)?;
     let a = cfg.spacing_factor * r;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(cfg.seed);

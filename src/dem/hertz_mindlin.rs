@@ -4,6 +4,7 @@
 //! Fn = 4/3 E* sqrt(R*) δ^(3/2); Sn = 2E* sqrt(R* δ); St = 8G* sqrt(R* δ);
 //! Fn_d = −2 sqrt(5/6) β sqrt(Sn m*) vn; Ft = −St ξ, Ft_d = −2 sqrt(5/6) β sqrt(St m*) vt while sticking;
 //! |Ft,elastic| ≤ μ|Fn|, and on sliding ξ is rescaled so that St|ξ| = μ|Fn| (no damping while sliding).
+//! The spring is kept in the current tangent plane as LIGGGHTS does: ξ += vt dt, then ξ −= (ξ·n) n.
 
 use super::vec3::{axpy, dot, norm2, scale, V3};
 
@@ -32,7 +33,7 @@ pub fn normal_energy(e_star: f64, r_eff: f64, delta: f64) -> f64 {
     (8.0 / 15.0) * e_star * r_eff.sqrt() * delta.powf(2.5)
 }
 
-/// Rotates a history vector into the plane normal to `n`, keeping its length (LIGGGHTS `tangential history`).
+/// Rotates a history vector into the plane normal to `n`, keeping its length (used by `epsd2`).
 #[inline(always)]
 pub fn rotate_into_plane(h: V3, n: V3) -> V3 {
     let l2 = norm2(h);
@@ -73,8 +74,9 @@ pub fn tangential_force(
     fn_abs: f64,
 ) -> Tangential {
     let st = 8.0 * g_star * (r_eff * delta).sqrt();
-    let mut x = rotate_into_plane(*xi, n);
-    x = axpy(x, dt, vt);
+    // LIGGGHTS `tangential_model_history.h`: ξ += vt dt, then drop its normal component.
+    let mut x = axpy(*xi, dt, vt);
+    x = axpy(x, -dot(x, n), n);
     let f_el = scale(x, st);
     let limit = mu * fn_abs;
     let fe2 = norm2(f_el);
