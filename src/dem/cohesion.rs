@@ -10,6 +10,13 @@ pub fn sphere_sphere_area(d: f64, ri: f64, rj: f64) -> f64 {
     (-0.25 * PI * p / (d * d)).max(0.0)
 }
 
+/// [`sphere_sphere_area`] with the reciprocal distance supplied (the pair kernel already has it).
+#[inline(always)]
+pub fn sphere_sphere_area_inv(d: f64, inv_d: f64, ri: f64, rj: f64) -> f64 {
+    let p = (d - ri - rj) * (d + ri - rj) * (d - ri + rj) * (d + ri + rj);
+    (-0.25 * PI * p * inv_d * inv_d).max(0.0)
+}
+
 /// Sphere–wall contact area A = π (R² − r²), r the centre–wall distance.
 #[inline(always)]
 pub fn sphere_wall_area(radius: f64, dist: f64) -> f64 {
@@ -35,6 +42,8 @@ mod tests {
                 (sphere_sphere_area(d, ri, rj) - want).abs() < 1e-12 * want,
                 "{d} {ri} {rj}"
             );
+            let inv = sphere_sphere_area_inv(d, 1.0 / d, ri, rj);
+            assert!((inv - want).abs() < 1e-12 * want);
         }
         assert_eq!(sphere_sphere_area(0.005, 0.002, 0.002), 0.0);
         // Wall: circle of radius sqrt(R² − r²).

@@ -63,16 +63,17 @@ pub(crate) fn resolve(
 ) -> ContactOut {
     let n = c.n;
     let vn = dot(c.v_rel, n);
-    let (fn_s, _sn) = normal_force(p.e_star, c.r_eff, c.m_eff, p.damp, c.delta, vn);
+    let (fn_s, sn, root_n) = normal_force(p.e_star, c.r_eff, c.m_eff, p.damp, c.delta, vn);
     let fn_abs = fn_s.abs();
     let vt = axpy(c.v_rel, -vn, n);
-    let tan = tangential_force(
-        &mut h.xi, n, vt, dt, p.g_star, c.r_eff, c.m_eff, c.delta, p.damp, p.mu, fn_abs,
-    );
+    // St = 8 G* sqrt(R* δ) = Sn · 4G*/E*, so sqrt(St m*) = sqrt(Sn m*) · sqrt(4G*/E*).
+    let st = sn * p.t_ratio;
+    let gt = p.damp * root_n * p.sqrt_t_ratio;
+    let ft = tangential_force(&mut h.xi, n, vt, dt, st, gt, p.mu, fn_abs);
     let f_coh = p.cohesion * c.area;
-    let f = axpy(tan.force, f_coh - fn_s, n);
-    let mut t_self = scale(cross(n, tan.force), c.ci);
-    let mut t_partner = scale(cross(n, tan.force), c.cj);
+    let f = axpy(ft, f_coh - fn_s, n);
+    let mut t_self = scale(cross(n, ft), c.ci);
+    let mut t_partner = scale(cross(n, ft), c.cj);
     match rolling {
         RollingModel::None => {}
         RollingModel::Cdt(lever) => {
@@ -87,7 +88,7 @@ pub(crate) fn resolve(
             }
         }
         RollingModel::Epsd2 => {
-            let m = epsd2_torque(&mut h.mr, n, c.w_rel, dt, tan.st, c.r_eff, p.mu_r, fn_abs);
+            let m = epsd2_torque(&mut h.mr, n, c.w_rel, dt, st, c.r_eff, p.mu_r, fn_abs);
             t_self = axpy(t_self, 1.0, m);
             t_partner = axpy(t_partner, -1.0, m);
         }
@@ -101,8 +102,8 @@ pub(crate) fn resolve(
     }
 }
 
-/// Cohesion area of a sphere–sphere contact at centre distance `d` (re-exported for the pair loop).
+/// Cohesion area of a sphere–sphere contact at centre distance `d` = 1/`inv_d` (for the pair loop).
 #[inline(always)]
-pub(crate) fn pair_area(d: f64, ri: f64, rj: f64) -> f64 {
-    cohesion::sphere_sphere_area(d, ri, rj)
+pub(crate) fn pair_area(d: f64, inv_d: f64, ri: f64, rj: f64) -> f64 {
+    cohesion::sphere_sphere_area_inv(d, inv_d, ri, rj)
 }

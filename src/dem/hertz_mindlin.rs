@@ -8,7 +8,7 @@
 
 use super::vec3::{axpy, dot, norm2, scale, V3};
 
-/// Normal force scalar (positive = repulsive) and the normal stiffness Sn.
+/// Normal force scalar (positive = repulsive), the normal stiffness Sn and sqrt(Sn m*).
 ///
 /// `vn` is the normal relative velocity (partner minus self, along the normal from self to partner:
 /// negative while approaching); `damp` = −2 sqrt(5/6) β.
@@ -20,12 +20,13 @@ pub fn normal_force(
     damp: f64,
     delta: f64,
     vn: f64,
-) -> (f64, f64) {
+) -> (f64, f64, f64) {
     let sq = (r_eff * delta).sqrt();
     let sn = 2.0 * e_star * sq;
     let f_el = (4.0 / 3.0) * e_star * sq * delta;
-    let f_d = -damp * (sn * m_eff).sqrt() * vn;
-    (f_el + f_d, sn)
+    let root = (sn * m_eff).sqrt();
+    let f_d = -damp * root * vn;
+    (f_el + f_d, sn, root)
 }
 
 /// Elastic normal energy stored at overlap δ: ∫Fn dδ = 8/15 E* sqrt(R*) δ^(5/2) [J].
@@ -58,6 +59,7 @@ pub struct Tangential {
 
 /// Updates the tangential spring `xi` (relative tangential displacement of the partner at the contact)
 /// with the tangential relative velocity `vt` over `dt`, and returns the tangential force on self.
+/// `st` = 8 G* sqrt(R* δ); `gt` = −2 sqrt(5/6) β sqrt(St m*) (the sticking damping coefficient).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub fn tangential_force(
@@ -65,15 +67,11 @@ pub fn tangential_force(
     n: V3,
     vt: V3,
     dt: f64,
-    g_star: f64,
-    r_eff: f64,
-    m_eff: f64,
-    delta: f64,
-    damp: f64,
+    st: f64,
+    gt: f64,
     mu: f64,
     fn_abs: f64,
-) -> Tangential {
-    let st = 8.0 * g_star * (r_eff * delta).sqrt();
+) -> V3 {
     // LIGGGHTS `tangential_model_history.h`: ξ += vt dt, then drop its normal component.
     let mut x = axpy(*xi, dt, vt);
     x = axpy(x, -dot(x, n), n);
@@ -86,11 +84,10 @@ pub fn tangential_force(
         x = scale(x, ratio);
         scale(x, st)
     } else {
-        let gt = damp * (st * m_eff).sqrt();
         axpy(f_el, gt, vt)
     };
     *xi = x;
-    Tangential { force, st }
+    force
 }
 
 #[cfg(test)]
@@ -101,7 +98,7 @@ mod tests {
     fn normal_force_is_hertz_without_velocity() {
         // Fn(δ) = 4/3 E* sqrt(R*) δ^1.5 exactly when vn = 0; Sn = dFn/dδ (checked by central difference, 1e-6).
         let (e, r, d) = (5.0e7, 1.0e-3, 2.0e-6);
-        let (f, sn) = normal_force(e, r, 1e-4, 0.5, d, 0.0);
+        let (f, sn, _) = normal_force(e, r, 1e-4, 0.5, d, 0.0);
         assert!((f - 4.0 / 3.0 * e * r.sqrt() * d.powf(1.5)).abs() < 1e-12 * f);
         let h = 1e-10;
         let fp = normal_force(e, r, 1e-4, 0.5, d + h, 0.0).0;
@@ -117,22 +114,15 @@ mod tests {
         let n = [0.0, 0.0, 1.0];
         let mut xi = [0.0; 3];
         // Large tangential slip: force must be exactly μ|Fn| and the history St|ξ| = μ|Fn| (reset rule).
-        let t = tangential_force(
-            &mut xi,
-            n,
-            [10.0, 0.0, 0.0],
-            1e-3,
-            1e7,
-            1e-3,
-            1e-4,
-            1e-6,
-            0.5,
-            0.5,
-            2.0,
-        );
-        let f = norm2(t.force).sqrt();
+        let st = 2.5e2;
+        let t = tangential_force(&mut xi, n, [10.0, 0.0, 0.0], 1e-3, st, 0.1, 0.5, 2.0);
+        let f = norm2(t).sqrt();
         assert!((f - 1.0).abs() < 1e-12);
-        assert!((norm2(xi).sqrt() * t.st - 1.0).abs() < 1e-12);
+        assert!((norm2(xi).sqrt() * st - 1.0).abs() < 1e-12);
+        // Small slip sticks: elastic spring plus damping gt·vt, with the normal part of vt dropped.
+        let mut xi = [0.0; 3];
+        let t = tangential_force(&mut xi, n, [1e-3, 0.0, 0.0], 1e-3, st, 0.1, 0.5, 2.0);
+        assert!((t[0] - (st * 1e-6 + 0.1 * 1e-3)).abs() < 1e-15 && t[2] == 0.0);
         // A tilted history is rotated into the tangent plane with its length kept.
         let h = rotate_into_plane([1.0, 0.0, 1.0], n);
         assert!(h[2].abs() < 1e-15 && (h[0] - 2f64.sqrt()).abs() < 1e-12);

@@ -227,13 +227,20 @@ pub(crate) struct PairParams {
     pub mu: f64,
     pub mu_r: f64,
     pub cohesion: f64,
+    /// St / Sn = 4 G* / E*.
+    pub t_ratio: f64,
+    /// sqrt(4 G* / E*).
+    pub sqrt_t_ratio: f64,
 }
 
 impl PairParams {
     fn new(a: &Material, b: &Material, it: &Interaction) -> Self {
+        let (e_star, g_star) = (effective_youngs(a, b), effective_shear(a, b));
         Self {
-            e_star: effective_youngs(a, b),
-            g_star: effective_shear(a, b),
+            e_star,
+            g_star,
+            t_ratio: 4.0 * g_star / e_star,
+            sqrt_t_ratio: (4.0 * g_star / e_star).sqrt(),
             damp: -2.0 * (5.0f64 / 6.0).sqrt() * damping_beta(it.restitution),
             mu: it.friction,
             mu_r: it.rolling_friction,

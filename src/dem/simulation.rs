@@ -800,7 +800,8 @@ impl Simulation {
                         }
                         *touch = true;
                         let dist = d2.sqrt();
-                        let nrm = scale(d, 1.0 / dist);
+                        let inv_dist = 1.0 / dist;
+                        let nrm = scale(d, inv_dist);
                         let delta = rs - dist;
                         let ci = ri - 0.5 * delta;
                         let cj = rj - 0.5 * delta;
@@ -826,7 +827,7 @@ impl Simulation {
                             v_rel: sub(vcj, vci),
                             w_rel: sub(angular_velocity[i], angular_velocity[j]),
                             area: if pp.cohesion > 0.0 {
-                                pair_area(dist, ri, rj)
+                                pair_area(dist, inv_dist, ri, rj)
                             } else {
                                 0.0
                             },
