@@ -59,7 +59,8 @@ pub(crate) fn resolve(
     rolling: RollingModel,
     dt: f64,
     c: &ContactIn,
-    h: &mut ContactHistory,
+    xi: &mut V3,
+    mr: &mut V3,
 ) -> ContactOut {
     let n = c.n;
     let vn = dot(c.v_rel, n);
@@ -69,7 +70,7 @@ pub(crate) fn resolve(
     // St = 8 G* sqrt(R* δ) = Sn · 4G*/E*, so sqrt(St m*) = sqrt(Sn m*) · sqrt(4G*/E*).
     let st = sn * p.t_ratio;
     let gt = p.damp * root_n * p.sqrt_t_ratio;
-    let ft = tangential_force(&mut h.xi, n, vt, dt, st, gt, p.mu, fn_abs);
+    let ft = tangential_force(xi, n, vt, dt, st, gt, p.mu, fn_abs);
     let f_coh = p.cohesion * c.area;
     let f = axpy(ft, f_coh - fn_s, n);
     let mut t_self = scale(cross(n, ft), c.ci);
@@ -88,7 +89,7 @@ pub(crate) fn resolve(
             }
         }
         RollingModel::Epsd2 => {
-            let m = epsd2_torque(&mut h.mr, n, c.w_rel, dt, st, c.r_eff, p.mu_r, fn_abs);
+            let m = epsd2_torque(mr, n, c.w_rel, dt, st, c.r_eff, p.mu_r, fn_abs);
             t_self = axpy(t_self, 1.0, m);
             t_partner = axpy(t_partner, -1.0, m);
         }

@@ -121,7 +121,11 @@ impl Grid {
 pub(crate) struct PairList {
     pub i: Vec<u32>,
     pub j: Vec<u32>,
-    pub hist: Vec<ContactHistory>,
+    /// Tangential spring ξ of each pair.
+    pub xi: Vec<V3>,
+    /// Rolling spring torque of each pair (`epsd2` only; empty otherwise, so `cdt` runs move half
+    /// the history bytes).
+    pub mr: Vec<V3>,
     /// Pair touched in the last force evaluation (its slot holds a force; its history may be non-zero).
     pub touch: Vec<bool>,
     /// CSR of pairs by first particle (len n+1).
@@ -136,7 +140,14 @@ pub(crate) struct PairList {
 impl PairList {
     /// Builds the list from a binned grid (particles in cell order). Pairs of two inactive particles
     /// are left out. Deterministic: the cells are scanned in a fixed order for each particle.
-    pub fn build(grid: &Grid, pos: &[V3], radius: &[f64], active: &[bool], skin: f64) -> Self {
+    pub fn build(
+        grid: &Grid,
+        pos: &[V3],
+        radius: &[f64],
+        active: &[bool],
+        skin: f64,
+        rolling_spring: bool,
+    ) -> Self {
         let n = pos.len();
         let lists: Vec<Vec<u32>> = (0..n)
             .into_par_iter()
@@ -174,16 +185,32 @@ impl PairList {
                 j.push(b);
             }
         }
-        Self::from_parts(n, i, j, vec![ContactHistory::default(); total])
+        let mr = if rolling_spring {
+            vec![[0.0; 3]; total]
+        } else {
+            Vec::new()
+        };
+        Self::from_parts(n, i, j, vec![[0.0; 3]; total], mr)
     }
 
-    /// A list from its pairs (sorted by first index) and histories; rebuilds both CSR indexes.
-    pub fn from_parts(n: usize, i: Vec<u32>, j: Vec<u32>, hist: Vec<ContactHistory>) -> Self {
+    /// The history of pair `k`.
+    #[inline]
+    pub fn hist(&self, k: usize) -> ContactHistory {
+        ContactHistory {
+            xi: self.xi[k],
+            mr: self.mr.get(k).copied().unwrap_or([0.0; 3]),
+        }
+    }
+
+    /// A list from its pairs (sorted by first index) and histories (`mr` empty when no rolling
+    /// spring is kept); rebuilds both CSR indexes.
+    pub fn from_parts(n: usize, i: Vec<u32>, j: Vec<u32>, xi: Vec<V3>, mr: Vec<V3>) -> Self {
         let total = i.len();
         let mut pl = PairList {
             i,
             j,
-            hist,
+            xi,
+            mr,
             ..Default::default()
         };
         let mut first = vec![0u32; n + 1];
@@ -194,10 +221,8 @@ impl PairList {
             first[k + 1] += first[k];
         }
         pl.first_start = first;
-        pl.touch = pl
-            .hist
-            .iter()
-            .map(|h| *h != ContactHistory::default())
+        pl.touch = (0..total)
+            .map(|k| pl.hist(k) != ContactHistory::default())
             .collect();
         let mut count = vec![0u32; n + 1];
         for &b in &pl.j {
@@ -217,17 +242,16 @@ impl PairList {
 
     /// Contact histories keyed by stable ids (lower id first, history oriented from the lower id).
     pub fn saved_history(&self, ids: &[u32]) -> Vec<(u64, ContactHistory)> {
-        let mut out: Vec<(u64, ContactHistory)> = self
-            .hist
-            .iter()
-            .enumerate()
-            .filter(|(_, h)| **h != ContactHistory::default())
+        let mut out: Vec<(u64, ContactHistory)> = (0..self.i.len())
+            .filter(|&k| self.touch[k])
+            .map(|k| (k, self.hist(k)))
+            .filter(|(_, h)| *h != ContactHistory::default())
             .map(|(k, h)| {
                 let (a, b) = (ids[self.i[k] as usize], ids[self.j[k] as usize]);
                 if a < b {
-                    (((a as u64) << 32) | b as u64, *h)
+                    (((a as u64) << 32) | b as u64, h)
                 } else {
-                    (((b as u64) << 32) | a as u64, negate(h))
+                    (((b as u64) << 32) | a as u64, negate(&h))
                 }
             })
             .collect();
@@ -249,7 +273,11 @@ impl PairList {
             };
             if let Ok(pos) = saved.binary_search_by_key(&key, |e| e.0) {
                 let h = saved[pos].1;
-                self.hist[k] = if flip { negate(&h) } else { h };
+                let h = if flip { negate(&h) } else { h };
+                self.xi[k] = h.xi;
+                if let Some(m) = self.mr.get_mut(k) {
+                    *m = h.mr;
+                }
                 self.touch[k] = true;
             }
         }
@@ -259,7 +287,7 @@ impl PairList {
     pub fn memory_bytes(&self) -> usize {
         (self.i.capacity() + self.j.capacity() + self.second_pos.capacity()) * 4
             + (self.first_start.capacity() + self.second_start.capacity()) * 4
-            + self.hist.capacity() * std::mem::size_of::<ContactHistory>()
+            + (self.xi.capacity() + self.mr.capacity()) * 24
             + self.touch.capacity()
     }
 }
@@ -302,7 +330,7 @@ mod tests {
         let radius: Vec<f64> = perm.iter().map(|&k| radius[k as usize]).collect();
         active = perm.iter().map(|&k| active[k as usize]).collect();
         grid.bin(&pos);
-        let pl = PairList::build(&grid, &pos, &radius, &active, skin);
+        let pl = PairList::build(&grid, &pos, &radius, &active, skin, false);
         let mut got: Vec<(u32, u32)> = pl.i.iter().zip(&pl.j).map(|(&a, &b)| (a, b)).collect();
         got.sort();
         let mut want = Vec::new();

@@ -594,6 +594,7 @@ impl Simulation {
             &self.p.radius,
             &self.p.active,
             self.cfg.skin,
+            self.cfg.rolling == RollingModel::Epsd2,
         );
         self.pairs.restore_history(&self.p.id, &saved);
         self.pair_out.clear();
@@ -757,33 +758,37 @@ impl Simulation {
         let slots = &slots;
         let mut blocks = Vec::with_capacity(n / BLOCK + 1);
         {
-            let mut h_rest = &mut self.pairs.hist[..];
-
+            let spring = !self.pairs.mr.is_empty();
+            let mut x_rest = &mut self.pairs.xi[..];
+            let mut m_rest = &mut self.pairs.mr[..];
             let mut t_rest = &mut self.pairs.touch[..];
             for b in (0..n).step_by(BLOCK) {
                 let e = (b + BLOCK).min(n);
                 let len = (fs[e] - fs[b]) as usize;
-                let (h1, h2) = std::mem::take(&mut h_rest).split_at_mut(len);
-
+                let (x1, x2) = std::mem::take(&mut x_rest).split_at_mut(len);
+                let (m1, m2) =
+                    std::mem::take(&mut m_rest).split_at_mut(if spring { len } else { 0 });
                 let (t1, t2) = std::mem::take(&mut t_rest).split_at_mut(len);
-                h_rest = h2;
-
+                x_rest = x2;
+                m_rest = m2;
                 t_rest = t2;
-                blocks.push((b, h1, t1));
+                blocks.push((b, x1, m1, t1));
             }
         }
         blocks
             .into_par_iter()
             .zip(force.par_chunks_mut(BLOCK))
             .zip(torque.par_chunks_mut(BLOCK))
-            .filter_map(|(((b, hs, ts), fblk), tblk)| {
+            .filter_map(|(((b, xs, ms, ts), fblk), tblk)| {
                 let base = fs[b] as usize;
                 let mut bad: Option<usize> = None;
                 for (off, (f_out, t_out)) in fblk.iter_mut().zip(tblk.iter_mut()).enumerate() {
                     let i = b + off;
                     let (mut fi, mut ti) = ([0.0; 3], [0.0; 3]);
                     for k in fs[i] as usize..fs[i + 1] as usize {
-                        let (h, touch) = (&mut hs[k - base], &mut ts[k - base]);
+                        let (xi, touch) = (&mut xs[k - base], &mut ts[k - base]);
+                        let mut no_spring = [0.0; 3];
+                        let mr = ms.get_mut(k - base).unwrap_or(&mut no_spring);
                         let j = pj[k] as usize;
                         let d = sub(position[j], position[i]);
                         let d2 = norm2(d);
@@ -792,7 +797,8 @@ impl Simulation {
                         if d2 >= rs * rs {
                             // Separated: forget the history once; untouched slots are never read.
                             if *touch {
-                                *h = ContactHistory::default();
+                                *xi = [0.0; 3];
+                                *mr = [0.0; 3];
                                 *touch = false;
                                 slots.write(spos[k] as usize, PairOut::default());
                             }
@@ -832,7 +838,7 @@ impl Simulation {
                                 0.0
                             },
                         };
-                        let out = resolve(pp, rolling, dt, &c, h);
+                        let out = resolve(pp, rolling, dt, &c, xi, mr);
                         fi = add(fi, out.f);
                         ti = add(ti, out.t_self);
                         slots.write(
@@ -932,7 +938,8 @@ impl Simulation {
                             0.0
                         },
                     };
-                    let o = resolve(pp, rolling, dt, &c, &mut wh[w]);
+                    let wall_h = &mut wh[w];
+                    let o = resolve(pp, rolling, dt, &c, &mut wall_h.xi, &mut wall_h.mr);
                     fa = add(fa, o.f);
                     ta = add(ta, o.t_self);
                     if bad.is_none() && delta > frac * r {
@@ -1030,7 +1037,7 @@ impl Simulation {
                                 0.0
                             },
                         };
-                        let o = resolve(pp, rolling, dt, &cin, &mut hh);
+                        let o = resolve(pp, rolling, dt, &cin, &mut hh.xi, &mut hh.mr);
                         fa = add(fa, o.f);
                         ta = add(ta, o.t_self);
                         new_hist.push(MeshContact {
@@ -1346,7 +1353,7 @@ impl Simulation {
         }
         w.u32s(&self.pairs.i);
         w.u32s(&self.pairs.j);
-        self.pairs.hist.iter().for_each(|h| put_hist(&mut w, h));
+        (0..self.pairs.i.len()).for_each(|k| put_hist(&mut w, &self.pairs.hist(k)));
         w.v3s(&self.x_ref);
         w.f64(self.t_ref);
         w.u32s(&self.mesh_start);
@@ -1566,7 +1573,13 @@ impl Simulation {
         let hist = (0..pi.len())
             .map(|_| get_hist(&mut r))
             .collect::<DemResult<Vec<_>>>()?;
-        sim.pairs = PairList::from_parts(n, pi, pj, hist);
+        let xi = hist.iter().map(|h| h.xi).collect();
+        let mr = if sim.cfg.rolling == RollingModel::Epsd2 {
+            hist.iter().map(|h| h.mr).collect()
+        } else {
+            Vec::new()
+        };
+        sim.pairs = PairList::from_parts(n, pi, pj, xi, mr);
         sim.pair_out = vec![PairOut::default(); sim.pairs.i.len()];
         sim.x_ref = r.v3s()?;
         sim.t_ref = r.f64()?;
