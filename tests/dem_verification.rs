@@ -677,3 +677,41 @@ fn settled_bed_packing_fraction_in_published_range() {
     assert!((0.55..=0.64).contains(&phi), "packing fraction {phi}");
     eprintln!("packing fraction {phi:.4} in z {za:.4}..{zb:.4} m, KE {ke:.3e} J");
 }
+
+#[test]
+fn moving_tool_hits_a_free_sphere_at_one_plus_e_times_its_speed() {
+    // A massive plate moving at V into a free sphere at rest: in the plate frame the sphere arrives at V
+    // and leaves at eV, so in the lab it leaves at (1 + e) V (the tool's point velocity enters v_rel).
+    // Same 2e-5 discretisation tolerance as the rebound test, ×10 for the moving contact point.
+    for e in [1.0, 0.5] {
+        let mut c = cfg(
+            2e-7,
+            [-0.05; 3],
+            [0.05; 3],
+            inter(e, 0.0, 0.0, 0.0),
+            [0.0; 3],
+        );
+        c.skin = 0.002;
+        let mut sim = Simulation::new(c).unwrap();
+        let v = 0.5;
+        sim.add_tool(
+            TriMesh::rectangle(-0.01, 0.01, -0.01, 0.01, -1e-5, 4, 4),
+            1,
+            RigidMotion {
+                velocity: [0.0, 0.0, v],
+                ..RigidMotion::default()
+            },
+        )
+        .unwrap();
+        sim.add_particles(&[ParticleInit::at_rest([0.001, 0.002, R], R, 0)])
+            .unwrap();
+        sim.run(5000).unwrap();
+        let u = sim.particles().velocity[0];
+        assert!(sim.tools()[0].accumulated_steps == 5000);
+        assert!(
+            (u[2] / ((1.0 + e) * v) - 1.0).abs() < 2e-4,
+            "e = {e}: sphere leaves at {u:?}"
+        );
+        assert!(u[0].abs() < 1e-9 && u[1].abs() < 1e-9);
+    }
+}
