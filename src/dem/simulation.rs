@@ -6,7 +6,8 @@
 
 use rayon::prelude::*;
 
-use super::checkpoint::{Reader, Writer};
+mod state;
+
 use super::cohesion::sphere_wall_area;
 use super::contact::{pair_area, resolve, ContactHistory, ContactIn};
 use super::error::{check_positive, DemError, DemResult};
@@ -103,9 +104,24 @@ impl SimConfig {
 /// Per-pair force slot (filled in parallel, gathered in a fixed order).
 #[derive(Clone, Copy, Default)]
 struct PairOut {
+    /// Force on the first particle (the second gets −f) [N].
     f: V3,
-    ti: V3,
+    /// Torque on the second particle [N m].
     tj: V3,
+}
+
+/// Shared write access to the by-second-particle slots. Each pair owns exactly one slot
+/// (`PairList::second_pos` is a permutation), so concurrent writes never alias.
+struct SlotWriter(*mut PairOut, usize);
+// SAFETY: writes go through `SlotWriter::write` only, at distinct indices (one per pair).
+unsafe impl Sync for SlotWriter {}
+impl SlotWriter {
+    #[inline(always)]
+    fn write(&self, pos: usize, v: PairOut) {
+        assert!(pos < self.1);
+        // SAFETY: `pos` is in bounds (checked) and owned by the calling pair alone (permutation).
+        unsafe { *self.0.add(pos) = v }
+    }
 }
 
 /// One particle's contact with a tool triangle this step (booked into the tool accumulators).
@@ -167,6 +183,8 @@ pub struct Simulation {
     wall_hist: Vec<ContactHistory>,
     /// Per particle: bit w set when wall w touched it last step (its history may be non-zero).
     wall_touch: Vec<u32>,
+    /// Per particle: within R + skin of some wall at the last rebuild (others skip the wall loop).
+    near_wall: Vec<bool>,
     mesh_hist: Vec<Vec<MeshContact>>,
     tools: Vec<Tool>,
     pairs: PairList,
@@ -211,6 +229,7 @@ impl Simulation {
             p: Particles::default(),
             wall_hist: Vec::new(),
             wall_touch: Vec::new(),
+            near_wall: Vec::new(),
             mesh_hist: Vec::new(),
             tools: Vec::new(),
             pairs: PairList::default(),
@@ -576,11 +595,13 @@ impl Simulation {
             &self.p.radius,
             &self.p.active,
             self.cfg.skin,
+            self.cfg.rolling == RollingModel::Epsd2,
         );
         self.pairs.restore_history(&self.p.id, &saved);
         self.pair_out.clear();
         self.pair_out.resize(self.pairs.i.len(), PairOut::default());
         self.x_ref.clone_from(&self.p.position);
+        self.near_wall = near_walls(&self.cfg.walls, &self.x_ref, &self.p.radius, self.cfg.skin);
         self.t_ref = self.time();
         self.build_mesh_candidates(&grid);
         self.need_rebuild = false;
@@ -707,74 +728,135 @@ impl Simulation {
         self.final_kick_and_check()
     }
 
+    /// Pair forces, parallel over blocks of first particles: each particle sums its own (first-side)
+    /// pairs into `force`/`torque` in list order and leaves the partner's share in the pair slot.
+    /// Returns the lowest pair index with an overlap beyond the blow-up limit.
     fn pair_forces(&mut self, frac: f64) -> Option<usize> {
+        const BLOCK: usize = 256;
         let dt = self.cfg.dt;
         let rolling = self.cfg.rolling;
-        let p = &self.p;
         let params = &self.params;
         let nmat = self.nmat;
-        let (pi, pj) = (&self.pairs.i, &self.pairs.j);
-        self.pairs
-            .hist
-            .par_iter_mut()
-            .zip(self.pair_out.par_iter_mut())
-            .zip(self.pairs.touch.par_iter_mut())
-            .enumerate()
-            .with_min_len(1024)
-            .filter_map(|(k, ((h, o), touch))| {
-                let i = pi[k] as usize;
-                let j = pj[k] as usize;
-                let d = sub(p.position[j], p.position[i]);
-                let d2 = norm2(d);
-                let (ri, rj) = (p.radius[i], p.radius[j]);
-                let rs = ri + rj;
-                if d2 >= rs * rs {
-                    // Separated: forget the history once; untouched slots are never read.
-                    if *touch {
-                        *h = ContactHistory::default();
-                        *touch = false;
+        let n = self.p.len();
+        let Particles {
+            position,
+            velocity,
+            angular_velocity,
+            radius,
+            mass,
+            material,
+            active,
+            force,
+            torque,
+            ..
+        } = &mut self.p;
+        let (position, velocity, angular_velocity) = (&*position, &*velocity, &*angular_velocity);
+        let (radius, mass, material, active) = (&*radius, &*mass, &*material, &*active);
+        let fs = &self.pairs.first_start;
+        let pj = &self.pairs.j;
+        let spos = &self.pairs.second_pos;
+        let slots = SlotWriter(self.pair_out.as_mut_ptr(), self.pair_out.len());
+        let slots = &slots;
+        let mut blocks = Vec::with_capacity(n / BLOCK + 1);
+        {
+            let spring = !self.pairs.mr.is_empty();
+            let mut x_rest = &mut self.pairs.xi[..];
+            let mut m_rest = &mut self.pairs.mr[..];
+            let mut t_rest = &mut self.pairs.touch[..];
+            for b in (0..n).step_by(BLOCK) {
+                let e = (b + BLOCK).min(n);
+                let len = (fs[e] - fs[b]) as usize;
+                let (x1, x2) = std::mem::take(&mut x_rest).split_at_mut(len);
+                let (m1, m2) =
+                    std::mem::take(&mut m_rest).split_at_mut(if spring { len } else { 0 });
+                let (t1, t2) = std::mem::take(&mut t_rest).split_at_mut(len);
+                x_rest = x2;
+                m_rest = m2;
+                t_rest = t2;
+                blocks.push((b, x1, m1, t1));
+            }
+        }
+        blocks
+            .into_par_iter()
+            .zip(force.par_chunks_mut(BLOCK))
+            .zip(torque.par_chunks_mut(BLOCK))
+            .filter_map(|(((b, xs, ms, ts), fblk), tblk)| {
+                let base = fs[b] as usize;
+                let mut bad: Option<usize> = None;
+                for (off, (f_out, t_out)) in fblk.iter_mut().zip(tblk.iter_mut()).enumerate() {
+                    let i = b + off;
+                    let (mut fi, mut ti) = ([0.0; 3], [0.0; 3]);
+                    for k in fs[i] as usize..fs[i + 1] as usize {
+                        let (xi, touch) = (&mut xs[k - base], &mut ts[k - base]);
+                        let mut no_spring = [0.0; 3];
+                        let mr = ms.get_mut(k - base).unwrap_or(&mut no_spring);
+                        let j = pj[k] as usize;
+                        let d = sub(position[j], position[i]);
+                        let d2 = norm2(d);
+                        let (ri, rj) = (radius[i], radius[j]);
+                        let rs = ri + rj;
+                        if d2 >= rs * rs {
+                            // Separated: forget the history once; untouched slots are never read.
+                            if *touch {
+                                *xi = [0.0; 3];
+                                *mr = [0.0; 3];
+                                *touch = false;
+                                slots.write(spos[k] as usize, PairOut::default());
+                            }
+                            continue;
+                        }
+                        *touch = true;
+                        let dist = d2.sqrt();
+                        let inv_dist = 1.0 / dist;
+                        let nrm = scale(d, inv_dist);
+                        let delta = rs - dist;
+                        let ci = ri - 0.5 * delta;
+                        let cj = rj - 0.5 * delta;
+                        let vci = add(velocity[i], cross(angular_velocity[i], scale(nrm, ci)));
+                        let vcj = add(velocity[j], cross(angular_velocity[j], scale(nrm, -cj)));
+                        let (mi, mj) = (mass[i], mass[j]);
+                        // A frozen partner does not move: it acts as infinitely massive.
+                        let m_eff = if !active[i] {
+                            mj
+                        } else if !active[j] {
+                            mi
+                        } else {
+                            mi * mj / (mi + mj)
+                        };
+                        let pp = &params[material[i] as usize * nmat + material[j] as usize];
+                        let c = ContactIn {
+                            n: nrm,
+                            delta,
+                            r_eff: ri * rj / rs,
+                            m_eff,
+                            ci,
+                            cj,
+                            v_rel: sub(vcj, vci),
+                            w_rel: sub(angular_velocity[i], angular_velocity[j]),
+                            area: if pp.cohesion > 0.0 {
+                                pair_area(dist, inv_dist, ri, rj)
+                            } else {
+                                0.0
+                            },
+                        };
+                        let out = resolve(pp, rolling, dt, &c, xi, mr);
+                        fi = add(fi, out.f);
+                        ti = add(ti, out.t_self);
+                        slots.write(
+                            spos[k] as usize,
+                            PairOut {
+                                f: out.f,
+                                tj: out.t_partner,
+                            },
+                        );
+                        if bad.is_none() && delta > frac * ri.min(rj) {
+                            bad = Some(k);
+                        }
                     }
-                    return None;
+                    *f_out = fi;
+                    *t_out = ti;
                 }
-                *touch = true;
-                let dist = d2.sqrt();
-                let n = scale(d, 1.0 / dist);
-                let delta = rs - dist;
-                let ci = ri - 0.5 * delta;
-                let cj = rj - 0.5 * delta;
-                let vci = add(p.velocity[i], cross(p.angular_velocity[i], scale(n, ci)));
-                let vcj = add(p.velocity[j], cross(p.angular_velocity[j], scale(n, -cj)));
-                let (mi, mj) = (p.mass[i], p.mass[j]);
-                let m_eff = if !p.active[i] {
-                    mj
-                } else if !p.active[j] {
-                    mi
-                } else {
-                    mi * mj / (mi + mj)
-                };
-                let pp = &params[p.material[i] as usize * nmat + p.material[j] as usize];
-                let c = ContactIn {
-                    n,
-                    delta,
-                    r_eff: ri * rj / rs,
-                    m_eff,
-                    ci,
-                    cj,
-                    v_rel: sub(vcj, vci),
-                    w_rel: sub(p.angular_velocity[i], p.angular_velocity[j]),
-                    area: if pp.cohesion > 0.0 {
-                        pair_area(dist, ri, rj)
-                    } else {
-                        0.0
-                    },
-                };
-                let out = resolve(pp, rolling, dt, &c, h);
-                *o = PairOut {
-                    f: out.f,
-                    ti: out.t_self,
-                    tj: out.t_partner,
-                };
-                (delta > frac * ri.min(rj)).then_some(k)
+                bad
             })
             .min()
     }
@@ -807,38 +889,27 @@ impl Simulation {
             .zip(p.torque.par_iter_mut())
             .zip(self.wall_hist.par_chunks_mut(nw))
             .zip(self.wall_touch.par_iter_mut())
+            .zip(self.near_wall.par_iter())
             .enumerate()
             .with_min_len(512)
-            .filter_map(|(a, (((f, t), wh), mask))| {
+            .filter_map(|(a, ((((f, t), wh), mask), &near))| {
                 if !act[a] {
                     *f = [0.0; 3];
                     *t = [0.0; 3];
                     return None;
                 }
-                let mut fa = scale(g, mass[a]);
-                let mut ta = [0.0; 3];
-                let (s, e) = (
-                    pairs.first_start[a] as usize,
-                    pairs.first_start[a + 1] as usize,
-                );
-                for (o, &touch) in out[s..e].iter().zip(&pairs.touch[s..e]) {
-                    if touch {
-                        fa = add(fa, o.f);
-                        ta = add(ta, o.ti);
-                    }
-                }
-                for &k in &pairs.second_pairs
-                    [pairs.second_start[a] as usize..pairs.second_start[a + 1] as usize]
-                {
-                    if pairs.touch[k as usize] {
-                        let o = &out[k as usize];
-                        fa = sub(fa, o.f);
-                        ta = add(ta, o.tj);
-                    }
+                // `f`, `t` hold the first-side pair sums from `pair_forces`.
+                let mut fa = add(scale(g, mass[a]), *f);
+                let mut ta = *t;
+                // Second-side shares, contiguous; slots of separated pairs hold zeros.
+                for o in &out[pairs.second_start[a] as usize..pairs.second_start[a + 1] as usize] {
+                    fa = sub(fa, o.f);
+                    ta = add(ta, o.tj);
                 }
                 let mut bad = None;
                 let r = rad[a];
-                for (w, wall) in walls.iter().enumerate() {
+                let near_walls = if near { &walls[..] } else { &walls[..0] };
+                for (w, wall) in near_walls.iter().enumerate() {
                     let dist = wall.distance(pos[a]);
                     if dist >= r {
                         if *mask & (1 << w) != 0 {
@@ -868,7 +939,8 @@ impl Simulation {
                             0.0
                         },
                     };
-                    let o = resolve(pp, rolling, dt, &c, &mut wh[w]);
+                    let wall_h = &mut wh[w];
+                    let o = resolve(pp, rolling, dt, &c, &mut wall_h.xi, &mut wall_h.mr);
                     fa = add(fa, o.f);
                     ta = add(ta, o.t_self);
                     if bad.is_none() && delta > frac * r {
@@ -966,7 +1038,7 @@ impl Simulation {
                                 0.0
                             },
                         };
-                        let o = resolve(pp, rolling, dt, &cin, &mut hh);
+                        let o = resolve(pp, rolling, dt, &cin, &mut hh.xi, &mut hh.mr);
                         fa = add(fa, o.f);
                         ta = add(ta, o.t_self);
                         new_hist.push(MeshContact {
@@ -1057,37 +1129,55 @@ impl Simulation {
         let (lo, hi) = (self.cfg.domain_lo, self.cfg.domain_hi);
         let p = &mut self.p;
         // Error codes: 0 position non-finite, 1 velocity, 2 angular velocity, 3 outside, 4 speed.
-        let bad = p
+        // Kinetic energy is summed in fixed chunks (independent of the thread count).
+        const CHUNK: usize = 2048;
+        let (mass, inertia, force, torque, position, active) = (
+            &p.mass,
+            &p.inertia,
+            &p.force,
+            &p.torque,
+            &p.position,
+            &p.active,
+        );
+        let chunks: Vec<(f64, Option<(usize, u8)>)> = p
             .velocity
-            .par_iter_mut()
-            .zip(p.angular_velocity.par_iter_mut())
+            .par_chunks_mut(CHUNK)
+            .zip(p.angular_velocity.par_chunks_mut(CHUNK))
             .enumerate()
-            .with_min_len(1024)
-            .filter_map(|(k, (v, w))| {
-                if !p.active[k] {
-                    return None;
+            .map(|(c, (vs, ws))| {
+                let mut ke = 0.0;
+                let mut bad = None;
+                for (off, (v, w)) in vs.iter_mut().zip(ws.iter_mut()).enumerate() {
+                    let k = c * CHUNK + off;
+                    if !active[k] {
+                        continue;
+                    }
+                    *v = axpy(*v, half / mass[k], force[k]);
+                    *w = axpy(*w, half / inertia[k], torque[k]);
+                    ke += 0.5 * mass[k] * norm2(*v) + 0.5 * inertia[k] * norm2(*w);
+                    if bad.is_some() {
+                        continue;
+                    }
+                    let x = position[k];
+                    bad = if !is_finite(x) {
+                        Some((k, 0u8))
+                    } else if !is_finite(*v) {
+                        Some((k, 1))
+                    } else if !is_finite(*w) {
+                        Some((k, 2))
+                    } else if (0..3).any(|d| x[d] < lo[d] || x[d] > hi[d]) {
+                        Some((k, 3))
+                    } else if norm2(*v) > lim.max_speed * lim.max_speed {
+                        Some((k, 4))
+                    } else {
+                        None
+                    };
                 }
-                *v = axpy(*v, half / p.mass[k], p.force[k]);
-                *w = axpy(*w, half / p.inertia[k], p.torque[k]);
-                let x = p.position[k];
-                if !is_finite(x) {
-                    return Some((k, 0u8));
-                }
-                if !is_finite(*v) {
-                    return Some((k, 1));
-                }
-                if !is_finite(*w) {
-                    return Some((k, 2));
-                }
-                if (0..3).any(|d| x[d] < lo[d] || x[d] > hi[d]) {
-                    return Some((k, 3));
-                }
-                if norm2(*v) > lim.max_speed * lim.max_speed {
-                    return Some((k, 4));
-                }
-                None
+                (ke, bad)
             })
-            .min_by(|a, b| a.0.cmp(&b.0));
+            .collect();
+        let bad = chunks.iter().find_map(|c| c.1);
+        let ke: f64 = chunks.iter().map(|c| c.0).sum();
         let step = self.step;
         if let Some((k, code)) = bad {
             let id = p.id[k];
@@ -1123,23 +1213,6 @@ impl Simulation {
                 },
             });
         }
-        // Kinetic energy in fixed chunks (order-independent of the thread count).
-        const CHUNK: usize = 4096;
-        let ke: f64 = p
-            .mass
-            .par_chunks(CHUNK)
-            .enumerate()
-            .map(|(c, ch)| {
-                (c * CHUNK..c * CHUNK + ch.len())
-                    .map(|k| {
-                        0.5 * p.mass[k] * norm2(p.velocity[k])
-                            + 0.5 * p.inertia[k] * norm2(p.angular_velocity[k])
-                    })
-                    .sum::<f64>()
-            })
-            .collect::<Vec<f64>>()
-            .iter()
-            .sum();
         let floor = 0.5 * self.total_mass * lim.ke_floor_speed * lim.ke_floor_speed;
         if ke > lim.ke_jump_factor * self.ke_last + floor {
             let mut fastest = 0;
@@ -1160,383 +1233,11 @@ impl Simulation {
     }
 }
 
-const MAGIC: u64 = u64::from_le_bytes(*b"MBDEMv01");
-
-fn put_hist(w: &mut Writer, h: &ContactHistory) {
-    w.v3(h.xi);
-    w.v3(h.mr);
-}
-
-fn get_hist(r: &mut Reader) -> DemResult<ContactHistory> {
-    Ok(ContactHistory {
-        xi: r.v3()?,
-        mr: r.v3()?,
-    })
-}
-
-impl Simulation {
-    /// The full state (configuration, particles, contact histories, neighbour lists, tools with their
-    /// accumulators) as bytes; [`Simulation::restore`] continues bit-identically.
-    pub fn checkpoint(&self) -> Vec<u8> {
-        let mut w = Writer::default();
-        w.u64(MAGIC);
-        let c = &self.cfg;
-        w.f64(c.dt);
-        w.v3(c.gravity);
-        w.v3(c.domain_lo);
-        w.v3(c.domain_hi);
-        w.f64(c.skin);
-        w.usize(c.walls.len());
-        for wall in &c.walls {
-            w.usize(wall.axis);
-            w.f64(wall.position);
-            w.f64(wall.side);
-        }
-        w.usize(c.wall_material);
-        let n = c.materials.len();
-        w.usize(n);
-        for m in &c.materials.materials {
-            w.f64(m.density);
-            w.f64(m.youngs_modulus);
-            w.f64(m.poisson_ratio);
-        }
-        for a in 0..n {
-            for b in 0..n {
-                let it = c.materials.interaction(a, b);
-                w.f64(it.restitution);
-                w.f64(it.friction);
-                w.f64(it.rolling_friction);
-                w.f64(it.cohesion_energy_density);
-            }
-        }
-        w.u64(match c.rolling {
-            RollingModel::None => 0,
-            RollingModel::Cdt(LeverArm::ContactDistance) => 1,
-            RollingModel::Cdt(LeverArm::EffectiveRadius) => 2,
-            RollingModel::Epsd2 => 3,
-        });
-        let l = &c.limits;
-        for v in [
-            l.max_rayleigh_fraction,
-            l.min_steps_per_contact,
-            l.impact_speed,
-            l.max_overlap_fraction,
-            l.max_speed,
-            l.ke_jump_factor,
-            l.ke_floor_speed,
-        ] {
-            w.f64(v);
-        }
-        let p = &self.p;
-        w.u32s(&p.id);
-        w.v3s(&p.position);
-        w.v3s(&p.velocity);
-        w.v3s(&p.angular_velocity);
-        w.f64s(&p.radius);
-        w.f64s(&p.mass);
-        w.f64s(&p.inertia);
-        w.u32s(&p.material);
-        w.u32s(&p.tag);
-        w.bools(&p.active);
-        w.v3s(&p.force);
-        w.v3s(&p.torque);
-        w.usize(self.wall_hist.len());
-        self.wall_hist.iter().for_each(|h| put_hist(&mut w, h));
-        w.usize(self.mesh_hist.len());
-        for mh in &self.mesh_hist {
-            w.usize(mh.len());
-            for m in mh {
-                w.u64(m.tool as u64);
-                w.u64(m.key);
-                put_hist(&mut w, &m.hist);
-            }
-        }
-        w.usize(self.tools.len());
-        for t in &self.tools {
-            w.v3s(&t.mesh.vertices);
-            let flat: Vec<u32> = t.mesh.triangles.iter().flatten().copied().collect();
-            w.u32s(&flat);
-            w.usize(t.material);
-            w.v3(t.motion.velocity);
-            w.v3(t.motion.angular_velocity);
-            w.v3(t.motion.pivot);
-            w.f64(t.t0);
-            w.v3(t.force);
-            w.v3(t.torque);
-            w.v3s(&t.tri_force);
-            w.v3s(&t.tri_force_sum);
-            w.f64s(&t.tri_archard);
-            w.u32s(&t.tri_contacts);
-            w.u64s(&t.tri_contact_steps);
-            w.u64(t.accumulated_steps);
-        }
-        w.u32s(&self.pairs.i);
-        w.u32s(&self.pairs.j);
-        self.pairs.hist.iter().for_each(|h| put_hist(&mut w, h));
-        w.v3s(&self.x_ref);
-        w.f64(self.t_ref);
-        w.u32s(&self.mesh_start);
-        w.u32s(&self.mesh_tool);
-        w.u32s(&self.mesh_tri);
-        w.u32s(&self.mesh_particles);
-        w.u32s(&self.index_of_id);
-        w.bool(self.need_rebuild);
-        w.u64(self.step);
-        w.f64(self.ke_last);
-        w.f64(self.r_max);
-        w.u64(self.rebuilds);
-        w.buf
-    }
-
-    /// Rebuilds a simulation from [`Simulation::checkpoint`] bytes.
-    pub fn restore(bytes: &[u8]) -> DemResult<Simulation> {
-        let bad = |m: &str| DemError::Checkpoint(m.to_string());
-        let mut r = Reader::new(bytes);
-        if r.u64()? != MAGIC {
-            return Err(bad("not an mbopt DEM checkpoint (magic)"));
-        }
-        let dt = r.f64()?;
-        let gravity = r.v3()?;
-        let domain_lo = r.v3()?;
-        let domain_hi = r.v3()?;
-        let skin = r.f64()?;
-        let nwall = r.usize()?;
-        let mut walls = Vec::with_capacity(nwall);
-        for _ in 0..nwall {
-            walls.push(AxisWall {
-                axis: r.usize()?,
-                position: r.f64()?,
-                side: r.f64()?,
-            });
-        }
-        let wall_material = r.usize()?;
-        let nm = r.usize()?;
-        let mut mats = Vec::with_capacity(nm);
-        for _ in 0..nm {
-            mats.push(Material {
-                density: r.f64()?,
-                youngs_modulus: r.f64()?,
-                poisson_ratio: r.f64()?,
-            });
-        }
-        let mut its = Vec::with_capacity(nm * nm);
-        for _ in 0..nm * nm {
-            its.push(Interaction {
-                restitution: r.f64()?,
-                friction: r.f64()?,
-                rolling_friction: r.f64()?,
-                cohesion_energy_density: r.f64()?,
-            });
-        }
-        let first = *its.first().ok_or_else(|| bad("no materials"))?;
-        let mut materials = MaterialTable::new(mats, first)?;
-        for a in 0..nm {
-            for b in 0..nm {
-                materials.set_interaction(a, b, its[a * nm + b])?;
-            }
-        }
-        let rolling = match r.u64()? {
-            0 => RollingModel::None,
-            1 => RollingModel::Cdt(LeverArm::ContactDistance),
-            2 => RollingModel::Cdt(LeverArm::EffectiveRadius),
-            3 => RollingModel::Epsd2,
-            v => return Err(DemError::Checkpoint(format!("rolling model code {v}"))),
-        };
-        let limits = StabilityLimits {
-            max_rayleigh_fraction: r.f64()?,
-            min_steps_per_contact: r.f64()?,
-            impact_speed: r.f64()?,
-            max_overlap_fraction: r.f64()?,
-            max_speed: r.f64()?,
-            ke_jump_factor: r.f64()?,
-            ke_floor_speed: r.f64()?,
-        };
-        let cfg = SimConfig {
-            dt,
-            gravity,
-            domain_lo,
-            domain_hi,
-            skin,
-            walls,
-            wall_material,
-            materials,
-            rolling,
-            limits,
-        };
-        let mut sim = Simulation::new(cfg)?;
-        let p = Particles {
-            id: r.u32s()?,
-            position: r.v3s()?,
-            velocity: r.v3s()?,
-            angular_velocity: r.v3s()?,
-            radius: r.f64s()?,
-            mass: r.f64s()?,
-            inertia: r.f64s()?,
-            material: r.u32s()?,
-            tag: r.u32s()?,
-            active: r.bools()?,
-            force: r.v3s()?,
-            torque: r.v3s()?,
-        };
-        let n = p.len();
-        let lens = [
-            p.position.len(),
-            p.velocity.len(),
-            p.angular_velocity.len(),
-            p.radius.len(),
-            p.mass.len(),
-            p.inertia.len(),
-            p.material.len(),
-            p.tag.len(),
-            p.active.len(),
-            p.force.len(),
-            p.torque.len(),
-        ];
-        if lens.iter().any(|&l| l != n) {
-            return Err(bad("particle arrays of different lengths"));
-        }
-        if p.material.iter().any(|&m| m as usize >= nm) {
-            return Err(bad("particle material out of range"));
-        }
-        sim.p = p;
-        let nwh = r.usize()?;
-        if nwh != n * sim.nw() {
-            return Err(bad("wall history length"));
-        }
-        sim.wall_hist = (0..nwh)
-            .map(|_| get_hist(&mut r))
-            .collect::<DemResult<_>>()?;
-        let nwl = sim.nw();
-        sim.wall_touch = sim
-            .wall_hist
-            .chunks(nwl)
-            .map(|c| {
-                c.iter()
-                    .enumerate()
-                    .filter(|(_, h)| **h != ContactHistory::default())
-                    .fold(0u32, |m, (w, _)| m | (1 << w))
-            })
-            .collect();
-        let nmh = r.usize()?;
-        if nmh != n {
-            return Err(bad("mesh history length"));
-        }
-        for _ in 0..nmh {
-            let k = r.usize()?;
-            let mut v = Vec::with_capacity(k);
-            for _ in 0..k {
-                v.push(MeshContact {
-                    tool: r.u32()?,
-                    key: r.u64()?,
-                    hist: get_hist(&mut r)?,
-                });
-            }
-            sim.mesh_hist.push(v);
-        }
-        let ntools = r.usize()?;
-        for _ in 0..ntools {
-            let vertices = r.v3s()?;
-            let flat = r.u32s()?;
-            if flat.len() % 3 != 0 {
-                return Err(bad("triangle list"));
-            }
-            let triangles = flat.chunks(3).map(|c| [c[0], c[1], c[2]]).collect();
-            let material = r.usize()?;
-            sim.cfg.materials.check_index(material)?;
-            let motion = RigidMotion {
-                velocity: r.v3()?,
-                angular_velocity: r.v3()?,
-                pivot: r.v3()?,
-            };
-            let t0 = r.f64()?;
-            let mut t = Tool::new(
-                TriMesh {
-                    vertices,
-                    triangles,
-                },
-                material,
-                motion,
-                t0,
-            )?;
-            t.force = r.v3()?;
-            t.torque = r.v3()?;
-            t.tri_force = r.v3s()?;
-            t.tri_force_sum = r.v3s()?;
-            t.tri_archard = r.f64s()?;
-            t.tri_contacts = r.u32s()?;
-            t.tri_contact_steps = r.u64s()?;
-            t.accumulated_steps = r.u64()?;
-            let nt = t.mesh.triangles.len();
-            if [
-                t.tri_force.len(),
-                t.tri_force_sum.len(),
-                t.tri_archard.len(),
-                t.tri_contacts.len(),
-                t.tri_contact_steps.len(),
-            ]
-            .iter()
-            .any(|&l| l != nt)
-            {
-                return Err(bad("tool accumulator length"));
-            }
-            sim.tools.push(t);
-        }
-        let pi = r.u32s()?;
-        let pj = r.u32s()?;
-        if pi.len() != pj.len()
-            || pi.iter().chain(&pj).any(|&k| k as usize >= n)
-            || pi.windows(2).any(|w| w[0] > w[1])
-        {
-            return Err(bad("pair list"));
-        }
-        let hist = (0..pi.len())
-            .map(|_| get_hist(&mut r))
-            .collect::<DemResult<Vec<_>>>()?;
-        sim.pairs = PairList::from_parts(n, pi, pj, hist);
-        sim.pair_out = vec![PairOut::default(); sim.pairs.i.len()];
-        sim.x_ref = r.v3s()?;
-        sim.t_ref = r.f64()?;
-        sim.mesh_start = r.u32s()?;
-        sim.mesh_tool = r.u32s()?;
-        sim.mesh_tri = r.u32s()?;
-        sim.mesh_particles = r.u32s()?;
-        sim.index_of_id = r.u32s()?;
-        sim.need_rebuild = r.bool()?;
-        sim.step = r.u64()?;
-        sim.ke_last = r.f64()?;
-        sim.r_max = r.f64()?;
-        sim.rebuilds = r.u64()?;
-        sim.total_mass = sim.p.mass.iter().sum();
-        let ok_mesh = sim.mesh_start.len() == n + 1
-            && sim.mesh_start.windows(2).all(|w| w[0] <= w[1])
-            && *sim.mesh_start.last().unwrap_or(&0) as usize == sim.mesh_tri.len()
-            && sim.mesh_tool.len() == sim.mesh_tri.len()
-            && sim
-                .mesh_tool
-                .iter()
-                .all(|&t| (t as usize) < sim.tools.len())
-            && sim
-                .mesh_tool
-                .iter()
-                .zip(&sim.mesh_tri)
-                .all(|(&t, &k)| (k as usize) < sim.tools[t as usize].mesh.triangles.len())
-            && sim.mesh_particles.iter().all(|&k| (k as usize) < n);
-        if !ok_mesh
-            || sim.x_ref.len() != n
-            || sim.index_of_id.len() != n
-            || sim.index_of_id.iter().any(|&k| k as usize >= n)
-        {
-            return Err(bad(
-                "neighbour or candidate lists inconsistent with the particles",
-            ));
-        }
-        if !r.finished() {
-            return Err(bad("trailing bytes"));
-        }
-        let t = sim.time();
-        for tool in &mut sim.tools {
-            tool.set_time(t);
-        }
-        Ok(sim)
-    }
+/// Which particles (at positions `x`) lie within R + skin of a wall; only these can touch one
+/// before the next rebuild (a rebuild comes after skin/2 of motion).
+fn near_walls(walls: &[AxisWall], x: &[V3], r: &[f64], skin: f64) -> Vec<bool> {
+    x.iter()
+        .zip(r)
+        .map(|(&x, &r)| walls.iter().any(|w| w.distance(x) < r + skin))
+        .collect()
 }
