@@ -85,6 +85,23 @@ pub enum Command {
         #[arg(long, default_value = "out/beds")]
         bed_cache: PathBuf,
     },
+    /// DEM throughput benchmark on the LIGGGHTS reference scene (~51 500 spheres of R = 5 mm, full model):
+    /// particle-steps per second on each thread count and memory per particle. Compare side by side with
+    /// LIGGGHTS on the same machine (../shared/liggghts-bench/README.md).
+    Bench {
+        /// Timed steps.
+        #[arg(long, default_value_t = 2000)]
+        steps: u64,
+        /// Thread counts to time.
+        #[arg(long, value_delimiter = ',', default_value = "1,2")]
+        threads: Vec<usize>,
+        /// Settled-bed checkpoint (written on the first run, reused after).
+        #[arg(long, default_value = "out/bench-bed.ckpt")]
+        bed: PathBuf,
+        /// JSON report.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Validate a config or study file and print what it resolves to, with units. Exit code 1 on any error.
     Check {
         /// A design, soil, fidelity or study file (TOML).

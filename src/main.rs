@@ -7,6 +7,12 @@ fn main() {
     let result = match cli.command {
         Command::Surface { design, out } => commands::surface::run(&design, out.as_deref()),
         Command::Check { file } => commands::check::run(&file),
+        Command::Bench {
+            steps,
+            threads,
+            bed,
+            out,
+        } => commands::bench::run(steps, &threads, &bed, out.as_deref()),
         Command::Reproduce {
             fidelity,
             soil,

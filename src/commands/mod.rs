@@ -1,6 +1,7 @@
 //! The study layer: each subcommand reads its inputs, calls the physics modules, and writes outputs.
 //! All file I/O of mbopt happens here and in `crate::io`.
 
+pub mod bench;
 pub mod check;
 pub mod eval;
 pub mod paper_data;

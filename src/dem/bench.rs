@@ -62,7 +62,7 @@ impl Default for BenchConfig {
 }
 
 /// One timing.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct BenchTiming {
     pub threads: usize,
     pub seconds: f64,
@@ -72,7 +72,7 @@ pub struct BenchTiming {
 }
 
 /// What the benchmark measured.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct BenchReport {
     pub particles: usize,
     /// Wall time of the settling phase [s] (on the ambient rayon pool).
