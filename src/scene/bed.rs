@@ -29,12 +29,13 @@ pub struct BedSpec {
     pub dt_factor: f64,
     /// Soil and tool materials.
     pub soil: SoilFile,
-    /// Bed-algorithm version: bump when the preparation changes, so cached beds are rebuilt.
+    /// Bed-algorithm version: bump when the preparation or the engine changes the settled bed, so cached beds
+    /// are rebuilt.
     pub algorithm: u32,
 }
 
 /// Current bed-preparation algorithm version.
-pub const BED_ALGORITHM: u32 = 1;
+pub const BED_ALGORITHM: u32 = 2;
 
 /// A settled bed: particle centres and radii, at rest, tops at or below `depth_m`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
