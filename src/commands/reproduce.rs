@@ -146,65 +146,60 @@ pub fn tables(lit: &EvalResult, md: &EvalResult) -> String {
             );
         }
     }
-    let _ = writeln!(s, "\n## Total wear Σ depth [mm] (Archard, W = K/H)\n");
-    let _ = writeln!(
-        s,
-        "| v [m/s] | bottom | literature | modified | Δ ours | Δ paper |"
+    bottom_table(
+        &mut s,
+        lit,
+        md,
+        "Total wear Σ depth [mm] (Archard, W = K/H)",
+        3,
+        &|r, k| r.metrics.bottoms[k].wear_total_depth_mm,
+        &paper::wear,
     );
-    let _ = writeln!(s, "|---|---|---|---|---|---|");
-    for (sl, sm) in lit.speeds.iter().zip(&md.speeds) {
-        let pi = paper_speed(sl.speed_m_s);
-        for k in 0..3 {
-            let (l, m) = (
-                sl.metrics.bottoms[k].wear_total_depth_mm,
-                sm.metrics.bottoms[k].wear_total_depth_mm,
-            );
-            let (pl, pm) = pi
-                .map(|i| (paper::wear(i, false)[k], paper::wear(i, true)[k]))
-                .unwrap_or((f64::NAN, f64::NAN));
-            let _ = writeln!(
-                s,
-                "| {} | {} | {l:.3} [{pl:.2}] | {m:.3} [{pm:.2}] | {:+.1} % | {:+.1} % |",
-                sl.speed_m_s,
-                names[k],
-                rel(l, m),
-                rel(pl, pm)
-            );
-        }
-    }
-    let _ = writeln!(
-        s,
-        "\n## Maximum von Mises stress [MPa] (outside the mount margin)\n"
+    bottom_table(
+        &mut s,
+        lit,
+        md,
+        "Maximum von Mises stress [MPa] (outside the mount margin)",
+        2,
+        &|r, k| r.stress.get(k).and_then(|x| x.design_peak_mpa).unwrap_or(f64::NAN),
+        &paper::stress,
     );
-    let _ = writeln!(
-        s,
-        "| v [m/s] | bottom | literature | modified | Δ ours | Δ paper |"
-    );
-    let _ = writeln!(s, "|---|---|---|---|---|---|");
-    for (sl, sm) in lit.speeds.iter().zip(&md.speeds) {
-        let pi = paper_speed(sl.speed_m_s);
-        for k in 0..3 {
-            let g = |r: &crate::study::evaluation::SpeedResult| {
-                r.stress
-                    .get(k)
-                    .and_then(|x| x.design_peak_mpa)
-                    .unwrap_or(f64::NAN)
-            };
-            let (l, m) = (g(sl), g(sm));
-            let (pl, pm) = pi
-                .map(|i| (paper::stress(i, false)[k], paper::stress(i, true)[k]))
-                .unwrap_or((f64::NAN, f64::NAN));
-            let _ = writeln!(
-                s,
-                "| {} | {} | {l:.2} [{pl:.2}] | {m:.2} [{pm:.2}] | {:+.1} % | {:+.1} % |",
-                sl.speed_m_s,
-                names[k],
-                rel(l, m),
-                rel(pl, pm)
-            );
-        }
-    }
     s
+}
+
+type SpeedResult = crate::study::evaluation::SpeedResult;
+
+/// A per-speed, per-bottom table of one scalar: ours (literature, modified) with the paper's in brackets and both
+/// relative changes.
+fn bottom_table(
+    s: &mut String,
+    lit: &EvalResult,
+    md: &EvalResult,
+    title: &str,
+    digits: usize,
+    ours: &dyn Fn(&SpeedResult, usize) -> f64,
+    theirs: &dyn Fn(usize, bool) -> [f64; 3],
+) {
+    let names = ["right", "centre", "left"];
+    let _ = writeln!(s, "\n## {title}\n");
+    let _ = writeln!(s, "| v [m/s] | bottom | literature | modified | Δ ours | Δ paper |");
+    let _ = writeln!(s, "|---|---|---|---|---|---|");
+    for (sl, sm) in lit.speeds.iter().zip(&md.speeds) {
+        let pi = paper_speed(sl.speed_m_s);
+        for (k, name) in names.iter().enumerate() {
+            let (l, m) = (ours(sl, k), ours(sm, k));
+            let (pl, pm) = pi
+                .map(|i| (theirs(i, false)[k], theirs(i, true)[k]))
+                .unwrap_or((f64::NAN, f64::NAN));
+            let _ = writeln!(
+                s,
+                "| {} | {name} | {l:.digits$} [{pl:.2}] | {m:.digits$} [{pm:.2}] | {:+.1} % | {:+.1} % |",
+                sl.speed_m_s,
+                rel(l, m),
+                rel(pl, pm)
+            );
+        }
+    }
 }
 
 /// A one-line description of this machine for reports.
