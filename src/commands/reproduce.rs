@@ -64,13 +64,18 @@ pub fn tables(lit: &EvalResult, md: &EvalResult) -> String {
     );
     let _ = writeln!(
         s,
-        "| v [m/s] | bottom | component | literature | modified | Δ ours | Δ paper |"
+        "| v [m/s] | bottom | component | literature | modified | Δ|F| ours | Δ|F| paper |"
     );
     let _ = writeln!(s, "|---|---|---|---|---|---|---|");
     for (sl, sm) in lit.speeds.iter().zip(&md.speeds) {
         let pi = paper_speed(sl.speed_m_s);
-        for k in 0..3 {
-            let (bl, bm) = (&sl.metrics.bottoms[k], &sm.metrics.bottoms[k]);
+        for (k, (bl, bm)) in sl
+            .metrics
+            .bottoms
+            .iter()
+            .zip(&sm.metrics.bottoms)
+            .enumerate()
+        {
             for (c, cname) in [(1usize, "draft Fy"), (0, "lateral Fx"), (2, "vertical Fz")] {
                 let pick = |b: &crate::scene::evaluate::BottomMetrics| match c {
                     0 => b.force.lateral.clone(),
@@ -161,7 +166,12 @@ pub fn tables(lit: &EvalResult, md: &EvalResult) -> String {
         md,
         "Maximum von Mises stress [MPa] (outside the mount margin)",
         2,
-        &|r, k| r.stress.get(k).and_then(|x| x.design_peak_mpa).unwrap_or(f64::NAN),
+        &|r, k| {
+            r.stress
+                .get(k)
+                .and_then(|x| x.design_peak_mpa)
+                .unwrap_or(f64::NAN)
+        },
         &paper::stress,
     );
     s
@@ -182,7 +192,10 @@ fn bottom_table(
 ) {
     let names = ["right", "centre", "left"];
     let _ = writeln!(s, "\n## {title}\n");
-    let _ = writeln!(s, "| v [m/s] | bottom | literature | modified | Δ ours | Δ paper |");
+    let _ = writeln!(
+        s,
+        "| v [m/s] | bottom | literature | modified | Δ ours | Δ paper |"
+    );
     let _ = writeln!(s, "|---|---|---|---|---|---|");
     for (sl, sm) in lit.speeds.iter().zip(&md.speeds) {
         let pi = paper_speed(sl.speed_m_s);

@@ -107,7 +107,7 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         }
         frame_log.borrow_mut().push((speed, s.time, p, t));
     };
-    let frames = args.frames.then(|| Frames {
+    let frames = args.frames.then_some(Frames {
         interval_s: args.frame_interval_s,
         sink: &mut sink,
     });

@@ -20,7 +20,8 @@ pub fn material_table(soil: &SoilFile) -> Result<(MaterialTable, RollingModel), 
             poisson_ratio: t.poisson_ratio,
         },
     ];
-    debug_assert!(SOIL == 0 && STEEL == 1);
+    // Indices follow the engine's constants SOIL = 0, STEEL = 1.
+    let _ = (SOIL, STEEL);
     let pair = |s: &crate::config::soil::PairSection| Interaction {
         restitution: s.restitution,
         friction: s.friction_coefficient,

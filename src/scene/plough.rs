@@ -295,9 +295,9 @@ pub fn run_observed(
         let mut fsum = [[0.0f64; 3]; 3];
         for _ in 0..n {
             sim.step()?;
-            for (k, t) in sim.tools().iter().enumerate() {
-                for c in 0..3 {
-                    fsum[k][c] += t.force[c];
+            for (acc, t) in fsum.iter_mut().zip(sim.tools()) {
+                for (a, f) in acc.iter_mut().zip(t.force) {
+                    *a += f;
                 }
             }
         }
@@ -339,10 +339,9 @@ pub fn run_observed(
             .collect();
     }
     let snap = sim.snapshot();
-    for k in 0..3 {
-        let tool = &sim.tools()[k];
-        traces[k].tri_archard = tool.tri_archard.clone();
-        traces[k].final_mesh = tool.current_mesh();
+    for (trace, tool) in traces.iter_mut().zip(sim.tools()) {
+        trace.tri_archard = tool.tri_archard.clone();
+        trace.final_mesh = tool.current_mesh();
     }
     // Snapshot is in stable-id order; ids were assigned in bed order from `first`.
     let final_positions =
