@@ -219,30 +219,27 @@ fn write_particles(path: &Path, s: &crate::dem::Snapshot) -> std::io::Result<()>
 }
 
 fn write_tool_frame(path: &Path, s: &crate::dem::Snapshot) -> std::io::Result<()> {
-    let mut points = Vec::new();
-    let mut tris = Vec::new();
-    let (mut archard, mut load, mut bottom) = (Vec::new(), Vec::new(), Vec::new());
-    for (k, t) in s.tools.iter().enumerate() {
-        let off = points.len() as u32;
-        points.extend_from_slice(&t.mesh.vertices);
-        tris.extend(t.mesh.triangles.iter().map(|c| c.map(|i| i + off)));
-        archard.extend_from_slice(&t.archard);
-        load.extend_from_slice(&t.mean_force);
-        bottom.extend(std::iter::repeat_n(k as i64, t.mesh.triangles.len()));
-    }
+    let meshes: Vec<&crate::mesh::TriMesh> = s.tools.iter().map(|t| &t.mesh).collect();
+    let archard: Vec<f64> = s
+        .tools
+        .iter()
+        .flat_map(|t| t.archard.iter().copied())
+        .collect();
+    let load: Vec<[f64; 3]> = s
+        .tools
+        .iter()
+        .flat_map(|t| t.mean_force.iter().copied())
+        .collect();
     vtk::write_vtp(
         path,
-        &vtk::PolyData {
-            points,
-            verts: false,
-            triangles: tris,
-            point_data: vec![],
-            cell_data: vec![
+        &vtk::PolyData::from_meshes(
+            &meshes,
+            "bottom",
+            vec![
                 vtk::Field::scalar("archard_work_nm", archard),
                 vtk::Field::vector("mean_force_n", &load),
-                vtk::Field::int("bottom", bottom),
             ],
-        },
+        ),
     )
 }
 
@@ -389,18 +386,12 @@ pub fn write_outputs(out: &Path, req: &EvalRequest, r: &EvalResult, d: &EvalDeta
         )
         .map_err(chart_err)?;
         // Tools with per-triangle wear, load and stress, in their final pose.
-        let mut points = Vec::new();
-        let mut tris = Vec::new();
-        let (mut depth, mut load, mut vm_top, mut vm_bot, mut bottom) =
-            (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let (mut depth, mut load, mut vm_top, mut vm_bot) =
+            (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         for (b, bt) in run.bottoms.iter().enumerate() {
             let mesh = &bt.final_mesh;
-            let off = points.len() as u32;
-            points.extend_from_slice(&mesh.vertices);
-            tris.extend(mesh.triangles.iter().map(|c| c.map(|i| i + off)));
-            for t in 0..mesh.triangles.len() {
-                depth.push(w_archard * bt.tri_archard[t] / mesh.triangle_area(t));
-            }
+            let n = mesh.triangles.len();
+            depth.extend((0..n).map(|t| w_archard * bt.tri_archard[t] / mesh.triangle_area(t)));
             load.extend_from_slice(&bt.tri_force_window);
             match d.stress.get(k).and_then(|s| s.get(b)) {
                 Some(s) => {
@@ -408,27 +399,25 @@ pub fn write_outputs(out: &Path, req: &EvalRequest, r: &EvalResult, d: &EvalDeta
                     vm_bot.extend_from_slice(&s.field.von_mises_bottom_pa);
                 }
                 None => {
-                    vm_top.extend(std::iter::repeat_n(0.0, mesh.triangles.len()));
-                    vm_bot.extend(std::iter::repeat_n(0.0, mesh.triangles.len()));
+                    vm_top.extend(std::iter::repeat_n(0.0, n));
+                    vm_bot.extend(std::iter::repeat_n(0.0, n));
                 }
             }
-            bottom.extend(std::iter::repeat_n(b as i64, mesh.triangles.len()));
         }
+        let meshes: Vec<&crate::mesh::TriMesh> =
+            run.bottoms.iter().map(|b| &b.final_mesh).collect();
         vtk::write_vtp(
             &out.join(format!("tools{tag}.vtp")),
-            &vtk::PolyData {
-                points,
-                verts: false,
-                triangles: tris,
-                point_data: vec![],
-                cell_data: vec![
+            &vtk::PolyData::from_meshes(
+                &meshes,
+                "bottom",
+                vec![
                     vtk::Field::scalar("wear_depth_m", depth),
                     vtk::Field::vector("steady_load_n", &load),
                     vtk::Field::scalar("von_mises_top_pa", vm_top),
                     vtk::Field::scalar("von_mises_bottom_pa", vm_bot),
-                    vtk::Field::int("bottom", bottom),
                 ],
-            },
+            ),
         )?;
         if let Some(stress) = d.stress.get(k).filter(|s| !s.is_empty()) {
             histogram_chart(

@@ -57,6 +57,34 @@ pub struct PolyData {
     pub cell_data: Vec<Field>,
 }
 
+impl PolyData {
+    /// Several triangle meshes as one piece, with an integer cell field `part` (0, 1, …) telling them apart and
+    /// the given per-triangle `cell_data` (concatenated in the same order).
+    pub fn from_meshes(
+        meshes: &[&crate::mesh::TriMesh],
+        part: &str,
+        mut cell_data: Vec<Field>,
+    ) -> PolyData {
+        let mut points = Vec::new();
+        let mut triangles = Vec::new();
+        let mut ids = Vec::new();
+        for (k, m) in meshes.iter().enumerate() {
+            let off = points.len() as u32;
+            points.extend_from_slice(&m.vertices);
+            triangles.extend(m.triangles.iter().map(|c| c.map(|i| i + off)));
+            ids.extend(std::iter::repeat_n(k as i64, m.triangles.len()));
+        }
+        cell_data.push(Field::int(part, ids));
+        PolyData {
+            points,
+            verts: false,
+            triangles,
+            point_data: vec![],
+            cell_data,
+        }
+    }
+}
+
 fn bytes_f64(v: &[f64]) -> Vec<u8> {
     v.iter().flat_map(|x| x.to_le_bytes()).collect()
 }
