@@ -50,9 +50,13 @@ impl Progress {
             self.last_line = Instant::now();
             let frac = pos as f64 / total.max(1) as f64;
             let el = self.start.elapsed().as_secs_f64();
-            let eta = if frac > 0.0 { el / frac - el } else { f64::NAN };
+            let eta = if frac > 0.0 {
+                format!("{:.0} s", el / frac - el)
+            } else {
+                "–".to_string()
+            };
             eprintln!(
-                "[{}] {msg}: {:5.1} %  elapsed {el:.0} s  ETA {eta:.0} s",
+                "[{}] {msg}: {:5.1} %  elapsed {el:.0} s  ETA {eta}",
                 self.label,
                 100.0 * frac
             );

@@ -57,7 +57,14 @@ pub fn with_progress<T>(
     total: usize,
     f: impl FnOnce(&(dyn Fn(&ProgressState) + Sync)) -> T,
 ) -> T {
-    let bar = Mutex::new(Progress::new(label, total as u64));
+    let mut first = Progress::new(label, total as u64);
+    // Show at once that work started: the first evaluation also prepares the shared bed (minutes).
+    first.set(
+        "evaluating the anchors (the first also settles the bed)",
+        0,
+        total as u64,
+    );
+    let bar = Mutex::new(first);
     let cb = |s: &ProgressState| {
         if let Ok(mut b) = bar.lock() {
             let best = s.best.map_or("–".to_string(), |b| format!("{b:.4}"));
