@@ -1,0 +1,197 @@
+//! Stability at the extremes (issue 7, item 4, engine part): each physical and numerical parameter pushed to the
+//! ends of its allowed range on a small cohesive bed ploughed by a moving plate. The engine must either stay
+//! bounded (no NaN, kinetic energy below the work the plate can do, overlaps below the engine's guard) or refuse
+//! with a typed error that names the step or the limit — never panic or continue silently.
+
+use mbopt::dem::{
+    rayleigh_time, AxisWall, DemError, Interaction, Material, MaterialTable, ParticleInit,
+    RigidMotion, RollingModel, SimConfig, Simulation, SOIL, STEEL,
+};
+use mbopt::mesh::TriMesh;
+
+#[derive(Clone, Copy, Debug)]
+struct Case {
+    e_soil: f64,
+    restitution: f64,
+    friction: f64,
+    rolling: f64,
+    cohesion: f64,
+    speed: f64,
+    radius: f64,
+    dt_factor: f64,
+}
+
+const BASE: Case = Case {
+    e_soil: 1e8,
+    restitution: 0.5,
+    friction: 0.5,
+    rolling: 0.2,
+    cohesion: 30_000.0,
+    speed: 1.0,
+    radius: 0.005,
+    dt_factor: 0.2,
+};
+
+/// Outcome: Ok(max kinetic energy per unit mass seen) or the engine's error.
+fn run(c: Case) -> Result<f64, DemError> {
+    let soil = Material {
+        density: 2600.0,
+        youngs_modulus: c.e_soil,
+        poisson_ratio: 0.3,
+    };
+    let steel = Material {
+        density: 7850.0,
+        youngs_modulus: 205.4e9,
+        poisson_ratio: 0.3,
+    };
+    let it = Interaction {
+        restitution: c.restitution,
+        friction: c.friction,
+        rolling_friction: c.rolling,
+        cohesion_energy_density: c.cohesion,
+    };
+    let mut table = MaterialTable::new(vec![soil, steel], it)?;
+    table.set_interaction(
+        SOIL,
+        STEEL,
+        Interaction {
+            cohesion_energy_density: 0.0,
+            ..it
+        },
+    )?;
+    let r = c.radius;
+    let tr = rayleigh_time(r, soil.density, soil.shear_modulus(), 0.3);
+    let (w, l) = (16.0 * r, 40.0 * r);
+    let mut cfg = SimConfig::new(
+        c.dt_factor * tr,
+        [-0.1, -0.5, -0.01],
+        [w + 0.1, l + 0.5, 0.5],
+    );
+    cfg.materials = table;
+    cfg.rolling = RollingModel::default();
+    cfg.walls = AxisWall::open_box([0.0, 0.0, 0.0], [w, l, 0.0]);
+    let mut sim = Simulation::new(cfg)?;
+    // Three loose layers on a lattice, then a plate (half the bed width) sweeping through the upper two; its
+    // lower edge runs 2.5 R above the floor so the bottom layer can pass under it (no crushing by design).
+    let a = 2.05 * r;
+    let mut ps = Vec::new();
+    for k in 0..3 {
+        for j in 0..((l - 2.0 * r) / a) as usize {
+            for i in 0..((w - 2.0 * r) / a) as usize {
+                let x = [
+                    1.1 * r + i as f64 * a,
+                    1.1 * r + j as f64 * a,
+                    1.05 * r + k as f64 * a,
+                ];
+                ps.push(ParticleInit::at_rest(x, r, SOIL));
+            }
+        }
+    }
+    sim.add_particles(&ps)?;
+    let plate = TriMesh::rectangle(0.25 * w, 0.75 * w, 0.0, 3.0 * r, 0.0, 2, 2);
+    // Stand the plate up at 45° to the travel (a crude share) by mapping (x, y, 0) → (x, y0 + y, y).
+    let plate = TriMesh {
+        vertices: plate
+            .vertices
+            .iter()
+            .map(|v| [v[0], -4.0 * r + v[1], 2.5 * r + v[1]])
+            .collect(),
+        triangles: plate.triangles,
+    };
+    sim.add_tool(
+        plate,
+        STEEL,
+        RigidMotion {
+            velocity: [0.0, c.speed, 0.0],
+            ..RigidMotion::default()
+        },
+    )?;
+    let mass: f64 = sim.particles().mass.iter().sum();
+    let travel = 0.5 * l;
+    let steps = ((travel / c.speed / sim.config().dt) as u64).min(40_000);
+    let mut ke_max = 0.0f64;
+    for s in 0..steps {
+        sim.step()?;
+        if s % 100 == 0 {
+            let ke = sim.kinetic_energy();
+            assert!(ke.is_finite(), "{c:?}: kinetic energy {ke} at step {s}");
+            ke_max = ke_max.max(ke / mass);
+        }
+    }
+    Ok(ke_max)
+}
+
+/// Bounded: the soil cannot gain more specific kinetic energy than a few times what the plate imposes
+/// (½ (2v)² for a particle thrown at twice the plate speed) plus free fall from the top of the bed.
+fn check(c: Case) {
+    match run(c) {
+        Ok(ke) => {
+            let bound = 4.0 * 0.5 * (2.0 * c.speed).powi(2) + 9.81 * 0.5;
+            assert!(ke < bound, "{c:?}: specific KE {ke} J/kg above {bound}");
+        }
+        Err(e) => {
+            let msg = e.to_string();
+            let clear = match &e {
+                DemError::TimeStepTooLarge { .. } => {
+                    msg.contains("limit") || msg.contains('≤') || msg.contains("<=")
+                }
+                _ => msg.len() > 20,
+            };
+            assert!(clear, "{c:?}: unclear refusal: {msg}");
+            eprintln!("{c:?} refused: {msg}");
+        }
+    }
+}
+
+#[test]
+fn contact_parameters_at_the_ends_of_their_ranges() {
+    for e in [0.05, 1.0] {
+        check(Case {
+            restitution: e,
+            ..BASE
+        });
+    }
+    for mu in [0.0, 1.0] {
+        check(Case {
+            friction: mu,
+            ..BASE
+        });
+        check(Case {
+            rolling: mu,
+            ..BASE
+        });
+    }
+    for g in [0.0, 1e5] {
+        check(Case {
+            cohesion: g,
+            ..BASE
+        });
+    }
+}
+
+#[test]
+fn stiffness_speed_size_and_time_step_at_the_ends_of_their_ranges() {
+    for e in [1e6, 1e9] {
+        check(Case { e_soil: e, ..BASE });
+    }
+    for v in [0.1, 3.0] {
+        check(Case { speed: v, ..BASE });
+    }
+    for r in [0.003, 0.01] {
+        check(Case { radius: r, ..BASE });
+    }
+    for f in [0.05, 0.4] {
+        check(Case {
+            dt_factor: f,
+            ..BASE
+        });
+    }
+    // Above the stable limit the engine refuses, naming the limit.
+    match run(Case {
+        dt_factor: 0.9,
+        ..BASE
+    }) {
+        Err(DemError::TimeStepTooLarge { dt, limit, .. }) => assert!(dt > limit),
+        other => panic!("dt = 0.9 T_R accepted: {other:?}"),
+    }
+}
