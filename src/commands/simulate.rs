@@ -302,14 +302,7 @@ pub fn write_outputs(out: &Path, req: &EvalRequest, r: &EvalResult, d: &EvalDeta
             y_min_m: m.traced_y_m.0,
             y_max_m: m.traced_y_m.1,
         };
-        let masses: Vec<f64> = d
-            .bed
-            .radii
-            .iter()
-            .map(|r| {
-                req.soil.particles.density_kg_m3 * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3)
-            })
-            .collect();
+        let masses = d.bed.masses();
         let tracers = assign_tracers(
             &d.bed.positions,
             &masses,

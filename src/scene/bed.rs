@@ -49,6 +49,17 @@ pub struct Bed {
     pub steps: u64,
 }
 
+impl Bed {
+    /// Particle masses [kg] (soil density × sphere volume), in bed order.
+    pub fn masses(&self) -> Vec<f64> {
+        let rho = self.spec.soil.particles.density_kg_m3;
+        self.radii
+            .iter()
+            .map(|r| rho * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3))
+            .collect()
+    }
+}
+
 impl BedSpec {
     /// Time step [s] of a run with this bed's particles.
     pub fn dt(&self) -> f64 {

@@ -110,11 +110,7 @@ pub fn evaluate(
             furrow_width_m: furrow.mean_m,
         });
     }
-    let masses: Vec<f64> = bed
-        .radii
-        .iter()
-        .map(|r| bs.soil.particles.density_kg_m3 * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3))
-        .collect();
+    let masses = bed.masses();
     let regions = InversionRegions::default();
     let slice = |k: usize| -> (TargetSlice, f64) {
         let w = bottoms[k].furrow_width_m.unwrap_or(b);
