@@ -84,6 +84,9 @@ pub enum Command {
         /// Directory of cached settled beds.
         #[arg(long, default_value = "out/beds")]
         bed_cache: PathBuf,
+        /// Directory of cached evaluations (shared with `mbopt fidelity`; an interrupted run resumes).
+        #[arg(long, default_value = "out/evals")]
+        eval_cache: PathBuf,
     },
     /// DEM throughput benchmark on the LIGGGHTS reference scene (~51 500 spheres of R = 5 mm, full model):
     /// particle-steps per second on each thread count and memory per particle. Compare side by side with
@@ -116,6 +119,23 @@ pub enum Command {
         /// Output directory [default: out/repose-<name>].
         #[arg(long)]
         out: Option<PathBuf>,
+    },
+    /// Fidelity study: the literature and modified designs at each fidelity level with several seeds; a table
+    /// and plots of every metric against wall time, with the error against the finest level and the seed
+    /// spread. Evaluations are cached per speed (shared with `mbopt reproduce`); a rerun resumes.
+    Fidelity {
+        /// Fidelity study file (TOML).
+        #[arg(default_value = "studies/fidelity.toml")]
+        study: PathBuf,
+        /// Output directory [default: the study's output_dir].
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Directory of cached settled beds.
+        #[arg(long, default_value = "out/beds")]
+        bed_cache: PathBuf,
+        /// Directory of cached evaluations.
+        #[arg(long, default_value = "out/evals")]
+        eval_cache: PathBuf,
     },
     /// Search the design space of a study file (Nelder–Mead with clarabel trust-region sub-steps, common
     /// random numbers, seed spread at the anchors); outputs in the study's output_dir; a killed search

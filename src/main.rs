@@ -22,6 +22,7 @@ fn main() {
             modified,
             out,
             bed_cache,
+            eval_cache,
         } => commands::reproduce::run(&commands::reproduce::ReproduceArgs {
             fidelity: &fidelity,
             soil: soil.as_deref(),
@@ -31,6 +32,7 @@ fn main() {
             modified: &modified,
             out: out.as_deref(),
             bed_cache: &bed_cache,
+            eval_cache: &eval_cache,
         }),
         Command::Simulate {
             design,
@@ -54,6 +56,17 @@ fn main() {
             bed_cache: &bed_cache,
         }),
         Command::Repose { config, out } => commands::repose::run(&config, out.as_deref()),
+        Command::Fidelity {
+            study,
+            out,
+            bed_cache,
+            eval_cache,
+        } => commands::fidelity::run(&commands::fidelity::FidelityArgs {
+            study: &study,
+            bed_cache: &bed_cache,
+            eval_cache: &eval_cache,
+            out: out.as_deref(),
+        }),
         Command::Search { study, bed_cache } => commands::search::run(&study, bed_cache.as_deref()),
         Command::Eval {
             request,

@@ -1,7 +1,10 @@
 //! Stability at the extremes (issue 7, item 4, engine part): each physical and numerical parameter pushed to the
-//! ends of its allowed range on a small cohesive bed ploughed by a moving plate. The engine must either stay
-//! bounded (no NaN, kinetic energy below the work the plate can do, overlaps below the engine's guard) or refuse
-//! with a typed error that names the step or the limit — never panic or continue silently.
+//! ends of its allowed range on a small cohesive bed ploughed by a moving share. Every in-range value must stay
+//! bounded (no NaN, kinetic energy below the work the share can do, overlaps below the engine's guard); a time
+//! step above the stable limit is refused before the first step with the limit in the message. A rigid tool
+//! that crushes soil against the rigid floor (an overhanging plate whose edge runs 1.25 diameters above the
+//! floor, μ = 1) is stopped by the overlap guard with a typed error naming the step and both particles — never a
+//! panic, a NaN or a silent continuation.
 
 use mbopt::dem::{
     rayleigh_time, AxisWall, DemError, Interaction, Material, MaterialTable, ParticleInit,
@@ -32,8 +35,23 @@ const BASE: Case = Case {
     dt_factor: 0.2,
 };
 
+/// The tool of the scene.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Plate {
+    /// A share: the lower edge leads, 4.5 R above the floor (under the top layer), the surface rises behind it
+    /// at 45° so the cut soil rides up.
+    Share,
+    /// An overhanging plate: the lower edge trails 2.5 R above the floor and the plate leans forward at 45°, so
+    /// it pushes the middle layer down onto the bottom one (a crushing jam when nothing can slide).
+    Crusher,
+}
+
 /// Outcome: Ok(max kinetic energy per unit mass seen) or the engine's error.
 fn run(c: Case) -> Result<f64, DemError> {
+    run_with(c, Plate::Share)
+}
+
+fn run_with(c: Case, tool: Plate) -> Result<f64, DemError> {
     let soil = Material {
         density: 2600.0,
         youngs_modulus: c.e_soil,
@@ -71,8 +89,7 @@ fn run(c: Case) -> Result<f64, DemError> {
     cfg.rolling = RollingModel::default();
     cfg.walls = AxisWall::open_box([0.0, 0.0, 0.0], [w, l, 0.0]);
     let mut sim = Simulation::new(cfg)?;
-    // Three loose layers on a lattice, then a plate (half the bed width) sweeping through the upper two; its
-    // lower edge runs 2.5 R above the floor so the bottom layer can pass under it (no crushing by design).
+    // Three loose layers on a lattice, then a plate half the bed width wide sweeping through them.
     let a = 2.05 * r;
     let mut ps = Vec::new();
     for k in 0..3 {
@@ -89,12 +106,16 @@ fn run(c: Case) -> Result<f64, DemError> {
     }
     sim.add_particles(&ps)?;
     let plate = TriMesh::rectangle(0.25 * w, 0.75 * w, 0.0, 3.0 * r, 0.0, 2, 2);
-    // Stand the plate up at 45° to the travel (a crude share) by mapping (x, y, 0) → (x, y0 + y, y).
+    // Stand the plate up at 45° to the travel: share (x, y, 0) → (x, −R − y, 4.5 R + y) (edge ahead, top
+    // behind); crusher (x, y, 0) → (x, −4 R + y, 2.5 R + y) (top ahead of the edge).
     let plate = TriMesh {
         vertices: plate
             .vertices
             .iter()
-            .map(|v| [v[0], -4.0 * r + v[1], 2.5 * r + v[1]])
+            .map(|v| match tool {
+                Plate::Share => [v[0], -r - v[1], 4.5 * r + v[1]],
+                Plate::Crusher => [v[0], -4.0 * r + v[1], 2.5 * r + v[1]],
+            })
             .collect(),
         triangles: plate.triangles,
     };
@@ -121,25 +142,21 @@ fn run(c: Case) -> Result<f64, DemError> {
     Ok(ke_max)
 }
 
-/// Bounded: the soil cannot gain more specific kinetic energy than a few times what the plate imposes
-/// (½ (2v)² for a particle thrown at twice the plate speed) plus free fall from the top of the bed.
+/// Bounded: the soil cannot gain more specific kinetic energy than a few times what the share imposes
+/// (½ (2v)² for a particle thrown at twice the share speed) plus free fall from the top of the bed. The only
+/// accepted refusal is a time step above the stable limit, refused before the first step with the limit named.
 fn check(c: Case) {
     match run(c) {
         Ok(ke) => {
             let bound = 4.0 * 0.5 * (2.0 * c.speed).powi(2) + 9.81 * 0.5;
             assert!(ke < bound, "{c:?}: specific KE {ke} J/kg above {bound}");
         }
-        Err(e) => {
+        Err(e @ DemError::TimeStepTooLarge { .. }) => {
             let msg = e.to_string();
-            let clear = match &e {
-                DemError::TimeStepTooLarge { .. } => {
-                    msg.contains("limit") || msg.contains('≤') || msg.contains("<=")
-                }
-                _ => msg.len() > 20,
-            };
-            assert!(clear, "{c:?}: unclear refusal: {msg}");
+            assert!(msg.contains("limit"), "{c:?}: unclear refusal: {msg}");
             eprintln!("{c:?} refused: {msg}");
         }
+        Err(e) => panic!("{c:?}: in-range parameters blew up: {e}"),
     }
 }
 
@@ -174,6 +191,13 @@ fn stiffness_speed_size_and_time_step_at_the_ends_of_their_ranges() {
     for e in [1e6, 1e9] {
         check(Case { e_soil: e, ..BASE });
     }
+    // At E = 1e6 Pa, 0.2 T_R is above the Hertz limit (refused above); below it the soft soil runs bounded.
+    let soft = Case {
+        e_soil: 1e6,
+        dt_factor: 0.12,
+        ..BASE
+    };
+    assert!(run(soft).is_ok(), "{soft:?}: {:?}", run(soft));
     for v in [0.1, 3.0] {
         check(Case { speed: v, ..BASE });
     }
@@ -194,4 +218,33 @@ fn stiffness_speed_size_and_time_step_at_the_ends_of_their_ranges() {
         Err(DemError::TimeStepTooLarge { dt, limit, .. }) => assert!(dt > limit),
         other => panic!("dt = 0.9 T_R accepted: {other:?}"),
     }
+}
+
+/// A crushing jam (rigid overhanging plate, rigid floor, μ = 1: nothing can slide out of the wedge) is what the
+/// overlap guard is for: the run stops with `OverlapBlowUp` naming the step and both particles.
+#[test]
+fn crushing_jam_is_stopped_by_the_overlap_guard() {
+    let c = Case {
+        friction: 1.0,
+        ..BASE
+    };
+    match run_with(c, Plate::Crusher) {
+        Err(e @ DemError::OverlapBlowUp { .. }) => {
+            let msg = e.to_string();
+            assert!(
+                msg.contains("step") && msg.matches("particle id").count() == 2,
+                "{msg}"
+            );
+        }
+        other => panic!("crushing jam not stopped by the overlap guard: {other:?}"),
+    }
+    // The same plate with frictionless soil lets the wedge slide apart: bounded.
+    let free = run_with(
+        Case {
+            friction: 0.0,
+            ..BASE
+        },
+        Plate::Crusher,
+    );
+    assert!(free.is_ok(), "{free:?}");
 }

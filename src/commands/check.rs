@@ -76,6 +76,35 @@ pub fn run(file: &Path) -> Result<()> {
                 f.metrics
             );
         }
+        FileKind::FidelityStudy => {
+            let f = config::fidelity_study::FidelityStudyFile::load(file)?;
+            let s = &f.fidelity_study;
+            println!(
+                "fidelity study `{}`: {} vs {} at {:?} m/s, output {}",
+                s.name,
+                s.literature_design.display(),
+                s.modified_design.display(),
+                s.speeds_m_s,
+                s.output_dir.display()
+            );
+            for (i, l) in f.level.iter().enumerate() {
+                let p = config::fidelity::resolve(&l.fidelity)?.fidelity;
+                let role = if i + 1 == f.level.len() {
+                    " (reference)"
+                } else {
+                    ""
+                };
+                println!(
+                    "  level `{}`{role}: R = {} mm, bed {} × {} × {} m, seeds {:?}",
+                    p.name,
+                    p.particle_radius_mm,
+                    p.bed_length_m,
+                    p.bed_width_m,
+                    p.bed_depth_m,
+                    l.seeds
+                );
+            }
+        }
         FileKind::Repose => {
             let (f, soil) = crate::repose::config::ReposeFile::load(file)?;
             println!("angle-of-repose sweep with soil `{}`:", soil.name);

@@ -4,6 +4,7 @@
 pub mod bench;
 pub mod check;
 pub mod eval;
+pub mod fidelity;
 pub mod paper_data;
 pub mod pareto;
 pub mod progress;

@@ -7,7 +7,7 @@ use super::progress::Progress;
 use super::simulate::request;
 use crate::io;
 use crate::plot::charts::{line_chart, LineChart, Series};
-use crate::study::evaluation::{run_evaluation, EvalRequest, EvalResult};
+use crate::study::evaluation::{cached_evaluation, EvalRequest, EvalResult};
 use anyhow::Result;
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -24,6 +24,8 @@ pub struct ReproduceArgs<'a> {
     pub modified: &'a Path,
     pub out: Option<&'a Path>,
     pub bed_cache: &'a Path,
+    /// Directory of cached evaluations (one entry per design, speed, fidelity and seed).
+    pub eval_cache: &'a Path,
 }
 
 #[derive(Serialize)]
@@ -259,9 +261,12 @@ pub fn run(args: &ReproduceArgs) -> Result<()> {
     let mut results = Vec::new();
     for (i, req) in [&lit_req, &mod_req].into_iter().enumerate() {
         let name = req.design.design.name.clone();
-        let (r, _) = run_evaluation(req, Some(args.bed_cache), &mut |stage, f| {
-            bar.fraction(&format!("{name}: {stage}"), (i as f64 + f) / 2.0)
-        })?;
+        let (r, _) = cached_evaluation(
+            req,
+            args.eval_cache,
+            Some(args.bed_cache),
+            &mut |stage, f| bar.fraction(&format!("{name}: {stage}"), (i as f64 + f) / 2.0),
+        )?;
         results.push(r);
     }
     bar.finish();

@@ -4,6 +4,7 @@
 
 pub mod design;
 pub mod fidelity;
+pub mod fidelity_study;
 pub mod soil;
 pub mod study;
 pub mod validate;
@@ -57,6 +58,7 @@ pub enum FileKind {
     Soil,
     Fidelity,
     Study,
+    FidelityStudy,
     Repose,
 }
 
@@ -72,6 +74,7 @@ pub fn detect_kind(path: &Path) -> Result<FileKind, ConfigError> {
         ("design", FileKind::Design),
         ("particles", FileKind::Soil),
         ("fidelity", FileKind::Fidelity),
+        ("fidelity_study", FileKind::FidelityStudy),
         ("study", FileKind::Study),
         ("repose", FileKind::Repose),
     ];
@@ -83,7 +86,7 @@ pub fn detect_kind(path: &Path) -> Result<FileKind, ConfigError> {
             file: path.to_path_buf(),
             message:
                 "not an mbopt file: expected a top-level [design], [particles] (soil), [fidelity] \
-                      [study] or [repose] table"
+                      [study], [fidelity_study] or [repose] table"
                     .into(),
         })
 }

@@ -8,6 +8,7 @@ pub mod profile;
 use std::sync::Once;
 
 pub mod charts;
+pub mod panels;
 
 /// DejaVu Sans (Bitstream Vera licence, `assets/fonts/DejaVu-LICENSE`), embedded so PNG text renders anywhere.
 static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");

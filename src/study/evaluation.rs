@@ -234,3 +234,64 @@ pub fn run_evaluation_with_frames(
         },
     ))
 }
+
+/// What the evaluation cache is keyed by: the request and the code that answers it.
+#[derive(Serialize)]
+struct CachedRequest<'a> {
+    mbopt_version: &'a str,
+    bed_algorithm: u32,
+    request: &'a EvalRequest,
+}
+
+/// Run `req` through the evaluation cache in `cache_dir`, one cached entry per speed, so that a run shared
+/// by `reproduce`, `fidelity` and a search (same design, soil, fidelity, seed, layout, speed) is computed once
+/// and an interrupted command resumes without redoing finished speeds. Returns the merged result and how
+/// many speeds came from the cache.
+pub fn cached_evaluation(
+    req: &EvalRequest,
+    cache_dir: &Path,
+    bed_cache: Option<&Path>,
+    progress: &mut dyn FnMut(&str, f64),
+) -> Result<(EvalResult, usize)> {
+    let cache = super::cache::Cache::open(cache_dir)?;
+    let n = req.speeds_m_s.len().max(1);
+    let mut parts: Vec<EvalResult> = Vec::new();
+    let mut hits = 0;
+    for (i, &v) in req.speeds_m_s.iter().enumerate() {
+        let mut sub = req.clone();
+        sub.speeds_m_s = vec![v];
+        let input = CachedRequest {
+            mbopt_version: env!("CARGO_PKG_VERSION"),
+            bed_algorithm: BED_ALGORITHM,
+            request: &sub,
+        };
+        let r = match cache.get::<_, EvalResult>(&input)? {
+            Some(r) => {
+                hits += 1;
+                r
+            }
+            None => {
+                let (r, _) = run_evaluation(&sub, bed_cache, &mut |stage, f| {
+                    progress(stage, (i as f64 + f) / n as f64)
+                })?;
+                cache.put(&input, &r)?;
+                r
+            }
+        };
+        parts.push(r);
+    }
+    let mut it = parts.into_iter();
+    let mut merged = it
+        .next()
+        .ok_or_else(|| anyhow::anyhow!("evaluation request lists no speed"))?;
+    for p in it {
+        merged.bed_from_cache &= p.bed_from_cache;
+        merged.bed_wall_s += p.bed_wall_s;
+        merged.wall_s += p.wall_s;
+        merged.speeds.extend(p.speeds);
+    }
+    merged.request_key = cache_key(req)
+        .map_err(|e| anyhow::anyhow!("request key: {e}"))?
+        .0;
+    Ok((merged, hits))
+}

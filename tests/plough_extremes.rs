@@ -1,0 +1,95 @@
+//! Ploughing at the ends of the allowed speed range (issue 7, item 4): 0.1 and 3 m/s stay bounded (no error,
+//! no NaN, particles thrown at most a few times the travel speed, draft opposing travel on every bottom), and
+//! speeds outside 0.1–3 m/s are refused with the range in the message, before any simulation.
+//!
+//! Scene: the modified design at model scale 0.12 (a = 18 mm, b = 30 mm) on a short 0.4 × 0.25 × 0.04 m bed
+//! of R = 5 mm spheres (±10 %) of the paper's soil, far soil held at rest beyond 0.05 m.
+
+use mbopt::config::soil::SoilFile;
+use mbopt::geometry::paper;
+use mbopt::metrics::wear::ArchardParams;
+use mbopt::scene::bed::{prepare, BedSpec, BED_ALGORITHM};
+use mbopt::scene::evaluate::evaluate;
+use mbopt::scene::plough::{run, Layout, PloughSpec};
+use std::process::Command;
+
+const SCALE: f64 = 0.12;
+
+#[test]
+fn slowest_and_fastest_speeds_stay_bounded() {
+    let spec = BedSpec {
+        length_m: 0.4,
+        width_m: 0.25,
+        depth_m: 0.04,
+        radius_m: 0.005,
+        radius_spread: 0.1,
+        seed: 3,
+        dt_factor: 0.2,
+        soil: SoilFile::paper(),
+        algorithm: BED_ALGORITHM,
+    };
+    let bed = prepare(&spec, &mut |_| {}).unwrap();
+    let surf = paper::modified(SCALE, 0.0024).generate().unwrap();
+    for v in [0.1, 3.0] {
+        let plough = PloughSpec {
+            tool: surf.mesh.clone(),
+            working_depth_m: 0.150 * SCALE,
+            cut_width_m: 0.250 * SCALE,
+            speed_m_s: v,
+            layout: Layout {
+                setback_m: 0.64 * SCALE,
+                active_margin_m: 0.05,
+                ..Layout::default()
+            },
+        };
+        let r = run(&bed, &plough, &mut |_| {}).unwrap_or_else(|e| panic!("v = {v}: {e}"));
+        assert!(r.final_positions.iter().flatten().all(|x| x.is_finite()));
+        // Soil leaves the mouldboard at about the travel speed; 3 v + 1 m/s bounds a bounded run.
+        assert!(
+            r.max_particle_speed_m_s < 3.0 * v + 1.0,
+            "v = {v}: particles thrown at {} m/s",
+            r.max_particle_speed_m_s
+        );
+        let m = evaluate(&bed, &plough, &r, &ArchardParams::default()).unwrap();
+        for b in &m.bottoms {
+            let d = &b.force.draft;
+            assert!(
+                d.mean.is_finite() && d.mean < 0.0,
+                "v = {v}: {} draft {} N",
+                b.name,
+                d.mean
+            );
+            assert!(b.force.lateral.mean.is_finite() && b.force.vertical.mean.is_finite());
+        }
+        assert!(m.inversion.left.index.is_finite() && m.inversion.centre.index.is_finite());
+        eprintln!(
+            "v = {v} m/s: {} steps, total draft {:.3} N, max particle speed {:.3} m/s",
+            r.steps, m.draft_total_n, r.max_particle_speed_m_s
+        );
+    }
+}
+
+#[test]
+fn speeds_outside_the_range_are_refused() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let dir = tempfile::tempdir().unwrap();
+    for v in ["0.05", "3.5"] {
+        let out = Command::new(env!("CARGO_BIN_EXE_mbopt"))
+            .current_dir(dir.path())
+            .args([
+                "simulate",
+                &format!("{root}/configs/literature.toml"),
+                "--speed",
+                v,
+            ])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "--speed {v} accepted");
+        assert!(err.contains("0.1") && err.contains("3 m/s"), "{err}");
+        assert!(
+            std::fs::read_dir(dir.path()).unwrap().next().is_none(),
+            "--speed {v}: wrote output"
+        );
+    }
+}
