@@ -289,6 +289,20 @@ pub fn summary_text(r: &SearchReport) -> String {
             "no design beats the modified anchor by more than the seed spread within the limits"
         }
     );
+    if let Some(p) = &r.paired_gain_fresh {
+        s += &format!(
+            "Paired by fresh seed (same beds, common random numbers): best − modified = {} ± {} over {} \
+             seed(s); {}.\n",
+            fmt(p.mean),
+            fmt(p.std),
+            p.n,
+            match p.resolved() {
+                Some(true) => "differs from zero at 95 % confidence (Student's t)",
+                Some(false) => "not distinguishable from zero at 95 % confidence (Student's t)",
+                None => "one seed cannot resolve it",
+            }
+        );
+    }
     if let Some(x) = &r.best_x {
         s += "\nBest design variables: ";
         s += &r

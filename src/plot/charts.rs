@@ -10,7 +10,7 @@ use thiserror::Error;
 
 use super::register_font;
 
-const FONT: &str = "sans-serif";
+pub(super) const FONT: &str = "sans-serif";
 
 /// Why a chart could not be drawn.
 #[derive(Debug, Error)]
@@ -154,7 +154,7 @@ fn span(v: impl Iterator<Item = f64>, what: &'static str) -> Result<(f64, f64), 
 
 type DrawResult = Result<(), String>;
 
-fn err<E: std::fmt::Display>(e: E) -> String {
+pub(super) fn err<E: std::fmt::Display>(e: E) -> String {
     e.to_string()
 }
 

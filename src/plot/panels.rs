@@ -2,12 +2,11 @@
 //! Used for "each metric against wall time" (`mbopt fidelity`), where one chart per metric would scatter the
 //! picture over many files.
 
+use super::charts::{err, FONT};
 use super::register_font;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
-
-const FONT: &str = "sans-serif";
 
 /// A point with a symmetric error bar and a label drawn beside it.
 #[derive(Clone, Debug)]
@@ -42,12 +41,8 @@ pub struct PanelChart {
     pub panels: Vec<Panel>,
 }
 
-fn err<E: std::fmt::Display>(e: E) -> String {
-    e.to_string()
-}
-
 fn finite(p: &ErrPoint) -> bool {
-    p.x.is_finite() && p.y.is_finite() && p.err.is_finite() && (p.x > 0.0 || !p.x.is_nan())
+    p.x.is_finite() && p.y.is_finite() && p.err.is_finite()
 }
 
 /// Padded (lo, hi) of values; log axes pad by a factor.

@@ -4,3 +4,4 @@ pub mod bed_cache;
 pub mod cache;
 pub mod evaluation;
 pub mod search;
+pub mod stats;

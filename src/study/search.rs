@@ -801,6 +801,10 @@ pub struct SearchReport {
     /// Best − modified on fresh seeds, and whether that exceeds the seed spread while feasible.
     pub gain_fresh_over_modified: f64,
     pub beats_modified_by_more_than_spread: bool,
+    /// Best − modified paired by fresh seed (the same bed under both designs: common random numbers), with
+    /// whether it differs from zero at 95 % confidence (Student's t; needs two fresh seeds or more).
+    #[serde(default)]
+    pub paired_gain_fresh: Option<crate::study::stats::Stat>,
     pub improvements: Vec<Improvement>,
     /// Best feasible objective after each search evaluation.
     pub convergence: Vec<(usize, f64)>,
@@ -1029,6 +1033,13 @@ pub fn run_search(ev: &StudyEvaluator) -> anyhow::Result<SearchReport> {
     let fresh: Vec<f64> = best_fresh.iter().flatten().copied().collect();
     let best_fresh_mean = mean(&fresh);
     let gain = best_fresh_mean - stats[1].fresh_mean;
+    // stats[1].objective: study seed first, then the spread seeds, aligned with `best_fresh`.
+    let paired: Vec<f64> = best_fresh
+        .iter()
+        .zip(stats[1].objective.iter().skip(1))
+        .filter_map(|(b, m)| Some((*b)? - (*m)?))
+        .collect();
+    let paired_gain_fresh = crate::study::stats::Stat::of(&paired);
     let state = ev.state();
     let mut stats = stats.into_iter();
     let literature = stats.next().expect("two anchors");
@@ -1045,6 +1056,7 @@ pub fn run_search(ev: &StudyEvaluator) -> anyhow::Result<SearchReport> {
         modified,
         beats_modified_by_more_than_spread: result.best_feasible && gain > spread,
         gain_fresh_over_modified: gain,
+        paired_gain_fresh,
         best_fresh_std: sample_std(&fresh),
         best_fresh_mean,
         best_fresh,

@@ -1,0 +1,65 @@
+//! Seed statistics for comparing designs on common random numbers: mean ± sample standard deviation, and
+//! whether a paired difference (same beds, two designs) differs from zero at 95 % confidence (Student's t).
+
+use serde::{Deserialize, Serialize};
+
+/// Mean, sample standard deviation and count.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Stat {
+    pub mean: f64,
+    /// Sample standard deviation (n − 1); 0 for n = 1.
+    pub std: f64,
+    pub n: usize,
+}
+
+impl Stat {
+    pub fn of(v: &[f64]) -> Option<Stat> {
+        if v.is_empty() {
+            return None;
+        }
+        let n = v.len();
+        let mean = v.iter().sum::<f64>() / n as f64;
+        let std = if n > 1 {
+            (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt()
+        } else {
+            0.0
+        };
+        Some(Stat { mean, std, n })
+    }
+
+    /// Whether the mean differs from zero at 95 % confidence: |mean| > t(0.975, n − 1) · std / √n (Student's
+    /// t, two-sided; `None` for n < 2: no spread to judge by).
+    pub fn resolved(&self) -> Option<bool> {
+        (self.n >= 2)
+            .then(|| self.mean.abs() > t975(self.n - 1) * self.std / (self.n as f64).sqrt())
+    }
+}
+
+/// Two-sided 95 % critical value of Student's t with `dof` degrees of freedom (table values; 1.96 beyond 30).
+pub fn t975(dof: usize) -> f64 {
+    const T: [f64; 10] = [
+        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228,
+    ];
+    match dof {
+        0 => f64::INFINITY,
+        1..=10 => T[dof - 1],
+        11..=20 => 2.228 - (dof - 10) as f64 * (2.228 - 2.086) / 10.0,
+        21..=30 => 2.086 - (dof - 20) as f64 * (2.086 - 2.042) / 10.0,
+        _ => 1.96,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn student_t_and_resolution() {
+        // 95 % two-sided Student's t: 12.706 at 1 dof, 2.228 at 10, 1.96 in the limit.
+        assert_eq!((t975(1), t975(10), t975(1000)), (12.706, 2.228, 1.96));
+        // Δ = 1, 3 (mean 2, SE 1): 2 < 12.706 · 1, not resolved with two seeds; Δ = 2.0, 2.2 is.
+        assert_eq!(Stat::of(&[1.0, 3.0]).unwrap().resolved(), Some(false));
+        assert_eq!(Stat::of(&[2.0, 2.2]).unwrap().resolved(), Some(true));
+        assert_eq!(Stat::of(&[2.0]).unwrap().resolved(), None);
+    }
+}
