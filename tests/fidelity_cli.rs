@@ -1,5 +1,7 @@
-//! `mbopt fidelity`: bad study files get clear errors; a one-level study on the micro preset writes the
-//! table, CSV, JSON and plots, and a rerun answers from the evaluation cache with the same numbers.
+//! `mbopt reproduce` and `mbopt fidelity`: bad fidelity study files get clear errors; `reproduce` at the
+//! micro preset writes the paper-shaped tables, JSON and plot; a one-level fidelity study on the same preset and
+//! seed answers entirely from the evaluation cache `reproduce` filled (same numbers), and writes its table, CSV,
+//! JSON and plots.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -79,14 +81,69 @@ fn bad_fidelity_studies_name_the_field() {
 }
 
 #[test]
-fn micro_study_writes_outputs_and_resumes_from_cache() {
+fn reproduce_then_fidelity_share_the_evaluation_cache() {
     let dir = tempfile::tempdir().unwrap();
+    let rep = Command::new(bin())
+        .current_dir(dir.path())
+        .args([
+            "reproduce",
+            "--fidelity",
+            "micro",
+            "--speed",
+            "1.0",
+            "--literature",
+        ])
+        .arg(root().join("studies/literature-tiny.toml"))
+        .arg("--modified")
+        .arg(root().join("studies/modified-tiny.toml"))
+        .args([
+            "--out",
+            "rep",
+            "--bed-cache",
+            "beds",
+            "--eval-cache",
+            "evals",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        rep.status.success(),
+        "{}",
+        String::from_utf8_lossy(&rep.stderr)
+    );
+    let md = std::fs::read_to_string(dir.path().join("rep/reproduce.md")).unwrap();
+    for want in [
+        "## Forces on the bottoms",
+        "## Mass fractions and inversion index",
+        "## Total wear",
+        "fidelity `micro`, seed 1",
+    ] {
+        assert!(md.contains(want), "reproduce.md lacks {want:?}:\n{md}");
+    }
+    for f in ["reproduce.json", "draft_vs_speed.svg", "draft_vs_speed.png"] {
+        assert!(dir.path().join("rep").join(f).is_file(), "missing {f}");
+    }
+    let rj: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("rep/reproduce.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(rj["cached_runs"], 0);
+    assert_eq!(
+        std::fs::read_dir(dir.path().join("evals")).unwrap().count(),
+        2
+    );
+
     let p = study(dir.path(), "[[level]]\nfidelity = \"micro\"\nseeds = [1]\n");
     let first = run(dir.path(), &p);
     assert!(
         first.status.success(),
         "{}",
         String::from_utf8_lossy(&first.stderr)
+    );
+    // Nothing new was computed: both evaluations came from reproduce's cache entries.
+    assert_eq!(
+        std::fs::read_dir(dir.path().join("evals")).unwrap().count(),
+        2
     );
     let res = dir.path().join("res");
     for f in [
@@ -103,25 +160,23 @@ fn micro_study_writes_outputs_and_resumes_from_cache() {
         serde_json::from_str(&std::fs::read_to_string(res.join("fidelity.json")).unwrap()).unwrap();
     let rows = json["rows"].as_array().unwrap();
     assert_eq!(rows.len(), 2);
-    for r in rows {
+    for (r, design) in rows.iter().zip(["literature", "modified"]) {
+        assert_eq!(r["design"], design);
         let d = r["values"]["draft_total_n"].as_f64().unwrap();
+        let want = rj[design][1]["speeds"][0]["metrics"]["draft_total_n"]
+            .as_f64()
+            .unwrap();
+        assert_eq!(d, want, "{design}: fidelity and reproduce disagree");
         assert!(d.is_finite() && d > 0.0, "draft {d}");
         assert!(r["values"]["inversion_mean"].as_f64().unwrap().is_finite());
         assert!(r["wall_s"].as_f64().unwrap() > 0.0);
+        assert!(r["particle_steps"].as_u64().unwrap() > 0);
     }
     assert_eq!(json["reference_level"], "micro");
-    assert_eq!(
-        std::fs::read_dir(dir.path().join("evals")).unwrap().count(),
-        2
-    );
-    // Rerun: every evaluation from the cache, the same rows.
+    // Rerun: the same rows.
     let second = run(dir.path(), &p);
     assert!(second.status.success());
     let again: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(res.join("fidelity.json")).unwrap()).unwrap();
     assert_eq!(again["rows"], json["rows"]);
-    assert_eq!(
-        std::fs::read_dir(dir.path().join("evals")).unwrap().count(),
-        2
-    );
 }

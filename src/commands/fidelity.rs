@@ -117,6 +117,9 @@ pub struct Row {
     pub particles: usize,
     /// Ploughing wall time of the evaluation (every speed, metrics and stress included; bed excluded) [s].
     pub wall_s: f64,
+    /// Moving particle-steps of the evaluation (Σ over speeds of active particles × steps): a cost measure
+    /// that, unlike wall time, does not depend on what else the machine was doing.
+    pub particle_steps: u64,
     /// Time to prepare the bed when this evaluation prepared it (once per level and seed) [s].
     pub bed_prepare_s: Option<f64>,
     pub request_key: String,
@@ -150,6 +153,9 @@ pub struct LevelSummary {
     pub wall_s_per_evaluation: f64,
     /// Reference wall time / this level's.
     pub speedup_vs_reference: f64,
+    /// Mean moving particle-steps of one evaluation, and the reference's over this level's.
+    pub particle_steps_per_evaluation: f64,
+    pub particle_steps_ratio_vs_reference: f64,
     pub bed_prepare_s: Option<f64>,
     pub metrics: BTreeMap<String, MetricAtLevel>,
 }
@@ -227,6 +233,15 @@ pub fn summarise(study: &FidelityStudyFile, rows: &[Row]) -> Result<Vec<LevelSum
         v.iter().sum::<f64>() / v.len().max(1) as f64
     };
     let ref_wall = wall(reference);
+    let psteps = |level: &str| {
+        let v: Vec<f64> = rows
+            .iter()
+            .filter(|r| r.level == level)
+            .map(|r| r.particle_steps as f64)
+            .collect();
+        v.iter().sum::<f64>() / v.len().max(1) as f64
+    };
+    let ref_psteps = psteps(reference);
     let err = |x: Option<Stat>, r: Option<Stat>| match (x, r) {
         (Some(x), Some(r)) if r.mean != 0.0 => Some(100.0 * (x.mean - r.mean) / r.mean.abs()),
         _ => None,
@@ -267,6 +282,8 @@ pub fn summarise(study: &FidelityStudyFile, rows: &[Row]) -> Result<Vec<LevelSum
             particles: level_rows.first().map_or(0, |r| r.particles),
             wall_s_per_evaluation: wall(name),
             speedup_vs_reference: ref_wall / wall(name),
+            particle_steps_per_evaluation: psteps(name),
+            particle_steps_ratio_vs_reference: ref_psteps / psteps(name),
             bed_prepare_s: (!preps.is_empty())
                 .then(|| preps.iter().sum::<f64>() / preps.len() as f64),
             metrics,
@@ -295,8 +312,9 @@ pub fn report(levels: &[LevelSummary]) -> String {
     };
     let _ = writeln!(
         s,
-        "Reference (finest level run): `{}`. Cost = mean ploughing wall time of one evaluation (one design, \
-         every speed; metrics and stress included; bed preparation, once per seed, listed apart). \
+        "Reference (finest level run): `{}`. Cost = moving particle-steps of one evaluation (active particles × \
+         steps, every speed: independent of what else the machine ran) and its ploughing wall time (metrics and \
+         stress included; bed preparation, once per seed, listed apart). \
          Spread = sample standard deviation over seeds (each seed its own bed). Δ = modified − literature, \
          paired by seed; \"resolved\" = Δ differs from zero at 95 % confidence (Student's t over the paired \
          seeds; a level with one seed cannot resolve).\n",
@@ -304,14 +322,14 @@ pub fn report(levels: &[LevelSummary]) -> String {
     );
     let _ = writeln!(
         s,
-        "| level | R [mm] | bed L×W×D [m] | dt [T_R] | active margin [m] | particles | seeds | wall s / evaluation | × faster than reference | bed preparation [s] |"
+        "| level | R [mm] | bed L×W×D [m] | dt [T_R] | active margin [m] | particles | seeds | moving particle-steps / evaluation | × fewer than reference | wall s / evaluation | × faster than reference | bed preparation [s] |"
     );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|---|");
     for l in levels {
         let f = &l.fidelity;
         let _ = writeln!(
             s,
-            "| {} | {} | {}×{}×{} | {} | {} | {} | {:?} | {:.1} | {:.1} | {} |",
+            "| {} | {} | {}×{}×{} | {} | {} | {} | {:?} | {:.3e} | {:.1} | {:.1} | {:.1} | {} |",
             l.level,
             f.particle_radius_mm,
             f.bed_length_m,
@@ -321,6 +339,8 @@ pub fn report(levels: &[LevelSummary]) -> String {
             f.active_margin_m,
             l.particles,
             l.seeds,
+            l.particle_steps_per_evaluation,
+            l.particle_steps_ratio_vs_reference,
             l.wall_s_per_evaluation,
             l.speedup_vs_reference,
             l.bed_prepare_s
@@ -357,7 +377,8 @@ pub fn report(levels: &[LevelSummary]) -> String {
 }
 
 fn csv(rows: &[Row]) -> String {
-    let mut s = String::from("level,seed,design,particles,wall_s,bed_prepare_s,request_key");
+    let mut s =
+        String::from("level,seed,design,particles,particle_steps,wall_s,bed_prepare_s,request_key");
     for m in &METRICS {
         s.push(',');
         s.push_str(m.key);
@@ -366,11 +387,12 @@ fn csv(rows: &[Row]) -> String {
     for r in rows {
         let _ = write!(
             s,
-            "{},{},{},{},{:.3},{},{}",
+            "{},{},{},{},{},{:.3},{},{}",
             r.level,
             r.seed,
             r.design,
             r.particles,
+            r.particle_steps,
             r.wall_s,
             r.bed_prepare_s.map_or(String::new(), |b| format!("{b:.3}")),
             r.request_key
@@ -521,6 +543,7 @@ pub fn run(args: &FidelityArgs) -> Result<()> {
             design: design.into(),
             particles: r.particles,
             wall_s: r.speeds.iter().map(|x| x.wall_s).sum(),
+            particle_steps: r.speeds.iter().map(|x| x.active_particle_steps).sum(),
             bed_prepare_s: (!r.bed_from_cache).then_some(r.bed_wall_s),
             request_key: r.request_key.clone(),
             values,
@@ -603,6 +626,7 @@ mod tests {
             seed,
             design: design.into(),
             particles: 10,
+            particle_steps: (wall * 100.0) as u64,
             wall_s: wall,
             bed_prepare_s: None,
             request_key: String::new(),
@@ -639,6 +663,7 @@ mod tests {
         assert!((l[0].wall_s_per_evaluation - 2.0).abs() < 1e-12);
         assert!((l[0].speedup_vs_reference - 20.0).abs() < 1e-12);
         assert!((l[1].speedup_vs_reference - 1.0).abs() < 1e-12);
+        assert!((l[0].particle_steps_ratio_vs_reference - 20.0).abs() < 1e-12);
         let t = &l[0].metrics["draft_total_n"];
         assert!((t.error_literature_pct.unwrap() - 10.0).abs() < 1e-9);
         assert!((t.error_modified_pct.unwrap() - 100.0 * (10.25 - 12.1) / 12.1).abs() < 1e-9);

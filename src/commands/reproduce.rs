@@ -31,7 +31,12 @@ pub struct ReproduceArgs<'a> {
 #[derive(Serialize)]
 struct Saved<'a> {
     machine: String,
+    /// This command's wall time [s].
     wall_s: f64,
+    /// Σ of the evaluations' own wall times, measured when they ran [s].
+    evaluations_wall_s: f64,
+    /// Speed runs answered from the evaluation cache.
+    cached_runs: usize,
     literature: (&'a EvalRequest, &'a EvalResult),
     modified: (&'a EvalRequest, &'a EvalResult),
 }
@@ -259,24 +264,30 @@ pub fn run(args: &ReproduceArgs) -> Result<()> {
     });
     let mut bar = Progress::new("reproduce", 1000);
     let mut results = Vec::new();
+    let mut hits = 0;
     for (i, req) in [&lit_req, &mod_req].into_iter().enumerate() {
         let name = req.design.design.name.clone();
-        let (r, _) = cached_evaluation(
+        let (r, h) = cached_evaluation(
             req,
             args.eval_cache,
             Some(args.bed_cache),
             &mut |stage, f| bar.fraction(&format!("{name}: {stage}"), (i as f64 + f) / 2.0),
         )?;
+        hits += h;
         results.push(r);
     }
     bar.finish();
     let (lit, md) = (&results[0], &results[1]);
     let wall = t.elapsed().as_secs_f64();
+    // Cached speeds cost nothing now: report what the evaluations took when they ran.
+    let eval_wall: f64 = results.iter().map(|r| r.wall_s).sum();
+    let runs = 2 * args.speeds_m_s.len();
     let mut report = format!(
-        "# mbopt reproduce: literature vs modified\n\nmbopt {}, machine: {}, wall time {:.0} s\n\n",
+        "# mbopt reproduce: literature vs modified\n\nmbopt {}, machine: {}; the {runs} ploughing runs took \
+         {eval_wall:.0} s of wall time when they ran (bed preparation included; {hits} of them read from the \
+         evaluation cache by this command, which took {wall:.0} s)\n\n",
         env!("CARGO_PKG_VERSION"),
         machine(),
-        wall
     );
     report.push_str(&tables(lit, md));
     std::fs::create_dir_all(&out)?;
@@ -286,6 +297,8 @@ pub fn run(args: &ReproduceArgs) -> Result<()> {
         &Saved {
             machine: machine(),
             wall_s: wall,
+            evaluations_wall_s: eval_wall,
+            cached_runs: hits,
             literature: (&lit_req, lit),
             modified: (&mod_req, md),
         },
