@@ -93,3 +93,37 @@ fn speeds_outside_the_range_are_refused() {
         );
     }
 }
+
+/// Too little soil under the share for the particle size is refused before any step, with the needed depth.
+#[test]
+fn share_too_close_to_the_floor_is_refused() {
+    let spec = BedSpec {
+        length_m: 0.4,
+        width_m: 0.25,
+        depth_m: 0.035,
+        radius_m: 0.005,
+        radius_spread: 0.1,
+        seed: 3,
+        dt_factor: 0.2,
+        soil: SoilFile::paper(),
+        algorithm: BED_ALGORITHM,
+    };
+    let bed = prepare(&spec, &mut |_| {}).unwrap();
+    let surf = paper::modified(SCALE, 0.0024).generate().unwrap();
+    let plough = PloughSpec {
+        tool: surf.mesh,
+        working_depth_m: 0.150 * SCALE,
+        cut_width_m: 0.250 * SCALE,
+        speed_m_s: 1.0,
+        layout: Layout {
+            setback_m: 0.64 * SCALE,
+            active_margin_m: 0.05,
+            ..Layout::default()
+        },
+    };
+    let err = run(&bed, &plough, &mut |_| {}).unwrap_err().to_string();
+    assert!(
+        err.contains("2 mean particle diameters") && err.contains("deepen the bed"),
+        "{err}"
+    );
+}

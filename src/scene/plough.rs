@@ -184,6 +184,21 @@ pub fn run_observed(
             )));
         }
     }
+    // Likewise below the share: with less than two particle diameters between the lowest point of the tool and
+    // the rigid floor, the share presses soil onto the floor and jams it (R = 7 mm under a 1/4-scale share on a
+    // 0.06 m bed, 1.6 diameters: the overlap guard stopped 2 of 3 seeds; 2.25 diameters ran clean).
+    let floor_gap = z_edge + lo[2];
+    let need = 4.0 * bs.radius_m;
+    if floor_gap < need {
+        return Err(SceneError::Invalid(format!(
+            "the bottoms' lowest point runs {floor_gap:.4} m above the bed floor (bed depth {:.3} m − working \
+             depth {:.4} m): it must stay {need:.4} m (2 mean particle diameters) clear of the floor, or the share \
+             crushes the soil onto it; deepen the bed (at least {:.3} m) or use smaller particles",
+            bs.depth_m,
+            spec.working_depth_m,
+            spec.working_depth_m - lo[2] + need
+        )));
+    }
     let travel_total = bs.length_m - lay.end_clearance_m + lay.start_gap_m;
     let dt = bs.dt();
     let steps_move = (travel_total / spec.speed_m_s / dt).ceil() as u64;
