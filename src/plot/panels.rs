@@ -92,6 +92,7 @@ fn draw_panel<DB: DrawingBackend>(p: &Panel, area: &DrawingArea<DB, Shift>) -> R
             let mut chart = $chart;
             chart
                 .configure_mesh()
+                .x_labels(4)
                 .x_desc(&p.x_label)
                 .y_desc(&p.y_label)
                 .label_style((FONT, 11))
