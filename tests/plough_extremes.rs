@@ -8,19 +8,19 @@
 use mbopt::config::soil::SoilFile;
 use mbopt::geometry::paper;
 use mbopt::metrics::wear::ArchardParams;
-use mbopt::scene::bed::{prepare, BedSpec, BED_ALGORITHM};
+use mbopt::scene::bed::{prepare, Bed, BedSpec, BED_ALGORITHM};
 use mbopt::scene::evaluate::evaluate;
 use mbopt::scene::plough::{run, Layout, PloughSpec};
 use std::process::Command;
 
 const SCALE: f64 = 0.12;
 
-#[test]
-fn slowest_and_fastest_speeds_stay_bounded() {
+/// A settled 0.4 × 0.25 m bed of R = 5 mm (±10 %) paper soil, `depth_m` deep.
+fn bed(depth_m: f64) -> Bed {
     let spec = BedSpec {
         length_m: 0.4,
         width_m: 0.25,
-        depth_m: 0.04,
+        depth_m,
         radius_m: 0.005,
         radius_spread: 0.1,
         seed: 3,
@@ -28,7 +28,12 @@ fn slowest_and_fastest_speeds_stay_bounded() {
         soil: SoilFile::paper(),
         algorithm: BED_ALGORITHM,
     };
-    let bed = prepare(&spec, &mut |_| {}).unwrap();
+    prepare(&spec, &mut |_| {}).unwrap()
+}
+
+#[test]
+fn slowest_and_fastest_speeds_stay_bounded() {
+    let bed = bed(0.04);
     let surf = paper::modified(SCALE, 0.0024).generate().unwrap();
     for v in [0.1, 3.0] {
         let plough = PloughSpec {
@@ -97,18 +102,7 @@ fn speeds_outside_the_range_are_refused() {
 /// Too little soil under the share for the particle size is refused before any step, with the needed depth.
 #[test]
 fn share_too_close_to_the_floor_is_refused() {
-    let spec = BedSpec {
-        length_m: 0.4,
-        width_m: 0.25,
-        depth_m: 0.035,
-        radius_m: 0.005,
-        radius_spread: 0.1,
-        seed: 3,
-        dt_factor: 0.2,
-        soil: SoilFile::paper(),
-        algorithm: BED_ALGORITHM,
-    };
-    let bed = prepare(&spec, &mut |_| {}).unwrap();
+    let bed = bed(0.035);
     let surf = paper::modified(SCALE, 0.0024).generate().unwrap();
     let plough = PloughSpec {
         tool: surf.mesh,

@@ -284,14 +284,7 @@ fn combine(c: Combine, v: &[f64]) -> f64 {
     }
 }
 
-/// Sample standard deviation (n − 1); 0 for fewer than two values.
-pub fn sample_std(v: &[f64]) -> f64 {
-    if v.len() < 2 {
-        return 0.0;
-    }
-    let m = v.iter().sum::<f64>() / v.len() as f64;
-    (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() - 1) as f64).sqrt()
-}
+pub use super::stats::sample_std;
 
 /// Pooled standard deviation of several groups: √(Σ (nᵢ − 1) sᵢ² / Σ (nᵢ − 1)).
 pub fn pooled_std(groups: &[Vec<f64>]) -> f64 {

@@ -3,6 +3,15 @@
 
 use serde::{Deserialize, Serialize};
 
+/// Sample standard deviation (n − 1 in the denominator); 0 for fewer than two values.
+pub fn sample_std(v: &[f64]) -> f64 {
+    if v.len() < 2 {
+        return 0.0;
+    }
+    let m = v.iter().sum::<f64>() / v.len() as f64;
+    (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() - 1) as f64).sqrt()
+}
+
 /// Mean, sample standard deviation and count.
 #[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Stat {
@@ -18,13 +27,11 @@ impl Stat {
             return None;
         }
         let n = v.len();
-        let mean = v.iter().sum::<f64>() / n as f64;
-        let std = if n > 1 {
-            (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt()
-        } else {
-            0.0
-        };
-        Some(Stat { mean, std, n })
+        Some(Stat {
+            mean: v.iter().sum::<f64>() / n as f64,
+            std: sample_std(v),
+            n,
+        })
     }
 
     /// Whether the mean differs from zero at 95 % confidence: |mean| > t(0.975, n − 1) · std / √n (Student's
