@@ -146,6 +146,10 @@ pub enum Command {
         /// Directory of cached beds [default: <output_dir>/beds].
         #[arg(long)]
         bed_cache: Option<PathBuf>,
+        /// Per-speed evaluation cache shared with `mbopt reproduce` and `mbopt fidelity` (e.g. out/evals):
+        /// runs they made are reused [default: none, only the study's own cache].
+        #[arg(long)]
+        eval_cache: Option<PathBuf>,
     },
     /// One ploughing evaluation in one process: request JSON (design, soil, fidelity, speeds, seed) in,
     /// result JSON out (written atomically).
@@ -167,5 +171,9 @@ pub enum Command {
         /// Directory of cached beds [default: <output_dir>/beds].
         #[arg(long)]
         bed_cache: Option<PathBuf>,
+        /// Per-speed evaluation cache shared with `mbopt reproduce` and `mbopt fidelity` (e.g. out/evals):
+        /// runs they made are reused [default: none, only the study's own cache].
+        #[arg(long)]
+        eval_cache: Option<PathBuf>,
     },
 }

@@ -67,13 +67,21 @@ fn main() {
             eval_cache: &eval_cache,
             out: out.as_deref(),
         }),
-        Command::Search { study, bed_cache } => commands::search::run(&study, bed_cache.as_deref()),
+        Command::Search {
+            study,
+            bed_cache,
+            eval_cache,
+        } => commands::search::run(&study, bed_cache.as_deref(), eval_cache.as_deref()),
         Command::Eval {
             request,
             out,
             bed_cache,
         } => commands::eval::run(&request, out.as_deref(), bed_cache.as_deref()),
-        Command::Pareto { study, bed_cache } => commands::pareto::run(&study, bed_cache.as_deref()),
+        Command::Pareto {
+            study,
+            bed_cache,
+            eval_cache,
+        } => commands::pareto::run(&study, bed_cache.as_deref(), eval_cache.as_deref()),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

@@ -261,3 +261,64 @@ fn bad_requests_and_studies_fail_with_file_and_field() {
         "nothing evaluated for a bad study"
     );
 }
+
+#[test]
+fn verify_section_reevaluates_best_and_anchors_at_the_finer_fidelity() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = study(dir.path(), 8);
+    let micro = root().join("configs/fidelity/micro.toml");
+    let text = std::fs::read_to_string(&p).unwrap()
+        + &format!(
+            "\n[verify]\nfidelity = \"{}\"\nseeds = [4, 5]\n",
+            micro.display()
+        );
+    std::fs::write(&p, text).unwrap();
+    run_ok(&["search", p.to_str().unwrap()], Some("synthetic"));
+    let out = dir.path().join("out");
+    let s = summary(&out);
+    let v = &s["verification"];
+    assert_eq!(v["fidelity"]["name"], "micro");
+    assert_eq!(v["seeds"], serde_json::json!([4, 5]));
+    let designs = v["designs"].as_array().unwrap();
+    let names: Vec<_> = designs
+        .iter()
+        .map(|d| d["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["best", "literature", "modified"]);
+    for d in designs {
+        assert_eq!(d["objective"].as_array().unwrap().len(), 2);
+    }
+    // The paired differences are the per-seed differences of the reported objectives.
+    let obj = |i: usize, k: usize| designs[i]["objective"][k].as_f64().unwrap();
+    let m = ((obj(0, 0) - obj(2, 0)) + (obj(0, 1) - obj(2, 1))) / 2.0;
+    let got = v["best_minus_modified"]["mean"].as_f64().unwrap();
+    assert!((got - m).abs() < 1e-12, "{got} vs {m}");
+    assert_eq!(v["best_minus_modified"]["n"], 2);
+    // Six verification rows in the CSV, at the verification seeds.
+    let csv = std::fs::read_to_string(out.join("evaluations.csv")).unwrap();
+    let rows: Vec<_> = csv.lines().filter(|l| l.contains(",verify,")).collect();
+    assert_eq!(rows.len(), 6, "{csv}");
+    let md = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    assert!(md.contains("Verification at fidelity `micro`"), "{md}");
+    assert!(md.contains("best − modified"), "{md}");
+    // Bad [verify] sections name the field.
+    for (bad, field) in [
+        ("seeds = [4, 5]", "seeds = []"),
+        (micro.to_str().unwrap(), "no-such-level"),
+    ] {
+        let t = std::fs::read_to_string(&p).unwrap().replace(bad, field);
+        let q = dir.path().join("bad.toml");
+        std::fs::write(&q, t).unwrap();
+        let o = mbopt(&["search", q.to_str().unwrap()], Some("synthetic"))
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{err}");
+        let want = if field.starts_with("seeds") {
+            "verify.seeds"
+        } else {
+            "verify.fidelity"
+        };
+        assert!(err.contains(want) && err.contains("bad.toml"), "{err}");
+    }
+}

@@ -27,10 +27,10 @@ pub fn front_csv(r: &ParetoReport) -> String {
 }
 
 /// Run `mbopt pareto`.
-pub fn run(study: &Path, bed_cache: Option<&Path>) -> Result<()> {
+pub fn run(study: &Path, bed_cache: Option<&Path>, eval_cache: Option<&Path>) -> Result<()> {
     let plan = StudyPlan::load(study)?;
     let (out, cache_dir, beds) = dirs(&plan, bed_cache);
-    let backend = backend(beds)?;
+    let backend = backend(beds, eval_cache)?;
     let (ladder, per) = plan.pareto_ladder()?;
     let total = 2 + ladder.len() * per;
     let report = with_progress(&format!("pareto {}", plan.study.study.name), total, |cb| {

@@ -10,7 +10,7 @@ use crate::plot::charts::{
 };
 use crate::study::search::{
     run_search, Backend, DemBackend, EvaluationRow, ProgressState, SearchReport, StudyEvaluator,
-    StudyPlan, SyntheticBackend, DRAFT,
+    StudyPlan, SyntheticBackend, Verification, DRAFT,
 };
 use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
@@ -24,7 +24,7 @@ use super::progress::Progress;
 pub const TEST_BACKEND_ENV: &str = "MBOPT_TEST_BACKEND";
 
 /// The evaluation backend: the DEM, or the analytic one when [`TEST_BACKEND_ENV`] asks for it.
-pub fn backend(bed_dir: PathBuf) -> Result<Box<dyn Backend>> {
+pub fn backend(bed_dir: PathBuf, eval_dir: Option<&Path>) -> Result<Box<dyn Backend>> {
     match std::env::var(TEST_BACKEND_ENV) {
         Ok(v) if v.starts_with("synthetic") => {
             let ms = match v.split_once(':') {
@@ -40,7 +40,10 @@ pub fn backend(bed_dir: PathBuf) -> Result<Box<dyn Backend>> {
         Ok(v) if !v.is_empty() => {
             anyhow::bail!("{TEST_BACKEND_ENV}={v}: allowed \"synthetic\" or \"synthetic:<ms>\"")
         }
-        _ => Ok(Box::new(DemBackend { bed_dir })),
+        _ => Ok(Box::new(DemBackend {
+            bed_dir,
+            eval_dir: eval_dir.map(Path::to_path_buf),
+        })),
     }
 }
 
@@ -80,13 +83,16 @@ pub fn with_progress<T>(
 }
 
 /// Run `mbopt search`.
-pub fn run(study: &Path, bed_cache: Option<&Path>) -> Result<()> {
+pub fn run(study: &Path, bed_cache: Option<&Path>, eval_cache: Option<&Path>) -> Result<()> {
     let plan = StudyPlan::load(study)?;
     let (out, cache_dir, beds) = dirs(&plan, bed_cache);
-    let backend = backend(beds)?;
+    let backend = backend(beds, eval_cache)?;
     let st = &plan.study.study;
-    let total =
-        2 * (1 + st.spread_seeds.len()) + st.max_evaluations as usize + st.spread_seeds.len();
+    let verify = plan.verify.as_ref().map_or(0, |(_, seeds)| 3 * seeds.len());
+    let total = 2 * (1 + st.spread_seeds.len())
+        + st.max_evaluations as usize
+        + st.spread_seeds.len()
+        + verify;
     let report = with_progress(&format!("search {}", st.name), total, |cb| {
         let ev = StudyEvaluator::new(&plan, backend.as_ref(), &cache_dir, cb)?;
         run_search(&ev)
@@ -231,6 +237,58 @@ fn fmt(v: f64) -> String {
 }
 
 /// `summary.md`: best vs literature vs modified with the seed spread.
+/// The `[verify]` section of `summary.md`: objective per seed of the three designs at the finer fidelity
+/// and the paired differences.
+pub fn verification_text(v: &Verification) -> String {
+    let mut s = format!(
+        "\n## Verification at fidelity `{}` (R = {} mm, bed {} × {} × {} m), seeds {:?}\n\n| design |",
+        v.fidelity.name,
+        v.fidelity.particle_radius_mm,
+        v.fidelity.bed_length_m,
+        v.fidelity.bed_width_m,
+        v.fidelity.bed_depth_m,
+        v.seeds
+    );
+    for seed in &v.seeds {
+        s += &format!(" objective seed {seed} | draft [N] seed {seed} |");
+    }
+    s += " feasible |\n|---|";
+    s += &"---|---|".repeat(v.seeds.len());
+    s += "---|\n";
+    for d in &v.designs {
+        s += &format!("| {} |", d.name);
+        for (o, f) in d.objective.iter().zip(&d.draft_total_n) {
+            s += &format!(
+                " {} | {} |",
+                o.map_or("failed".into(), fmt),
+                f.map_or("–".into(), fmt)
+            );
+        }
+        s += &format!(" {} |\n", d.feasible.iter().all(|f| *f));
+    }
+    s += "\nPaired by seed (the same bed under each design):\n\n";
+    for (name, st) in [
+        ("best − modified", &v.best_minus_modified),
+        ("best − literature", &v.best_minus_literature),
+        ("modified − literature", &v.modified_minus_literature),
+    ] {
+        if let Some(p) = st {
+            s += &format!(
+                "- {name}: {} ± {} over {} seed(s): {}\n",
+                fmt(p.mean),
+                fmt(p.std),
+                p.n,
+                match p.resolved() {
+                    Some(true) => "differs from zero at 95 % confidence (Student's t)",
+                    Some(false) => "not distinguishable from zero at 95 % confidence",
+                    None => "one seed cannot resolve it",
+                }
+            );
+        }
+    }
+    s
+}
+
 pub fn summary_text(r: &SearchReport) -> String {
     let mut s = format!(
         "# Design search `{}`\n\nmbopt {} · backend {} · fidelity `{}` · bed seed {} · spread seeds {:?} · {} search evaluations ({} computed now, {} from the cache) · {:.0} s\n\n",
@@ -250,15 +308,24 @@ pub fn summary_text(r: &SearchReport) -> String {
         fmt(r.seed_spread)
     );
     s += "| design | objective (study seed) | fresh seeds mean ± std | draft [N] | wear [mm] | stress [MPa] | feasible |\n|---|---|---|---|---|---|---|\n";
+    // One fresh seed has no spread: say so instead of printing ± 0.
+    let one_seed = r.study.study.spread_seeds.len() < 2;
+    let spread = |sd: f64| {
+        if one_seed {
+            " (1 seed)".to_string()
+        } else {
+            format!(" ± {}", fmt(sd))
+        }
+    };
     let c = |o: &crate::optimize::Outcome, n: &str| {
         o.constraint(n).map_or("–".into(), |c| fmt(c.value))
     };
     if let Some(o) = &r.best_outcome {
         s += &format!(
-            "| best | {} | {} ± {} | {} | {} | {} | {} |\n",
+            "| best | {} | {}{} | {} | {} | {} | {} |\n",
             fmt(o.objective().unwrap_or(f64::NAN)),
             fmt(r.best_fresh_mean),
-            fmt(r.best_fresh_std),
+            spread(r.best_fresh_std),
             c(o, DRAFT),
             c(o, crate::study::search::WEAR),
             c(o, crate::study::search::STRESS),
@@ -268,11 +335,11 @@ pub fn summary_text(r: &SearchReport) -> String {
     for a in [&r.literature, &r.modified] {
         let o = &a.outcome;
         s += &format!(
-            "| {} | {} | {} ± {} | {} | {} | {} | {} |\n",
+            "| {} | {} | {}{} | {} | {} | {} | {} |\n",
             a.name,
             fmt(o.objective().unwrap_or(f64::NAN)),
             fmt(a.fresh_mean),
-            fmt(a.fresh_std),
+            spread(a.fresh_std),
             c(o, DRAFT),
             c(o, crate::study::search::WEAR),
             c(o, crate::study::search::STRESS),
@@ -302,6 +369,24 @@ pub fn summary_text(r: &SearchReport) -> String {
                 None => "one seed cannot resolve it",
             }
         );
+    }
+    if let Some(l) = &r.local_scatter {
+        s += &format!(
+            "Local scatter: the study-seed objective of the {} evaluated designs within {} (scaled) of the best has \
+             sample std {} ({}).\n",
+            l.n,
+            crate::study::search::LOCAL_RADIUS,
+            fmt(l.std),
+            if l.std > r.seed_spread {
+                "larger than the seed spread σ: on one bed, near-identical designs differ by this much, so a \
+                 study-seed gain below it is noise"
+            } else {
+                "within the seed spread σ"
+            }
+        );
+    }
+    if let Some(v) = &r.verification {
+        s += &verification_text(v);
     }
     if let Some(x) = &r.best_x {
         s += "\nBest design variables: ";

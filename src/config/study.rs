@@ -120,6 +120,19 @@ pub struct ParetoSection {
     pub evaluations_per_level: Option<u64>,
 }
 
+/// `[verify]` (optional): after the search, the best design and both anchors re-evaluated at another
+/// (finer) fidelity on these seeds, each seed's bed shared by the three designs, so the paired differences
+/// say whether the ranking found at the search fidelity holds at the finer one.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VerifySection {
+    /// Fidelity preset name or path to a `.toml` fidelity file (relative to the study file).
+    pub fidelity: String,
+    /// Bed seeds of the verification (the anchors' runs are shared with `mbopt fidelity` through
+    /// `--eval-cache`).
+    pub seeds: Vec<u64>,
+}
+
 /// A whole study file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -131,6 +144,8 @@ pub struct StudyFile {
     pub limits: Limits,
     #[serde(default)]
     pub pareto: ParetoSection,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub verify: Option<VerifySection>,
     /// Directory of the study file (set by [`StudyFile::load`]; preset names resolve from it).
     #[serde(skip)]
     pub source_dir: PathBuf,
@@ -144,6 +159,11 @@ impl StudyFile {
         f.source_dir = dir.to_path_buf();
         if f.study.fidelity.ends_with(".toml") && Path::new(&f.study.fidelity).is_relative() {
             f.study.fidelity = dir.join(&f.study.fidelity).display().to_string();
+        }
+        if let Some(v) = &mut f.verify {
+            if v.fidelity.ends_with(".toml") && Path::new(&v.fidelity).is_relative() {
+                v.fidelity = dir.join(&v.fidelity).display().to_string();
+            }
         }
         for p in [
             &mut f.study.literature_design,
@@ -265,19 +285,41 @@ impl StudyFile {
         if let Some(n) = self.pareto.evaluations_per_level {
             c.int_range("pareto.evaluations_per_level", n, 3, 100_000);
         }
+        if let Some(v) = &self.verify {
+            c.rule(
+                !v.seeds.is_empty(),
+                "verify.seeds",
+                "[]".into(),
+                "list at least one seed",
+            );
+        }
         c.finish()?;
         DesignFile::load(&s.literature_design)?;
         DesignFile::load(&s.modified_design)?;
         super::soil::SoilFile::load(&s.soil)?;
         super::fidelity::FidelityFile::load(&self.fidelity_path(path)?)?;
+        if let Some(p) = self.verify_fidelity_path(path)? {
+            super::fidelity::FidelityFile::load(&p)?;
+        }
         Ok(())
+    }
+
+    /// The fidelity file of `verify.fidelity` (resolved like `study.fidelity`), if the study has `[verify]`.
+    pub fn verify_fidelity_path(&self, path: &Path) -> Result<Option<PathBuf>, ConfigError> {
+        self.verify
+            .as_ref()
+            .map(|v| self.preset_path(path, "verify.fidelity", &v.fidelity))
+            .transpose()
     }
 
     /// The fidelity file of `study.fidelity`: a path ending in `.toml` (relative to the study file), or a
     /// preset name looked up as `configs/fidelity/<name>.toml` beside or above the study file's directory,
     /// then under the working directory.
     pub fn fidelity_path(&self, path: &Path) -> Result<PathBuf, ConfigError> {
-        let name = &self.study.fidelity;
+        self.preset_path(path, "study.fidelity", &self.study.fidelity)
+    }
+
+    fn preset_path(&self, path: &Path, field: &str, name: &str) -> Result<PathBuf, ConfigError> {
         if name.ends_with(".toml") {
             return Ok(PathBuf::from(name));
         }
@@ -296,7 +338,7 @@ impl StudyFile {
             .ok_or_else(|| ConfigError::Invalid {
                 file: path.to_path_buf(),
                 message: format!(
-                    "field `study.fidelity` = \"{name}\": no preset file found (tried {}); give a preset name or a path to a .toml fidelity file",
+                    "field `{field}` = \"{name}\": no preset file found (tried {}); give a preset name or a path to a .toml fidelity file",
                     tried.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
                 ),
             })

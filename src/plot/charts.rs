@@ -377,6 +377,8 @@ impl Drawable for ScatterChart {
             .collect();
         let (x0, x1) = span(all.iter().map(|p| p.0), "scatter chart").map_err(err)?;
         let (y0, y1) = span(all.iter().map(|p| p.1), "scatter chart").map_err(err)?;
+        // Headroom above the highest point for the legend (upper right), so no marked point hides under it.
+        let y1 = y1 + 0.25 * (y1 - y0);
         let mut chart = ChartBuilder::on(root)
             .caption(&self.title, (FONT, 24))
             .margin(15)

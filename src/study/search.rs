@@ -18,7 +18,7 @@
 //! literature design is still evaluated as itself (its own profile) as a reference.
 
 use super::cache::{cache_key, Cache, CacheError};
-use super::evaluation::{run_evaluation, EvalRequest, EvalResult};
+use super::evaluation::{cached_evaluation, run_evaluation, EvalRequest, EvalResult};
 use crate::config::design::DesignFile;
 use crate::config::fidelity::{FidelityFile, FidelitySection, Metric};
 use crate::config::soil::SoilFile;
@@ -160,9 +160,12 @@ pub trait Backend: Sync {
     fn run(&self, req: &EvalRequest) -> anyhow::Result<EvalSummary>;
 }
 
-/// The real ploughing evaluation (`study::evaluation::run_evaluation`) with an on-disk bed cache.
+/// The real ploughing evaluation (`study::evaluation::run_evaluation`) with an on-disk bed cache and,
+/// when `eval_dir` is set, the per-speed evaluation cache shared with `mbopt reproduce` and `mbopt
+/// fidelity` (`study::evaluation::cached_evaluation`), so runs those commands already made are reused.
 pub struct DemBackend {
     pub bed_dir: PathBuf,
+    pub eval_dir: Option<PathBuf>,
 }
 
 impl Backend for DemBackend {
@@ -170,7 +173,10 @@ impl Backend for DemBackend {
         "dem"
     }
     fn run(&self, req: &EvalRequest) -> anyhow::Result<EvalSummary> {
-        let (r, _) = run_evaluation(req, Some(&self.bed_dir), &mut |_, _| {})?;
+        let r = match &self.eval_dir {
+            Some(dir) => cached_evaluation(req, dir, Some(&self.bed_dir), &mut |_, _| {})?.0,
+            None => run_evaluation(req, Some(&self.bed_dir), &mut |_, _| {})?.0,
+        };
         Ok(summarize(&r, self.name()))
     }
 }
@@ -248,6 +254,8 @@ pub struct StudyPlan {
     pub soil: SoilFile,
     pub fidelity: FidelitySection,
     pub space: DesignSpace,
+    /// `[verify]`: the finer fidelity and its seeds.
+    pub verify: Option<(FidelitySection, Vec<u64>)>,
 }
 
 fn value_of(d: &DesignFile, name: &str) -> f64 {
@@ -319,6 +327,13 @@ impl StudyPlan {
         };
         let soil = SoilFile::load(&s.soil)?;
         let fidelity = FidelityFile::load(&study.fidelity_path(path)?)?.fidelity;
+        let verify = match study.verify_fidelity_path(path)? {
+            Some(p) => Some((
+                FidelityFile::load(&p)?.fidelity,
+                study.verify.as_ref().map_or(vec![], |v| v.seeds.clone()),
+            )),
+            None => None,
+        };
         let field = |field: &str, message: String| StudyError::Field {
             file: path.to_path_buf(),
             field: field.into(),
@@ -342,15 +357,19 @@ impl StudyPlan {
             ),
             (true, Metric::Inversion, "objective"),
         ];
-        for (want, m, f) in needs {
-            if want && !fidelity.metrics.contains(&m) {
-                return Err(field(
-                    f,
-                    format!(
-                        "needs the {m:?} metric, which fidelity `{}` does not compute (its metrics: {:?})",
-                        fidelity.name, fidelity.metrics
-                    ),
-                ));
+        let levels = std::iter::once(("study.fidelity", &fidelity))
+            .chain(verify.iter().map(|(f, _)| ("verify.fidelity", f)));
+        for (level_field, level) in levels {
+            for (want, m, f) in needs {
+                if want && !level.metrics.contains(&m) {
+                    return Err(field(
+                        f,
+                        format!(
+                            "needs the {m:?} metric, which fidelity `{}` ({level_field}) does not compute (its metrics: {:?})",
+                            level.name, level.metrics
+                        ),
+                    ));
+                }
             }
         }
         let mut vars = Vec::new();
@@ -394,6 +413,7 @@ impl StudyPlan {
             soil,
             fidelity,
             space,
+            verify,
         })
     }
 
@@ -672,7 +692,7 @@ impl<'a> StudyEvaluator<'a> {
             } else {
                 st.computed += 1;
             }
-            if req.seed == self.seed {
+            if req.seed == self.seed && req.fidelity == self.plan.fidelity {
                 let o = self.plan.outcome(&s);
                 if o.is_feasible() {
                     let f = o.objective().unwrap_or(f64::NEG_INFINITY);
@@ -771,6 +791,58 @@ pub struct Improvement {
     pub seed_spread: f64,
 }
 
+/// Radius, in scaled units (each variable's range = 1), of the neighbourhood of the best design whose
+/// study-seed objectives measure the local scatter (`SearchReport::local_scatter`).
+pub const LOCAL_RADIUS: f64 = 0.05;
+
+/// Sample spread of the study-seed objective over the evaluated designs within [`LOCAL_RADIUS`] of the
+/// best one (itself included; `None` below three). On one bed a sub-degree change of the surface still
+/// changes the particle trajectories, so this design-to-design scatter can exceed the seed spread at
+/// the anchors: a gain smaller than it is noise, common random numbers or not.
+pub fn local_scatter(history: &History, best: usize) -> Option<crate::study::stats::Stat> {
+    let b = &history.records[best];
+    let v: Vec<f64> = history
+        .records
+        .iter()
+        .filter(|r| r.evaluated && r.stage == b.stage)
+        .filter(|r| {
+            r.u.iter()
+                .zip(&b.u)
+                .map(|(p, q)| (p - q).powi(2))
+                .sum::<f64>()
+                .sqrt()
+                <= LOCAL_RADIUS
+        })
+        .filter_map(|r| r.outcome.objective())
+        .collect();
+    if v.len() < 3 {
+        return None;
+    }
+    crate::study::stats::Stat::of(&v)
+}
+
+/// One design of the verification: per verification seed, its objective and whether it met the limits.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct VerifiedDesign {
+    pub name: String,
+    pub objective: Vec<Option<f64>>,
+    pub feasible: Vec<bool>,
+    pub draft_total_n: Vec<Option<f64>>,
+}
+
+/// The best design and both anchors re-evaluated at the `[verify]` fidelity, paired by seed.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Verification {
+    pub fidelity: FidelitySection,
+    pub seeds: Vec<u64>,
+    /// Best, literature, modified.
+    pub designs: Vec<VerifiedDesign>,
+    /// Paired (same bed) differences of the objective over the seeds.
+    pub best_minus_modified: Option<crate::study::stats::Stat>,
+    pub best_minus_literature: Option<crate::study::stats::Stat>,
+    pub modified_minus_literature: Option<crate::study::stats::Stat>,
+}
+
 /// Everything `mbopt search` reports.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct SearchReport {
@@ -798,6 +870,12 @@ pub struct SearchReport {
     /// whether it differs from zero at 95 % confidence (Student's t; needs two fresh seeds or more).
     #[serde(default)]
     pub paired_gain_fresh: Option<crate::study::stats::Stat>,
+    /// `[verify]`: best and both anchors at the finer fidelity.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub verification: Option<Verification>,
+    /// Study-seed objective scatter around the best design ([`local_scatter`]).
+    #[serde(default)]
+    pub local_scatter: Option<crate::study::stats::Stat>,
     pub improvements: Vec<Improvement>,
     /// Best feasible objective after each search evaluation.
     pub convergence: Vec<(usize, f64)>,
@@ -994,6 +1072,7 @@ pub fn run_search(ev: &StudyEvaluator) -> anyhow::Result<SearchReport> {
     rows.extend(history_rows(ev, &history, "search")?);
     let best_x = result.best.map(|i| history.records[i].x.clone());
     let best_outcome = result.best.map(|i| history.records[i].outcome.clone());
+    let local_scatter = result.best.and_then(|i| local_scatter(&history, i));
     let mut best_fresh = Vec::new();
     if let Some(x) = &best_x {
         let reqs: Vec<EvalRequest> = st
@@ -1020,9 +1099,6 @@ pub fn run_search(ev: &StudyEvaluator) -> anyhow::Result<SearchReport> {
             });
         }
     }
-    for (i, r) in rows.iter_mut().enumerate() {
-        r.n = i + 1;
-    }
     let fresh: Vec<f64> = best_fresh.iter().flatten().copied().collect();
     let best_fresh_mean = mean(&fresh);
     let gain = best_fresh_mean - stats[1].fresh_mean;
@@ -1033,6 +1109,13 @@ pub fn run_search(ev: &StudyEvaluator) -> anyhow::Result<SearchReport> {
         .filter_map(|(b, m)| Some((*b)? - (*m)?))
         .collect();
     let paired_gain_fresh = crate::study::stats::Stat::of(&paired);
+    let verification = match (&plan.verify, &best_x) {
+        (Some((fidelity, seeds)), Some(x)) => Some(verify(ev, fidelity, seeds, x, &mut rows)?),
+        _ => None,
+    };
+    for (i, r) in rows.iter_mut().enumerate() {
+        r.n = i + 1;
+    }
     let state = ev.state();
     let mut stats = stats.into_iter();
     let literature = stats.next().expect("two anchors");
@@ -1050,6 +1133,8 @@ pub fn run_search(ev: &StudyEvaluator) -> anyhow::Result<SearchReport> {
         beats_modified_by_more_than_spread: result.best_feasible && gain > spread,
         gain_fresh_over_modified: gain,
         paired_gain_fresh,
+        verification,
+        local_scatter,
         best_fresh_std: sample_std(&fresh),
         best_fresh_mean,
         best_fresh,
@@ -1063,6 +1148,80 @@ pub fn run_search(ev: &StudyEvaluator) -> anyhow::Result<SearchReport> {
         computed: state.computed,
         from_cache: state.cached,
         wall_s: t0.elapsed().as_secs_f64(),
+    })
+}
+
+/// The `[verify]` step: the best design (`x`) and the two published designs as their files (so their
+/// runs are the ones `mbopt fidelity` makes, shared through `--eval-cache`) on each verification seed at
+/// the verification fidelity; rows appended to `rows` with role "verify".
+fn verify(
+    ev: &StudyEvaluator,
+    fidelity: &FidelitySection,
+    seeds: &[u64],
+    x: &[f64],
+    rows: &mut Vec<EvaluationRow>,
+) -> anyhow::Result<Verification> {
+    let plan = ev.plan;
+    let designs = [
+        ("best", plan.design_at(x, &plan.study.study.name)),
+        ("literature", plan.literature.clone()),
+        ("modified", plan.modified.clone()),
+    ];
+    let mut reqs = Vec::new();
+    for &seed in seeds {
+        for (_, d) in &designs {
+            let mut r = plan.request(d.clone(), seed);
+            r.fidelity = fidelity.clone();
+            reqs.push(r);
+        }
+    }
+    let mut out: Vec<VerifiedDesign> = designs
+        .iter()
+        .map(|(n, _)| VerifiedDesign {
+            name: n.to_string(),
+            objective: vec![],
+            feasible: vec![],
+            draft_total_n: vec![],
+        })
+        .collect();
+    for (k, r) in ev.summaries(&reqs).into_iter().enumerate() {
+        let sum = r.map_err(stop)?;
+        let (seed, i) = (seeds[k / designs.len()], k % designs.len());
+        let o = plan.outcome(&sum);
+        let d = &mut out[i];
+        d.objective.push(o.objective());
+        d.feasible.push(o.is_feasible());
+        d.draft_total_n.push(o.constraint(DRAFT).map(|c| c.value));
+        rows.push(EvaluationRow {
+            n: 0,
+            role: "verify".into(),
+            label: designs[i].0.into(),
+            stage: 0,
+            seed,
+            x: plan.vector_of(&designs[i].1),
+            evaluated: true,
+            objective: o.objective(),
+            feasible: o.is_feasible(),
+            failure: sum.failure.clone(),
+            summary: Some(sum),
+        });
+    }
+    let diff = |a: usize, b: usize| {
+        let v: Vec<f64> = out[a]
+            .objective
+            .iter()
+            .zip(&out[b].objective)
+            .filter_map(|(p, q)| Some((*p)? - (*q)?))
+            .collect();
+        crate::study::stats::Stat::of(&v)
+    };
+    Ok(Verification {
+        fidelity: fidelity.clone(),
+        seeds: seeds.to_vec(),
+        best_minus_modified: diff(0, 2),
+        best_minus_literature: diff(0, 1),
+        modified_minus_literature: diff(2, 1),
+        designs: out,
     })
 }
 
@@ -1157,4 +1316,51 @@ pub fn run_pareto(ev: &StudyEvaluator) -> anyhow::Result<ParetoReport> {
         from_cache: state.cached,
         wall_s: t0.elapsed().as_secs_f64(),
     })
+}
+
+#[cfg(test)]
+mod local_scatter_tests {
+    use super::*;
+    use crate::optimize::{Outcome, Proposer, Record};
+
+    fn rec(u: [f64; 2], f: Option<f64>, evaluated: bool) -> Record {
+        Record {
+            x: u.to_vec(),
+            u: u.to_vec(),
+            outcome: match f {
+                Some(objective) => Outcome::Evaluated {
+                    objective,
+                    constraints: vec![],
+                },
+                None => Outcome::Failed { reason: "x".into() },
+            },
+            evaluated,
+            proposer: Proposer::Anchor,
+            stage: 0,
+        }
+    }
+
+    /// The scatter is the sample std of the objectives within LOCAL_RADIUS of the best (best included),
+    /// leaving out designs farther away, failed ones and pre-check rejections; None below three values.
+    #[test]
+    fn local_scatter_takes_the_neighbourhood_of_the_best() {
+        let h = History {
+            records: vec![
+                rec([0.5, 0.5], Some(2.0), true),
+                rec([0.52, 0.5], Some(1.8), true),
+                rec([0.5, 0.53], Some(1.9), true),
+                rec([0.6, 0.5], Some(0.0), true),   // 0.1 away: out
+                rec([0.5, 0.51], None, true),       // failed: no objective
+                rec([0.51, 0.5], Some(9.0), false), // never evaluated
+            ],
+        };
+        let s = local_scatter(&h, 0).unwrap();
+        assert_eq!(s.n, 3);
+        assert!((s.mean - 1.9).abs() < 1e-12);
+        assert!((s.std - 0.1).abs() < 1e-12, "{}", s.std);
+        let few = History {
+            records: h.records[..2].to_vec(),
+        };
+        assert!(local_scatter(&few, 0).is_none());
+    }
 }
