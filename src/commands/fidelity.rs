@@ -224,23 +224,14 @@ pub fn summarise(study: &FidelityStudyFile, rows: &[Row]) -> Result<Vec<LevelSum
         .last()
         .context("a fidelity study needs at least one level")?
         .name;
-    let wall = |level: &str| {
-        let v: Vec<f64> = rows
-            .iter()
-            .filter(|r| r.level == level)
-            .map(|r| r.wall_s)
-            .collect();
+    // Mean over a level's evaluations of one cost measure.
+    let level_mean = |level: &str, cost: fn(&Row) -> f64| {
+        let v: Vec<f64> = rows.iter().filter(|r| r.level == level).map(cost).collect();
         v.iter().sum::<f64>() / v.len().max(1) as f64
     };
+    let wall = |level: &str| level_mean(level, |r| r.wall_s);
+    let psteps = |level: &str| level_mean(level, |r| r.particle_steps as f64);
     let ref_wall = wall(reference);
-    let psteps = |level: &str| {
-        let v: Vec<f64> = rows
-            .iter()
-            .filter(|r| r.level == level)
-            .map(|r| r.particle_steps as f64)
-            .collect();
-        v.iter().sum::<f64>() / v.len().max(1) as f64
-    };
     let ref_psteps = psteps(reference);
     let err = |x: Option<Stat>, r: Option<Stat>| match (x, r) {
         (Some(x), Some(r)) if r.mean != 0.0 => Some(100.0 * (x.mean - r.mean) / r.mean.abs()),

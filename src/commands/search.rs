@@ -88,7 +88,7 @@ pub fn run(study: &Path, bed_cache: Option<&Path>, eval_cache: Option<&Path>) ->
     let (out, cache_dir, beds) = dirs(&plan, bed_cache);
     let backend = backend(beds, eval_cache)?;
     let st = &plan.study.study;
-    let verify = plan.verify.as_ref().map_or(0, |(_, seeds)| 3 * seeds.len());
+    let verify = plan.study.verify.as_ref().map_or(0, |v| 3 * v.seeds.len());
     let total = 2 * (1 + st.spread_seeds.len())
         + st.max_evaluations as usize
         + st.spread_seeds.len()
@@ -278,11 +278,7 @@ pub fn verification_text(v: &Verification) -> String {
                 fmt(p.mean),
                 fmt(p.std),
                 p.n,
-                match p.resolved() {
-                    Some(true) => "differs from zero at 95 % confidence (Student's t)",
-                    Some(false) => "not distinguishable from zero at 95 % confidence",
-                    None => "one seed cannot resolve it",
-                }
+                p.verdict()
             );
         }
     }
@@ -363,11 +359,7 @@ pub fn summary_text(r: &SearchReport) -> String {
             fmt(p.mean),
             fmt(p.std),
             p.n,
-            match p.resolved() {
-                Some(true) => "differs from zero at 95 % confidence (Student's t)",
-                Some(false) => "not distinguishable from zero at 95 % confidence (Student's t)",
-                None => "one seed cannot resolve it",
-            }
+            p.verdict()
         );
     }
     if let Some(l) = &r.local_scatter {

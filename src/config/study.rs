@@ -157,13 +157,15 @@ impl StudyFile {
         let mut f: StudyFile = load_toml(path)?;
         let dir = path.parent().unwrap_or(Path::new("."));
         f.source_dir = dir.to_path_buf();
-        if f.study.fidelity.ends_with(".toml") && Path::new(&f.study.fidelity).is_relative() {
-            f.study.fidelity = dir.join(&f.study.fidelity).display().to_string();
-        }
-        if let Some(v) = &mut f.verify {
-            if v.fidelity.ends_with(".toml") && Path::new(&v.fidelity).is_relative() {
-                v.fidelity = dir.join(&v.fidelity).display().to_string();
+        // A fidelity given as a relative .toml path is relative to the study file (a preset name stays).
+        let rebase = |name: &mut String| {
+            if name.ends_with(".toml") && Path::new(name.as_str()).is_relative() {
+                *name = dir.join(&*name).display().to_string();
             }
+        };
+        rebase(&mut f.study.fidelity);
+        if let Some(v) = &mut f.verify {
+            rebase(&mut v.fidelity);
         }
         for p in [
             &mut f.study.literature_design,

@@ -254,8 +254,8 @@ pub struct StudyPlan {
     pub soil: SoilFile,
     pub fidelity: FidelitySection,
     pub space: DesignSpace,
-    /// `[verify]`: the finer fidelity and its seeds.
-    pub verify: Option<(FidelitySection, Vec<u64>)>,
+    /// `[verify]`: the finer fidelity (its seeds are `study.verify.seeds`).
+    pub verify_fidelity: Option<FidelitySection>,
 }
 
 fn value_of(d: &DesignFile, name: &str) -> f64 {
@@ -327,11 +327,8 @@ impl StudyPlan {
         };
         let soil = SoilFile::load(&s.soil)?;
         let fidelity = FidelityFile::load(&study.fidelity_path(path)?)?.fidelity;
-        let verify = match study.verify_fidelity_path(path)? {
-            Some(p) => Some((
-                FidelityFile::load(&p)?.fidelity,
-                study.verify.as_ref().map_or(vec![], |v| v.seeds.clone()),
-            )),
+        let verify_fidelity = match study.verify_fidelity_path(path)? {
+            Some(p) => Some(FidelityFile::load(&p)?.fidelity),
             None => None,
         };
         let field = |field: &str, message: String| StudyError::Field {
@@ -358,7 +355,7 @@ impl StudyPlan {
             (true, Metric::Inversion, "objective"),
         ];
         let levels = std::iter::once(("study.fidelity", &fidelity))
-            .chain(verify.iter().map(|(f, _)| ("verify.fidelity", f)));
+            .chain(verify_fidelity.iter().map(|f| ("verify.fidelity", f)));
         for (level_field, level) in levels {
             for (want, m, f) in needs {
                 if want && !level.metrics.contains(&m) {
@@ -413,7 +410,7 @@ impl StudyPlan {
             soil,
             fidelity,
             space,
-            verify,
+            verify_fidelity,
         })
     }
 
@@ -1103,14 +1100,10 @@ pub fn run_search(ev: &StudyEvaluator) -> anyhow::Result<SearchReport> {
     let best_fresh_mean = mean(&fresh);
     let gain = best_fresh_mean - stats[1].fresh_mean;
     // stats[1].objective: study seed first, then the spread seeds, aligned with `best_fresh`.
-    let paired: Vec<f64> = best_fresh
-        .iter()
-        .zip(stats[1].objective.iter().skip(1))
-        .filter_map(|(b, m)| Some((*b)? - (*m)?))
-        .collect();
-    let paired_gain_fresh = crate::study::stats::Stat::of(&paired);
-    let verification = match (&plan.verify, &best_x) {
-        (Some((fidelity, seeds)), Some(x)) => Some(verify(ev, fidelity, seeds, x, &mut rows)?),
+    let paired_gain_fresh =
+        crate::study::stats::Stat::paired(&best_fresh, stats[1].objective.get(1..).unwrap_or(&[]));
+    let verification = match (&plan.verify_fidelity, &plan.study.verify, &best_x) {
+        (Some(fidelity), Some(v), Some(x)) => Some(verify(ev, fidelity, &v.seeds, x, &mut rows)?),
         _ => None,
     };
     for (i, r) in rows.iter_mut().enumerate() {
@@ -1207,13 +1200,7 @@ fn verify(
         });
     }
     let diff = |a: usize, b: usize| {
-        let v: Vec<f64> = out[a]
-            .objective
-            .iter()
-            .zip(&out[b].objective)
-            .filter_map(|(p, q)| Some((*p)? - (*q)?))
-            .collect();
-        crate::study::stats::Stat::of(&v)
+        crate::study::stats::Stat::paired(&out[a].objective, &out[b].objective)
     };
     Ok(Verification {
         fidelity: fidelity.clone(),

@@ -34,6 +34,26 @@ impl Stat {
         })
     }
 
+    /// Stat of the differences a − b paired by index (the same bed under two designs), skipping pairs
+    /// where either value is missing; `None` when no pair has both.
+    pub fn paired(a: &[Option<f64>], b: &[Option<f64>]) -> Option<Stat> {
+        let v: Vec<f64> = a
+            .iter()
+            .zip(b)
+            .filter_map(|(x, y)| Some((*x)? - (*y)?))
+            .collect();
+        Stat::of(&v)
+    }
+
+    /// [`Stat::resolved`] in words, for reports.
+    pub fn verdict(&self) -> &'static str {
+        match self.resolved() {
+            Some(true) => "differs from zero at 95 % confidence (Student's t)",
+            Some(false) => "not distinguishable from zero at 95 % confidence (Student's t)",
+            None => "one seed cannot resolve it",
+        }
+    }
+
     /// Whether the mean differs from zero at 95 % confidence: |mean| > t(0.975, n − 1) · std / √n (Student's
     /// t, two-sided; `None` for n < 2: no spread to judge by).
     pub fn resolved(&self) -> Option<bool> {
