@@ -98,6 +98,9 @@ pub enum Command {
         /// Thread counts to time.
         #[arg(long, value_delimiter = ',', default_value = "1,2")]
         threads: Vec<usize>,
+        /// Verlet skin [mm] instead of the scene's 2 mm (LIGGGHTS `neighbor` skin; a speed knob only).
+        #[arg(long)]
+        skin_mm: Option<f64>,
         /// Settled-bed checkpoint (written on the first run, reused after).
         #[arg(long, default_value = "out/bench-bed.ckpt")]
         bed: PathBuf,

@@ -10,9 +10,10 @@ fn main() {
         Command::Bench {
             steps,
             threads,
+            skin_mm,
             bed,
             out,
-        } => commands::bench::run(steps, &threads, &bed, out.as_deref()),
+        } => commands::bench::run(steps, &threads, skin_mm, &bed, out.as_deref()),
         Command::Reproduce {
             fidelity,
             soil,

@@ -1,6 +1,7 @@
 //! `mbopt bench`: the DEM throughput benchmark (issue 3): the LIGGGHTS reference scene (`../shared/liggghts-bench/`:
 //! ~51 500 spheres of R = 5 mm settled in a 1.0 × 0.5 m box, full model HM + history + cdt + sjkr), timed on
-//! 1 and 2 threads; prints particle-steps per second and memory per particle, writes a JSON report.
+//! 1 and 2 threads; prints particle-steps per second, memory per particle and the share of each step
+//! phase, writes a JSON report.
 
 use crate::dem::bench::{measure, settle, BenchConfig};
 use crate::dem::Simulation;
@@ -8,13 +9,19 @@ use anyhow::{Context, Result};
 use std::path::Path;
 
 /// Run the benchmark; the settled bed is cached as a checkpoint at `bed` (reused when present).
-pub fn run(steps: u64, threads: &[usize], bed: &Path, out: Option<&Path>) -> Result<()> {
+pub fn run(
+    steps: u64,
+    threads: &[usize],
+    skin_mm: Option<f64>,
+    bed: &Path,
+    out: Option<&Path>,
+) -> Result<()> {
     let cfg = BenchConfig {
         steps,
         threads: threads.to_vec(),
         ..BenchConfig::default()
     };
-    let (sim, secs) = if bed.exists() {
+    let (mut sim, secs) = if bed.exists() {
         let bytes = std::fs::read(bed).with_context(|| format!("cannot read {}", bed.display()))?;
         (Simulation::restore(&bytes)?, 0.0)
     } else {
@@ -27,6 +34,12 @@ pub fn run(steps: u64, threads: &[usize], bed: &Path, out: Option<&Path>) -> Res
         crate::io::write_atomic(bed, |w| w.write_all(&bytes))?;
         (sim, secs)
     };
+    if let Some(mm) = skin_mm {
+        if !(mm.is_finite() && mm > 0.0 && mm <= 10.0) {
+            anyhow::bail!("--skin-mm {mm}: the Verlet skin must be in (0, 10] mm");
+        }
+        sim.set_skin(mm * 1e-3)?;
+    }
     let r = measure(&sim, &cfg, secs)?;
     println!(
         "particles {}  settle {:.1} s  bed top {:.4} m  pairs {}  memory {:.0} bytes/particle",
@@ -36,6 +49,16 @@ pub fn run(steps: u64, threads: &[usize], bed: &Path, out: Option<&Path>) -> Res
         println!(
             "threads {}  steps {}  {:.2} s  {:.4e} particle-steps/s  rebuilds {}",
             t.threads, steps, t.seconds, t.particle_steps_per_second, t.rebuilds
+        );
+        let p = &t.phases;
+        let pct = |x: f64| 100.0 * x / p.total_s().max(f64::MIN_POSITIVE);
+        println!(
+            "  phases: drift {:.0} %  rebuild {:.0} %  pairs {:.0} %  walls+meshes+gather {:.0} %  kick+checks {:.0} %",
+            pct(p.drift_s),
+            pct(p.rebuild_s),
+            pct(p.pairs_s),
+            pct(p.gather_s),
+            pct(p.kick_s)
         );
     }
     println!("machine: {}", super::reproduce::machine());

@@ -12,6 +12,7 @@ use rand::{Rng, SeedableRng};
 use super::error::DemResult;
 use super::materials::{Interaction, Material, MaterialTable};
 use super::particles::ParticleInit;
+use super::phase_times::PhaseTimes;
 use super::rolling::{LeverArm, RollingModel};
 use super::simulation::{SimConfig, Simulation};
 use super::walls::AxisWall;
@@ -69,6 +70,8 @@ pub struct BenchTiming {
     pub particle_steps_per_second: f64,
     /// Neighbour rebuilds during the timed steps.
     pub rebuilds: u64,
+    /// Wall time per step phase over the timed steps.
+    pub phases: PhaseTimes,
 }
 
 /// What the benchmark measured.
@@ -161,14 +164,17 @@ pub fn time_steps(
         let mut s = sim.clone();
         s.run(warm)?;
         let r0 = s.rebuild_count();
+        s.set_phase_timing(true);
         let t = Instant::now();
         s.run(steps)?;
         let seconds = t.elapsed().as_secs_f64();
+        let phases = s.phase_times().unwrap_or_default();
         Ok(BenchTiming {
             threads,
             seconds,
             particle_steps_per_second: s.particles().len() as f64 * steps as f64 / seconds,
             rebuilds: s.rebuild_count() - r0,
+            phases,
         })
     })
 }

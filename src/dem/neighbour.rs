@@ -149,41 +149,44 @@ impl PairList {
         rolling_spring: bool,
     ) -> Self {
         let n = pos.len();
-        let lists: Vec<Vec<u32>> = (0..n)
+        // Blocks of first particles, each scanned in order, concatenated in block order: the list is
+        // the same on any thread count.
+        const BLOCK: usize = 512;
+        let blocks: Vec<(Vec<u32>, Vec<u32>)> = (0..n.div_ceil(BLOCK))
             .into_par_iter()
-            .with_min_len(256)
-            .map(|a| {
-                let mut out = Vec::new();
-                let c = grid.coords(pos[a]);
-                let lo = [0, 1, 2].map(|k| c[k].saturating_sub(1));
-                let hi = [0, 1, 2].map(|k| (c[k] + 1).min(grid.dims[k] - 1));
-                for cz in lo[2]..=hi[2] {
-                    for cy in lo[1]..=hi[1] {
-                        let row = grid.index([lo[0], cy, cz]);
-                        let s = grid.cell_start[row] as usize;
-                        let e = grid.cell_start[row + (hi[0] - lo[0]) + 1] as usize;
-                        for b in s.max(a + 1)..e {
-                            if !active[a] && !active[b] {
-                                continue;
-                            }
-                            let cut = radius[a] + radius[b] + skin;
-                            if norm2(sub(pos[b], pos[a])) < cut * cut {
-                                out.push(b as u32);
+            .map(|blk| {
+                let (mut bi, mut bj) = (Vec::new(), Vec::new());
+                for a in blk * BLOCK..((blk + 1) * BLOCK).min(n) {
+                    let c = grid.coords(pos[a]);
+                    let lo = [0, 1, 2].map(|k| c[k].saturating_sub(1));
+                    let hi = [0, 1, 2].map(|k| (c[k] + 1).min(grid.dims[k] - 1));
+                    for cz in lo[2]..=hi[2] {
+                        for cy in lo[1]..=hi[1] {
+                            let row = grid.index([lo[0], cy, cz]);
+                            let s = grid.cell_start[row] as usize;
+                            let e = grid.cell_start[row + (hi[0] - lo[0]) + 1] as usize;
+                            for b in s.max(a + 1)..e {
+                                if !active[a] && !active[b] {
+                                    continue;
+                                }
+                                let cut = radius[a] + radius[b] + skin;
+                                if norm2(sub(pos[b], pos[a])) < cut * cut {
+                                    bi.push(a as u32);
+                                    bj.push(b as u32);
+                                }
                             }
                         }
                     }
                 }
-                out
+                (bi, bj)
             })
             .collect();
-        let total: usize = lists.iter().map(|l| l.len()).sum();
+        let total: usize = blocks.iter().map(|b| b.0.len()).sum();
         let mut i = Vec::with_capacity(total);
         let mut j = Vec::with_capacity(total);
-        for (a, l) in lists.iter().enumerate() {
-            for &b in l {
-                i.push(a as u32);
-                j.push(b);
-            }
+        for (bi, bj) in &blocks {
+            i.extend_from_slice(bi);
+            j.extend_from_slice(bj);
         }
         let mr = if rolling_spring {
             vec![[0.0; 3]; total]
@@ -240,47 +243,65 @@ impl PairList {
         pl
     }
 
-    /// Contact histories keyed by stable ids (lower id first, history oriented from the lower id).
-    pub fn saved_history(&self, ids: &[u32]) -> Vec<(u64, ContactHistory)> {
-        let mut out: Vec<(u64, ContactHistory)> = (0..self.i.len())
-            .filter(|&k| self.touch[k])
-            .map(|k| (k, self.hist(k)))
-            .filter(|(_, h)| *h != ContactHistory::default())
-            .map(|(k, h)| {
-                let (a, b) = (ids[self.i[k] as usize], ids[self.j[k] as usize]);
-                if a < b {
-                    (((a as u64) << 32) | b as u64, h)
-                } else {
-                    (((b as u64) << 32) | a as u64, negate(&h))
-                }
-            })
-            .collect();
-        out.sort_unstable_by_key(|e| e.0);
-        out
-    }
-
-    /// Restores histories saved by [`PairList::saved_history`] onto this (new) list.
-    pub fn restore_history(&mut self, ids: &[u32], saved: &[(u64, ContactHistory)]) {
-        if saved.is_empty() {
+    /// Carries the contact histories of `old` (built before the particles were permuted by `perm`,
+    /// new index k ← old index perm[k]) onto this new list: a pair that was touching with a non-zero
+    /// history keeps it, oriented from its new first particle (ξ → −ξ, M → −M when the order flipped).
+    /// Parallel over the new pairs; each looks its old pair up in the old list's CSR row (a few
+    /// entries), so no sort and no search over all pairs. Old indices beyond the old list (particles
+    /// added since) have no pairs.
+    pub fn carry_history(&mut self, old: &PairList, perm: &[u32]) {
+        if old.i.is_empty() {
             return;
         }
-        for k in 0..self.i.len() {
-            let (a, b) = (ids[self.i[k] as usize], ids[self.j[k] as usize]);
-            let (key, flip) = if a < b {
-                (((a as u64) << 32) | b as u64, false)
-            } else {
-                (((b as u64) << 32) | a as u64, true)
-            };
-            if let Ok(pos) = saved.binary_search_by_key(&key, |e| e.0) {
-                let h = saved[pos].1;
-                let h = if flip { negate(&h) } else { h };
-                self.xi[k] = h.xi;
-                if let Some(m) = self.mr.get_mut(k) {
-                    *m = h.mr;
+        let old_n = old.first_start.len().saturating_sub(1);
+        // For each new pair: the old pair index and whether the order flipped, or NONE.
+        const NONE: u32 = u32::MAX;
+        const FLIP: u32 = 1 << 31;
+        let src: Vec<u32> = self
+            .i
+            .par_iter()
+            .zip(self.j.par_iter())
+            .with_min_len(4096)
+            .map(|(&a, &b)| {
+                let (oa, ob) = (perm[a as usize], perm[b as usize]);
+                let (lo, hi, flip) = if oa < ob { (oa, ob, 0) } else { (ob, oa, FLIP) };
+                if lo as usize >= old_n {
+                    return NONE;
                 }
-                self.touch[k] = true;
+                let row = old.first_start[lo as usize] as usize
+                    ..old.first_start[lo as usize + 1] as usize;
+                for k in row {
+                    if old.j[k] == hi {
+                        return if old.touch[k] && old.hist(k) != ContactHistory::default() {
+                            k as u32 | flip
+                        } else {
+                            NONE
+                        };
+                    }
+                }
+                NONE
+            })
+            .collect();
+        let take = |s: u32, v: &[V3]| -> V3 {
+            if s == NONE {
+                return [0.0; 3];
+            }
+            let h = v[(s & !FLIP) as usize];
+            if s & FLIP != 0 {
+                [-h[0], -h[1], -h[2]]
+            } else {
+                h
+            }
+        };
+        self.xi = src.par_iter().map(|&s| take(s, &old.xi)).collect();
+        if !self.mr.is_empty() {
+            if old.mr.is_empty() {
+                self.mr = vec![[0.0; 3]; src.len()];
+            } else {
+                self.mr = src.par_iter().map(|&s| take(s, &old.mr)).collect();
             }
         }
+        self.touch = src.par_iter().map(|&s| s != NONE).collect();
     }
 
     /// Bytes held (capacity).
@@ -289,14 +310,6 @@ impl PairList {
             + (self.first_start.capacity() + self.second_start.capacity()) * 4
             + (self.xi.capacity() + self.mr.capacity()) * 24
             + self.touch.capacity()
-    }
-}
-
-/// Both springs seen from the other body: ξ → −ξ, M → −M.
-fn negate(h: &ContactHistory) -> ContactHistory {
-    ContactHistory {
-        xi: [-h.xi[0], -h.xi[1], -h.xi[2]],
-        mr: [-h.mr[0], -h.mr[1], -h.mr[2]],
     }
 }
 
@@ -352,5 +365,75 @@ mod tests {
             seen[pos as usize] += 1;
         }
         assert!(seen.iter().all(|&s| s == 1));
+    }
+    #[test]
+    fn histories_follow_their_pairs_through_a_permutation() {
+        // Each touching pair's spring must reach the same two particles after they are re-sorted,
+        // negated exactly when the pair's first particle changed; untouched or zero springs stay zero.
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let n = 400;
+        let pos: Vec<V3> = (0..n)
+            .map(|_| {
+                [
+                    0.1 * rng.random::<f64>(),
+                    0.05 * rng.random::<f64>(),
+                    0.05 * rng.random::<f64>(),
+                ]
+            })
+            .collect();
+        let radius = vec![0.003; n];
+        let active = vec![true; n];
+        let mut grid = Grid::new([0.0; 3], [0.1, 0.05, 0.05], 0.008);
+        let sorted = grid.sort_order(&pos);
+        let pos: Vec<V3> = sorted.iter().map(|&k| pos[k as usize]).collect();
+        grid.bin(&pos);
+        let mut old = PairList::build(&grid, &pos, &radius, &active, 0.002, true);
+        assert!(old.i.len() > 200, "too sparse: {}", old.i.len());
+        for k in 0..old.i.len() {
+            if k % 3 != 2 {
+                old.touch[k] = true;
+                old.xi[k] = [k as f64, 1.0, -2.0];
+                old.mr[k] = [0.5, k as f64, 3.0];
+            }
+        }
+        // Shuffle, then sort by cell again (the stable sort keeps the shuffled order inside each
+        // cell, so many pairs change their first particle): new k ← old perm[k].
+        let mut shuffle: Vec<u32> = (0..n as u32).collect();
+        for a in (1..n).rev() {
+            shuffle.swap(a, rng.random_range(0..=a));
+        }
+        let shuffled: Vec<V3> = shuffle.iter().map(|&k| pos[k as usize]).collect();
+        let perm: Vec<u32> = grid
+            .sort_order(&shuffled)
+            .iter()
+            .map(|&k| shuffle[k as usize])
+            .collect();
+        let new_pos: Vec<V3> = perm.iter().map(|&k| pos[k as usize]).collect();
+        grid.bin(&new_pos);
+        let mut new = PairList::build(&grid, &new_pos, &radius, &active, 0.002, true);
+        assert_eq!(new.i.len(), old.i.len());
+        new.carry_history(&old, &perm);
+        let (mut carried, mut flipped) = (0, 0);
+        for k in 0..new.i.len() {
+            let (oa, ob) = (perm[new.i[k] as usize], perm[new.j[k] as usize]);
+            let (lo, hi) = (oa.min(ob), oa.max(ob));
+            let ok = (old.first_start[lo as usize]..old.first_start[lo as usize + 1])
+                .find(|&q| old.j[q as usize] == hi)
+                .expect("same pair set") as usize;
+            let s = if oa < ob { 1.0 } else { -1.0 };
+            if ok % 3 != 2 {
+                carried += 1;
+                flipped += (oa > ob) as usize;
+                assert!(new.touch[k]);
+                assert_eq!(new.xi[k], old.xi[ok].map(|x| s * x));
+                assert_eq!(new.mr[k], old.mr[ok].map(|x| s * x));
+            } else {
+                assert!(!new.touch[k] && new.xi[k] == [0.0; 3] && new.mr[k] == [0.0; 3]);
+            }
+        }
+        assert!(
+            carried > 100 && flipped > 20,
+            "{carried} carried, {flipped} flipped"
+        );
     }
 }

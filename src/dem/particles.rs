@@ -4,6 +4,7 @@
 //! `id` is the stable identity a particle keeps for its whole life.
 
 use super::vec3::V3;
+use rayon::prelude::*;
 
 /// One particle to add to a simulation.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -80,8 +81,8 @@ impl Particles {
 
     /// Reorders every array so that new index k holds old index `perm[k]`.
     pub(crate) fn permute(&mut self, perm: &[u32]) {
-        fn p<T: Copy>(v: &mut Vec<T>, perm: &[u32]) {
-            let out: Vec<T> = perm.iter().map(|&k| v[k as usize]).collect();
+        fn p<T: Copy + Send + Sync>(v: &mut Vec<T>, perm: &[u32]) {
+            let out: Vec<T> = perm.par_iter().map(|&k| v[k as usize]).collect();
             *v = out;
         }
         p(&mut self.id, perm);

@@ -16,6 +16,7 @@ use super::materials::{MaterialTable, PairParams, STEEL};
 use super::mesh_tool::{MeshContact, MeshHit, RigidMotion, Tool};
 use super::neighbour::{Grid, PairList};
 use super::particles::{ParticleInit, Particles};
+use super::phase_times::{lap, PhaseTimes};
 use super::rolling::LeverArm;
 use super::rolling::RollingModel;
 use super::timestep::{hertz_contact_time, rayleigh_time, StabilityLimits};
@@ -203,6 +204,8 @@ pub struct Simulation {
     rebuilds: u64,
     /// Σ m of all particles [kg] (kinetic-energy floor).
     total_mass: f64,
+    /// Wall time per step phase, when switched on ([`Simulation::set_phase_timing`]).
+    phase_times: Option<PhaseTimes>,
 }
 
 impl std::fmt::Debug for PairOut {
@@ -247,6 +250,7 @@ impl Simulation {
             r_max: 0.0,
             rebuilds: 0,
             total_mass: 0.0,
+            phase_times: None,
         })
     }
 
@@ -526,6 +530,24 @@ impl Simulation {
             + self.tools.iter().map(|t| t.memory_bytes()).sum::<usize>()
     }
 
+    /// Switches per-phase wall-time accounting on (from zero) or off.
+    pub fn set_phase_timing(&mut self, on: bool) {
+        self.phase_times = on.then(PhaseTimes::default);
+    }
+
+    /// Wall time per step phase since [`Simulation::set_phase_timing`] switched it on.
+    pub fn phase_times(&self) -> Option<PhaseTimes> {
+        self.phase_times
+    }
+
+    /// Changes the Verlet skin [m] (a pure performance knob: the next step rebuilds the list with it).
+    pub fn set_skin(&mut self, skin: f64) -> DemResult<()> {
+        check_positive("skin", skin)?;
+        self.cfg.skin = skin;
+        self.need_rebuild = true;
+        Ok(())
+    }
+
     /// Runs `n` steps.
     pub fn run(&mut self, n: u64) -> DemResult<()> {
         for _ in 0..n {
@@ -563,32 +585,34 @@ impl Simulation {
         }
     }
 
-    /// Sorts particles by cell, rebuilds the pair list (carrying contact histories by stable id) and
+    /// Sorts particles by cell, rebuilds the pair list (carrying contact histories over) and
     /// the particle–triangle candidate lists.
     fn rebuild(&mut self) {
-        let n = self.p.len();
-        let saved = self.pairs.saved_history(&self.p.id);
         let h = 2.0 * self.r_max + self.cfg.skin;
         let mut grid = Grid::new(self.cfg.domain_lo, self.cfg.domain_hi, h);
         let perm = grid.sort_order(&self.p.position);
         self.p.permute(&perm);
         let nw = self.nw();
-        let mut wh = Vec::with_capacity(self.wall_hist.len());
-        let mut mh = Vec::with_capacity(n);
-        let mut wt = Vec::with_capacity(n);
-        for &k in &perm {
-            let k = k as usize;
-            wh.extend_from_slice(&self.wall_hist[k * nw..(k + 1) * nw]);
-            mh.push(std::mem::take(&mut self.mesh_hist[k]));
-            wt.push(self.wall_touch[k]);
-        }
+        let mut wh = vec![ContactHistory::default(); self.wall_hist.len()];
+        wh.par_chunks_mut(nw)
+            .zip(perm.par_iter())
+            .with_min_len(1024)
+            .for_each(|(w, &k)| {
+                let k = k as usize;
+                w.copy_from_slice(&self.wall_hist[k * nw..(k + 1) * nw]);
+            });
         self.wall_hist = wh;
-        self.wall_touch = wt;
-        self.mesh_hist = mh;
+        self.wall_touch = perm.iter().map(|&k| self.wall_touch[k as usize]).collect();
+        let mut mh = std::mem::take(&mut self.mesh_hist);
+        self.mesh_hist = perm
+            .iter()
+            .map(|&k| std::mem::take(&mut mh[k as usize]))
+            .collect();
         for (k, &id) in self.p.id.iter().enumerate() {
             self.index_of_id[id as usize] = k as u32;
         }
         grid.bin(&self.p.position);
+        let old = std::mem::take(&mut self.pairs);
         self.pairs = PairList::build(
             &grid,
             &self.p.position,
@@ -597,7 +621,8 @@ impl Simulation {
             self.cfg.skin,
             self.cfg.rolling == RollingModel::Epsd2,
         );
-        self.pairs.restore_history(&self.p.id, &saved);
+        self.pairs.carry_history(&old, &perm);
+        drop(old);
         self.pair_out.clear();
         self.pair_out.resize(self.pairs.i.len(), PairOut::default());
         self.x_ref.clone_from(&self.p.position);
@@ -660,6 +685,7 @@ impl Simulation {
 
     /// Advances one time step.
     pub fn step(&mut self) -> DemResult<()> {
+        let mut clock = self.phase_times.is_some().then(std::time::Instant::now);
         let dt = self.cfg.dt;
         let half = 0.5 * dt;
         // 1. Half kick + drift.
@@ -692,9 +718,17 @@ impl Simulation {
             tool_disp = tool_disp.max(tool.displacement_bound(t - self.t_ref));
         }
         let max_d = max_d2.sqrt();
+        lap(
+            &mut clock,
+            self.phase_times.as_mut().map(|p| &mut p.drift_s),
+        );
         if self.need_rebuild || 2.0 * max_d > self.cfg.skin || max_d + tool_disp > self.cfg.skin {
             self.rebuild();
         }
+        lap(
+            &mut clock,
+            self.phase_times.as_mut().map(|p| &mut p.rebuild_s),
+        );
         // 2. Pair forces into per-pair slots.
         let frac = self.cfg.limits.max_overlap_fraction;
         let bad_pair = self.pair_forces(frac);
@@ -710,6 +744,10 @@ impl Simulation {
                 limit: frac * self.p.radius[i].min(self.p.radius[j]),
             });
         }
+        lap(
+            &mut clock,
+            self.phase_times.as_mut().map(|p| &mut p.pairs_s),
+        );
         // 3. Mesh contacts (parallel over the particles near tools).
         let mesh_results = self.mesh_forces();
         // 4. Gather pair slots, gravity and walls per particle.
@@ -724,8 +762,14 @@ impl Simulation {
         }
         // 5. Mesh forces onto particles and tool accumulators, in particle order.
         self.apply_mesh(mesh_results, frac)?;
+        lap(
+            &mut clock,
+            self.phase_times.as_mut().map(|p| &mut p.gather_s),
+        );
         // 6. Half kick and checks.
-        self.final_kick_and_check()
+        let checked = self.final_kick_and_check();
+        lap(&mut clock, self.phase_times.as_mut().map(|p| &mut p.kick_s));
+        checked
     }
 
     /// Pair forces, parallel over blocks of first particles: each particle sums its own (first-side)
