@@ -236,7 +236,6 @@ fn fmt(v: f64) -> String {
     }
 }
 
-/// `summary.md`: best vs literature vs modified with the seed spread.
 /// The `[verify]` section of `summary.md`: objective per seed of the three designs at the finer fidelity
 /// and the paired differences.
 pub fn verification_text(v: &Verification) -> String {
@@ -285,6 +284,7 @@ pub fn verification_text(v: &Verification) -> String {
     s
 }
 
+/// `summary.md`: best vs literature vs modified with the seed spread.
 pub fn summary_text(r: &SearchReport) -> String {
     let mut s = format!(
         "# Design search `{}`\n\nmbopt {} · backend {} · fidelity `{}` · bed seed {} · spread seeds {:?} · {} search evaluations ({} computed now, {} from the cache) · {:.0} s\n\n",

@@ -254,54 +254,44 @@ impl PairList {
             return;
         }
         let old_n = old.first_start.len().saturating_sub(1);
-        // For each new pair: the old pair index and whether the order flipped, or NONE.
-        const NONE: u32 = u32::MAX;
-        const FLIP: u32 = 1 << 31;
-        let src: Vec<u32> = self
+        // For each new pair: its old pair and whether the order flipped, when it carries a history.
+        let src: Vec<Option<(usize, bool)>> = self
             .i
             .par_iter()
             .zip(self.j.par_iter())
             .with_min_len(4096)
             .map(|(&a, &b)| {
                 let (oa, ob) = (perm[a as usize], perm[b as usize]);
-                let (lo, hi, flip) = if oa < ob { (oa, ob, 0) } else { (ob, oa, FLIP) };
-                if lo as usize >= old_n {
-                    return NONE;
+                let (lo, hi) = (oa.min(ob) as usize, oa.max(ob));
+                if lo >= old_n {
+                    return None;
                 }
-                let row = old.first_start[lo as usize] as usize
-                    ..old.first_start[lo as usize + 1] as usize;
-                for k in row {
-                    if old.j[k] == hi {
-                        return if old.touch[k] && old.hist(k) != ContactHistory::default() {
-                            k as u32 | flip
-                        } else {
-                            NONE
-                        };
-                    }
-                }
-                NONE
+                let k = (old.first_start[lo] as usize..old.first_start[lo + 1] as usize)
+                    .find(|&k| old.j[k] == hi)?;
+                (old.touch[k] && old.hist(k) != ContactHistory::default()).then_some((k, oa > ob))
             })
             .collect();
-        let take = |s: u32, v: &[V3]| -> V3 {
-            if s == NONE {
-                return [0.0; 3];
-            }
-            let h = v[(s & !FLIP) as usize];
-            if s & FLIP != 0 {
-                [-h[0], -h[1], -h[2]]
-            } else {
-                h
-            }
+        let carried = |s: Option<(usize, bool)>, v: &[V3]| match s {
+            Some((k, true)) => v[k].map(|x| -x),
+            Some((k, false)) => v[k],
+            None => [0.0; 3],
         };
-        self.xi = src.par_iter().map(|&s| take(s, &old.xi)).collect();
-        if !self.mr.is_empty() {
-            if old.mr.is_empty() {
-                self.mr = vec![[0.0; 3]; src.len()];
-            } else {
-                self.mr = src.par_iter().map(|&s| take(s, &old.mr)).collect();
-            }
+        self.xi
+            .par_iter_mut()
+            .zip(&src)
+            .for_each(|(x, &s)| *x = carried(s, &old.xi));
+        if !old.mr.is_empty() {
+            self.mr
+                .par_iter_mut()
+                .zip(&src)
+                .for_each(|(m, &s)| *m = carried(s, &old.mr));
+        } else {
+            self.mr.fill([0.0; 3]);
         }
-        self.touch = src.par_iter().map(|&s| s != NONE).collect();
+        self.touch
+            .par_iter_mut()
+            .zip(&src)
+            .for_each(|(t, s)| *t = s.is_some());
     }
 
     /// Bytes held (capacity).
