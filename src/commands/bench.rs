@@ -47,8 +47,14 @@ pub fn run(
     );
     for t in &r.timings {
         println!(
-            "threads {}  steps {}  {:.2} s  {:.4e} particle-steps/s  rebuilds {}",
-            t.threads, steps, t.seconds, t.particle_steps_per_second, t.rebuilds
+            "threads {}  steps {}  {:.2} s  {:.4e} particle-steps/s  rebuilds {}  pairs {} ({} across force blocks)",
+            t.threads,
+            steps,
+            t.seconds,
+            t.particle_steps_per_second,
+            t.rebuilds,
+            t.pairs,
+            t.crossing_pairs
         );
         let p = &t.phases;
         let pct = |x: f64| 100.0 * x / p.total_s().max(f64::MIN_POSITIVE);

@@ -70,6 +70,10 @@ pub struct BenchTiming {
     pub particle_steps_per_second: f64,
     /// Neighbour rebuilds during the timed steps.
     pub rebuilds: u64,
+    /// Listed pairs at the end of the timed steps, and of those the ones spanning two force blocks
+    /// (reaction through a slot and the gather instead of straight into the partner's sums).
+    pub pairs: usize,
+    pub crossing_pairs: usize,
     /// Wall time per step phase over the timed steps.
     pub phases: PhaseTimes,
 }
@@ -174,6 +178,8 @@ pub fn time_steps(
             seconds,
             particle_steps_per_second: s.particles().len() as f64 * steps as f64 / seconds,
             rebuilds: s.rebuild_count() - r0,
+            pairs: s.pair_count(),
+            crossing_pairs: s.crossing_pair_count(),
             phases,
         })
     })

@@ -7,12 +7,43 @@ use rayon::prelude::*;
 use super::contact::ContactHistory;
 use super::vec3::{norm2, sub, V3};
 
+/// Force blocks per pair list: the pair kernel adds a pair's reaction straight into its second
+/// particle when both lie in the same block (consecutive particles in cell order), and leaves it in a
+/// slot for the gather otherwise. Blocks hold equal shares of the listed pairs (the work, which in a
+/// ploughing scene sits in the active region), so the pair phase balances on up to this many
+/// threads; their bounds depend on the list only, never on the thread count, so neither does the
+/// summation order. A neighbour lies a few hundred particles on in cell order, so few pairs cross a
+/// boundary (7 % on the 51 480-sphere benchmark bed).
+pub(crate) const FORCE_BLOCKS: usize = 16;
+
+/// First particle of each force block, and n at the end: blocks of ≈ pairs/FORCE_BLOCKS pairs,
+/// cut at particle boundaries of the CSR `first_start`.
+fn force_block_starts(first_start: &[u32]) -> Vec<u32> {
+    let n = first_start.len() - 1;
+    let total = first_start[n] as usize;
+    let share = total.div_ceil(FORCE_BLOCKS).max(1);
+    let mut starts = vec![0u32];
+    for a in 1..n {
+        let last = *starts.last().unwrap_or(&0) as usize;
+        if first_start[a] as usize >= first_start[last] as usize + share {
+            starts.push(a as u32);
+        }
+    }
+    starts.push(n as u32);
+    starts
+}
+
 /// Most cells the grid may hold; beyond this the cell edge grows (memory bound, 4 bytes per cell).
 const MAX_CELLS: usize = 1 << 24;
 
-/// Uniform cell grid over the domain box.
+/// Uniform cell grid over the domain box. Cells are ordered with the axis of fewest cells varying
+/// fastest (for a soil bin, depth): a particle's neighbours then lie close to it in the cell-sorted
+/// order, which keeps the pair kernel's partner data in cache and most pairs inside one force block
+/// (`FORCE_BLOCK`). `coords`, `dims` and `index` all work in that permuted axis order.
 #[derive(Clone, Debug)]
 pub(crate) struct Grid {
+    /// World axis of each grid axis, fastest first.
+    axes: [usize; 3],
     lo: V3,
     inv_h: V3,
     pub dims: [usize; 3],
@@ -33,20 +64,25 @@ impl Grid {
             }
             h *= 1.25;
         };
+        // Fewest cells fastest; ties keep x before y before z.
+        let mut axes = [0, 1, 2];
+        axes.sort_by_key(|&a| dims[a]);
         // Cells fill the box exactly: edge = extent / dims ≥ h on each axis.
         Self {
-            lo,
-            inv_h: [0, 1, 2].map(|k| dims[k] as f64 / (hi[k] - lo[k])),
-            dims,
+            axes,
+            lo: axes.map(|a| lo[a]),
+            inv_h: axes.map(|a| dims[a] as f64 / (hi[a] - lo[a])),
+            dims: axes.map(|a| dims[a]),
             cell_start: Vec::new(),
             cell_of: Vec::new(),
         }
     }
 
+    /// Cell coordinates of `x` along the grid axes (fastest first).
     #[inline(always)]
     pub fn coords(&self, x: V3) -> [usize; 3] {
         [0, 1, 2].map(|k| {
-            let c = ((x[k] - self.lo[k]) * self.inv_h[k]).floor();
+            let c = ((x[self.axes[k]] - self.lo[k]) * self.inv_h[k]).floor();
             if c <= 0.0 {
                 0
             } else {
@@ -130,11 +166,16 @@ pub(crate) struct PairList {
     pub touch: Vec<bool>,
     /// CSR of pairs by first particle (len n+1).
     pub first_start: Vec<u32>,
-    /// CSR start of each particle's pairs in by-second-particle slot order (len n+1).
+    /// CSR start of each particle's slots, by second particle (len n+1).
     pub second_start: Vec<u32>,
-    /// Slot of each pair in by-second-particle order (a permutation of 0..pairs): the pair kernel
-    /// writes the second particle's share there, so each particle gathers a contiguous range.
+    /// Slot of each block-crossing pair (second particle in a later force block) in by-second-particle order, pairs
+    /// in list order within a particle; `u32::MAX` for pairs inside one block. The pair kernel writes
+    /// a crossing pair's second-side share there, so each particle gathers a contiguous range.
     pub second_pos: Vec<u32>,
+    /// Number of slots (block-crossing pairs).
+    pub slots: usize,
+    /// First particle of each force block, then n ([`FORCE_BLOCKS`]).
+    pub block_start: Vec<u32>,
 }
 
 impl PairList {
@@ -227,18 +268,33 @@ impl PairList {
         pl.touch = (0..total)
             .map(|k| pl.hist(k) != ContactHistory::default())
             .collect();
+        pl.block_start = force_block_starts(&pl.first_start);
+        // Crossing: the second particle lies past the end of the first one's block (j > i).
+        let mut cross = vec![false; total];
+        for w in pl.block_start.windows(2) {
+            let (s, e) = (w[0] as usize, w[1] as usize);
+            let rows = pl.first_start[s] as usize..pl.first_start[e] as usize;
+            for (c, &j) in cross[rows.clone()].iter_mut().zip(&pl.j[rows]) {
+                *c = j as usize >= e;
+            }
+        }
         let mut count = vec![0u32; n + 1];
-        for &b in &pl.j {
-            count[b as usize + 1] += 1;
+        for (&b, &c) in pl.j.iter().zip(&cross) {
+            if c {
+                count[b as usize + 1] += 1;
+            }
         }
         for k in 0..n {
             count[k + 1] += count[k];
         }
+        pl.slots = count[n] as usize;
         pl.second_start = count.clone();
-        pl.second_pos = vec![0u32; total];
-        for (k, &b) in pl.j.iter().enumerate() {
-            pl.second_pos[k] = count[b as usize];
-            count[b as usize] += 1;
+        pl.second_pos = vec![u32::MAX; total];
+        for (k, (&b, &c)) in pl.j.iter().zip(&cross).enumerate() {
+            if c {
+                pl.second_pos[k] = count[b as usize];
+                count[b as usize] += 1;
+            }
         }
         pl
     }
@@ -309,10 +365,23 @@ mod tests {
     use rand::{Rng, SeedableRng};
 
     #[test]
+    fn cells_run_fastest_along_the_axis_of_fewest_cells() {
+        // A 1.0 × 0.5 × 0.1 m bin in 10 mm cells: 100 × 50 × 10 cells, depth fastest, then y, then x.
+        let grid = Grid::new([0.0; 3], [1.0, 0.5, 0.1], 0.01);
+        assert_eq!(grid.dims, [10, 50, 100]);
+        let at = |x: V3| grid.index(grid.coords(x));
+        let c = at([0.305, 0.205, 0.055]);
+        assert_eq!(at([0.305, 0.205, 0.065]), c + 1);
+        assert_eq!(at([0.305, 0.215, 0.055]), c + 10);
+        assert_eq!(at([0.315, 0.205, 0.055]), c + 500);
+    }
+
+    #[test]
     fn pair_list_matches_brute_force() {
         // Every pair with gap < skin must be found exactly once, no other pair (brute force O(n²) reference).
+        // n is above the smallest force block, so some pairs cross blocks and get slots.
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
-        let n = 600;
+        let n = 3000;
         let mut pos: Vec<V3> = (0..n)
             .map(|_| {
                 [
@@ -347,14 +416,27 @@ mod tests {
         }
         assert_eq!(got, want);
         assert!(want.len() > 100, "test scene too sparse: {}", want.len());
-        // Second-particle slots: a permutation, each inside its particle's range.
-        let mut seen = vec![0; pl.i.len()];
+        // Second-particle slots of the block-crossing pairs: a permutation of 0..slots, each inside
+        // its particle's range; pairs inside a block have none.
+        let mut seen = vec![0; pl.slots];
         for (k, &pos) in pl.second_pos.iter().enumerate() {
-            let b = pl.j[k] as usize;
+            let (a, b) = (pl.i[k], pl.j[k]);
+            let blk = pl.block_start.partition_point(|&s| s <= a) - 1;
+            if b < pl.block_start[blk + 1] {
+                assert_eq!(pos, u32::MAX);
+                continue;
+            }
+            let b = b as usize;
             assert!(pl.second_start[b] <= pos && pos < pl.second_start[b + 1]);
             seen[pos as usize] += 1;
         }
         assert!(seen.iter().all(|&s| s == 1));
+        assert!(
+            pl.slots > 0 && pl.slots < pl.i.len() / 2,
+            "{} of {}",
+            pl.slots,
+            pl.i.len()
+        );
     }
     #[test]
     fn histories_follow_their_pairs_through_a_permutation() {

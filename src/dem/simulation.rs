@@ -1,6 +1,7 @@
 //! The engine loop (velocity Verlet, LIGGGHTS `nve/sphere` order): half kick + drift → tool poses →
-//! neighbour rebuild if needed → pair forces (parallel, one slot per pair) → per-particle gather with
-//! walls and meshes (parallel, fixed order) → half kick + blow-up checks → tool accumulators.
+//! neighbour rebuild if needed → pair forces (parallel over force blocks: reactions inside a block
+//! added straight to the partner, block-crossing ones left in slots) → per-particle gather of the
+//! slots with walls and meshes (parallel, fixed order) → half kick + blow-up checks → tool accumulators.
 //! Every sum is taken in an order fixed by the data, never by the thread schedule, so results are
 //! bit-identical on any rayon thread count.
 
@@ -111,8 +112,8 @@ struct PairOut {
     tj: V3,
 }
 
-/// Shared write access to the by-second-particle slots. Each pair owns exactly one slot
-/// (`PairList::second_pos` is a permutation), so concurrent writes never alias.
+/// Shared write access to the by-second-particle slots. Each block-crossing pair owns exactly one
+/// slot (`PairList::second_pos` is a permutation of the slots), so concurrent writes never alias.
 struct SlotWriter(*mut PairOut, usize);
 // SAFETY: writes go through `SlotWriter::write` only, at distinct indices (one per pair).
 unsafe impl Sync for SlotWriter {}
@@ -442,6 +443,12 @@ impl Simulation {
     pub fn pair_count(&self) -> usize {
         self.pairs.i.len()
     }
+
+    /// Listed pairs whose two particles lie in different force blocks (their reactions go through
+    /// slots and the gather instead of straight into the partner's sums).
+    pub fn crossing_pair_count(&self) -> usize {
+        self.pairs.slots
+    }
     /// Neighbour-list rebuilds so far.
     pub fn rebuild_count(&self) -> u64 {
         self.rebuilds
@@ -624,7 +631,7 @@ impl Simulation {
         self.pairs.carry_history(&old, &perm);
         drop(old);
         self.pair_out.clear();
-        self.pair_out.resize(self.pairs.i.len(), PairOut::default());
+        self.pair_out.resize(self.pairs.slots, PairOut::default());
         self.x_ref.clone_from(&self.p.position);
         self.near_wall = near_walls(&self.cfg.walls, &self.x_ref, &self.p.radius, self.cfg.skin);
         self.t_ref = self.time();
@@ -772,16 +779,17 @@ impl Simulation {
         checked
     }
 
-    /// Pair forces, parallel over blocks of first particles: each particle sums its own (first-side)
-    /// pairs into `force`/`torque` in list order and leaves the partner's share in the pair slot.
+    /// Pair forces, parallel over force blocks of first particles (`neighbour::FORCE_BLOCKS`). In list
+    /// order, a pair adds its reaction straight into a second particle of the same block and leaves
+    /// it in the pair's slot otherwise; each particle then adds its own (first-side) sum. So every
+    /// particle's `force`/`torque` is (in-block second-side shares in list order) + (first-side sum
+    /// in list order), the same on any thread count; the gather adds the slots.
     /// Returns the lowest pair index with an overlap beyond the blow-up limit.
     fn pair_forces(&mut self, frac: f64) -> Option<usize> {
-        const BLOCK: usize = 256;
         let dt = self.cfg.dt;
         let rolling = self.cfg.rolling;
         let params = &self.params;
         let nmat = self.nmat;
-        let n = self.p.len();
         let Particles {
             position,
             velocity,
@@ -801,33 +809,41 @@ impl Simulation {
         let spos = &self.pairs.second_pos;
         let slots = SlotWriter(self.pair_out.as_mut_ptr(), self.pair_out.len());
         let slots = &slots;
-        let mut blocks = Vec::with_capacity(n / BLOCK + 1);
+        // The list's force blocks (set when it was built for these particles).
+        let bounds = &self.pairs.block_start;
+        let mut blocks = Vec::with_capacity(bounds.len());
         {
             let spring = !self.pairs.mr.is_empty();
             let mut x_rest = &mut self.pairs.xi[..];
             let mut m_rest = &mut self.pairs.mr[..];
             let mut t_rest = &mut self.pairs.touch[..];
-            for b in (0..n).step_by(BLOCK) {
-                let e = (b + BLOCK).min(n);
+            let mut f_rest = &mut force[..];
+            let mut q_rest = &mut torque[..];
+            for w in bounds.windows(2) {
+                let (b, e) = (w[0] as usize, w[1] as usize);
                 let len = (fs[e] - fs[b]) as usize;
                 let (x1, x2) = std::mem::take(&mut x_rest).split_at_mut(len);
                 let (m1, m2) =
                     std::mem::take(&mut m_rest).split_at_mut(if spring { len } else { 0 });
                 let (t1, t2) = std::mem::take(&mut t_rest).split_at_mut(len);
+                let (f1, f2) = std::mem::take(&mut f_rest).split_at_mut(e - b);
+                let (q1, q2) = std::mem::take(&mut q_rest).split_at_mut(e - b);
                 x_rest = x2;
                 m_rest = m2;
                 t_rest = t2;
-                blocks.push((b, x1, m1, t1));
+                f_rest = f2;
+                q_rest = q2;
+                blocks.push((b, x1, m1, t1, f1, q1));
             }
         }
         blocks
             .into_par_iter()
-            .zip(force.par_chunks_mut(BLOCK))
-            .zip(torque.par_chunks_mut(BLOCK))
-            .filter_map(|(((b, xs, ms, ts), fblk), tblk)| {
+            .filter_map(|(b, xs, ms, ts, fblk, tblk)| {
                 let base = fs[b] as usize;
                 let mut bad: Option<usize> = None;
-                for (off, (f_out, t_out)) in fblk.iter_mut().zip(tblk.iter_mut()).enumerate() {
+                fblk.fill([0.0; 3]);
+                tblk.fill([0.0; 3]);
+                for off in 0..fblk.len() {
                     let i = b + off;
                     let (mut fi, mut ti) = ([0.0; 3], [0.0; 3]);
                     for k in fs[i] as usize..fs[i + 1] as usize {
@@ -845,7 +861,9 @@ impl Simulation {
                                 *xi = [0.0; 3];
                                 *mr = [0.0; 3];
                                 *touch = false;
-                                slots.write(spos[k] as usize, PairOut::default());
+                                if j >= b + fblk.len() {
+                                    slots.write(spos[k] as usize, PairOut::default());
+                                }
                             }
                             continue;
                         }
@@ -886,19 +904,27 @@ impl Simulation {
                         let out = resolve(pp, rolling, dt, &c, xi, mr);
                         fi = add(fi, out.f);
                         ti = add(ti, out.t_self);
-                        slots.write(
-                            spos[k] as usize,
-                            PairOut {
-                                f: out.f,
-                                tj: out.t_partner,
-                            },
-                        );
+                        if j < b + fblk.len() {
+                            // Same block (j > i ≥ b): the partner's share goes straight into its
+                            // sums. Otherwise the pair crosses blocks and owns a slot.
+                            fblk[j - b] = sub(fblk[j - b], out.f);
+                            tblk[j - b] = add(tblk[j - b], out.t_partner);
+                        } else {
+                            debug_assert!(spos[k] != u32::MAX);
+                            slots.write(
+                                spos[k] as usize,
+                                PairOut {
+                                    f: out.f,
+                                    tj: out.t_partner,
+                                },
+                            );
+                        }
                         if bad.is_none() && delta > frac * ri.min(rj) {
                             bad = Some(k);
                         }
                     }
-                    *f_out = fi;
-                    *t_out = ti;
+                    fblk[off] = add(fblk[off], fi);
+                    tblk[off] = add(tblk[off], ti);
                 }
                 bad
             })
@@ -942,10 +968,11 @@ impl Simulation {
                     *t = [0.0; 3];
                     return None;
                 }
-                // `f`, `t` hold the first-side pair sums from `pair_forces`.
+                // `f`, `t` hold the in-block pair sums from `pair_forces`.
                 let mut fa = add(scale(g, mass[a]), *f);
                 let mut ta = *t;
-                // Second-side shares, contiguous; slots of separated pairs hold zeros.
+                // Second-side shares of block-crossing pairs, contiguous; slots of separated pairs
+                // hold zeros.
                 for o in &out[pairs.second_start[a] as usize..pairs.second_start[a + 1] as usize] {
                     fa = sub(fa, o.f);
                     ta = add(ta, o.tj);
