@@ -6,7 +6,8 @@
 //! - the leading (right) bottom lifts the most soil (no open furrow beside it): largest draft magnitude;
 //! - draft grows with speed (the soil's momentum flux ρ v² adds to the quasi-static cutting force);
 //! - soil leaves the mouldboard at about the travel speed, never several times faster;
-//! - holding the far soil at rest (active region) changes the total draft by less than the seed spread.
+//! - holding the far soil at rest (active region) changes the total draft by less than the noise: the
+//!   larger of the seed spread and twice the sampling error of the difference.
 
 use mbopt::config::soil::SoilFile;
 use mbopt::geometry::paper;
@@ -89,12 +90,25 @@ fn three_bottoms_plough_with_physical_forces() {
     let (all2, _) = plough(&b2, 1.5, 0.0);
     let spread = (all.draft_total_n - all2.draft_total_n).abs();
     let change = (all.draft_total_n - fast.draft_total_n).abs();
+    // The two runs on bed 1 diverge chaotically, so their difference carries each mean's own
+    // sampling noise: σΔ = sqrt(Σ se² over the three bottoms of both runs). One seed pair's spread
+    // alone is a single draw of the bed-to-bed scatter and can come out far below it (0.6 N against
+    // 4.5 N in two versions that differ only in the last bits), which made the test flaky.
+    let se2 = |m: &PloughMetrics| -> f64 {
+        m.bottoms
+            .iter()
+            .map(|b| b.force.draft.std_error.powi(2))
+            .sum()
+    };
+    let sigma = (se2(&all) + se2(&fast)).sqrt();
     eprintln!(
-        "total draft: margin 0 seed 1 {:.3} N, seed 2 {:.3} N, margin 0.06 seed 1 {:.3} N",
-        all.draft_total_n, all2.draft_total_n, fast.draft_total_n
+        "total draft: margin 0 seed 1 {:.3} N, seed 2 {:.3} N, margin 0.06 seed 1 {:.3} N, σΔ {:.3} N",
+        all.draft_total_n, all2.draft_total_n, fast.draft_total_n, sigma
     );
+    let tol = spread.max(2.0 * sigma).max(0.05 * all.draft_total_n);
     assert!(
-        change < spread.max(0.05 * all.draft_total_n),
-        "active region changed the total draft by {change} N, seed spread {spread} N"
+        change < tol,
+        "active region changed the total draft by {change} N; seed spread {spread} N, 2σΔ {} N",
+        2.0 * sigma
     );
 }
