@@ -13,7 +13,7 @@ use super::vec3::{norm2, sub, V3};
 /// ploughing scene sits in the active region), so the pair phase balances on up to this many
 /// threads; their bounds depend on the list only, never on the thread count, so neither does the
 /// summation order. A neighbour lies a few hundred particles on in cell order, so few pairs cross a
-/// boundary (7 % on the 51 480-sphere benchmark bed).
+/// boundary (8 % on the 51 480-sphere benchmark bed).
 pub(crate) const FORCE_BLOCKS: usize = 16;
 
 /// First particle of each force block, and n at the end: blocks of ≈ pairs/FORCE_BLOCKS pairs,
@@ -23,10 +23,11 @@ fn force_block_starts(first_start: &[u32]) -> Vec<u32> {
     let total = first_start[n] as usize;
     let share = total.div_ceil(FORCE_BLOCKS).max(1);
     let mut starts = vec![0u32];
+    let mut last = 0;
     for a in 1..n {
-        let last = *starts.last().unwrap_or(&0) as usize;
         if first_start[a] as usize >= first_start[last] as usize + share {
             starts.push(a as u32);
+            last = a;
         }
     }
     starts.push(n as u32);
@@ -39,7 +40,7 @@ const MAX_CELLS: usize = 1 << 24;
 /// Uniform cell grid over the domain box. Cells are ordered with the axis of fewest cells varying
 /// fastest (for a soil bin, depth): a particle's neighbours then lie close to it in the cell-sorted
 /// order, which keeps the pair kernel's partner data in cache and most pairs inside one force block
-/// (`FORCE_BLOCK`). `coords`, `dims` and `index` all work in that permuted axis order.
+/// ([`FORCE_BLOCKS`]). `coords`, `dims` and `index` all work in that permuted axis order.
 #[derive(Clone, Debug)]
 pub(crate) struct Grid {
     /// World axis of each grid axis, fastest first.
@@ -166,14 +167,14 @@ pub(crate) struct PairList {
     pub touch: Vec<bool>,
     /// CSR of pairs by first particle (len n+1).
     pub first_start: Vec<u32>,
-    /// CSR start of each particle's slots, by second particle (len n+1).
+    /// CSR start of each particle's slots, by second particle (len n+1; the last entry is the number
+    /// of slots).
     pub second_start: Vec<u32>,
-    /// Slot of each block-crossing pair (second particle in a later force block) in by-second-particle order, pairs
-    /// in list order within a particle; `u32::MAX` for pairs inside one block. The pair kernel writes
-    /// a crossing pair's second-side share there, so each particle gathers a contiguous range.
+    /// Slot of each block-crossing pair (second particle in a later force block) in by-second-particle
+    /// order, pairs in list order within a particle; `u32::MAX` for pairs inside one block. The pair
+    /// kernel writes a crossing pair's second-side share there, so each particle gathers a contiguous
+    /// range.
     pub second_pos: Vec<u32>,
-    /// Number of slots (block-crossing pairs).
-    pub slots: usize,
     /// First particle of each force block, then n ([`FORCE_BLOCKS`]).
     pub block_start: Vec<u32>,
 }
@@ -237,6 +238,11 @@ impl PairList {
         Self::from_parts(n, i, j, vec![[0.0; 3]; total], mr)
     }
 
+    /// Number of slots (block-crossing pairs).
+    pub fn slots(&self) -> usize {
+        self.second_start.last().map_or(0, |&s| s as usize)
+    }
+
     /// The history of pair `k`.
     #[inline]
     pub fn hist(&self, k: usize) -> ContactHistory {
@@ -287,7 +293,6 @@ impl PairList {
         for k in 0..n {
             count[k + 1] += count[k];
         }
-        pl.slots = count[n] as usize;
         pl.second_start = count.clone();
         pl.second_pos = vec![u32::MAX; total];
         for (k, (&b, &c)) in pl.j.iter().zip(&cross).enumerate() {
@@ -418,7 +423,7 @@ mod tests {
         assert!(want.len() > 100, "test scene too sparse: {}", want.len());
         // Second-particle slots of the block-crossing pairs: a permutation of 0..slots, each inside
         // its particle's range; pairs inside a block have none.
-        let mut seen = vec![0; pl.slots];
+        let mut seen = vec![0; pl.slots()];
         for (k, &pos) in pl.second_pos.iter().enumerate() {
             let (a, b) = (pl.i[k], pl.j[k]);
             let blk = pl.block_start.partition_point(|&s| s <= a) - 1;
@@ -432,9 +437,9 @@ mod tests {
         }
         assert!(seen.iter().all(|&s| s == 1));
         assert!(
-            pl.slots > 0 && pl.slots < pl.i.len() / 2,
+            pl.slots() > 0 && pl.slots() < pl.i.len() / 2,
             "{} of {}",
-            pl.slots,
+            pl.slots(),
             pl.i.len()
         );
     }

@@ -447,7 +447,7 @@ impl Simulation {
     /// Listed pairs whose two particles lie in different force blocks (their reactions go through
     /// slots and the gather instead of straight into the partner's sums).
     pub fn crossing_pair_count(&self) -> usize {
-        self.pairs.slots
+        self.pairs.slots()
     }
     /// Neighbour-list rebuilds so far.
     pub fn rebuild_count(&self) -> u64 {
@@ -631,7 +631,7 @@ impl Simulation {
         self.pairs.carry_history(&old, &perm);
         drop(old);
         self.pair_out.clear();
-        self.pair_out.resize(self.pairs.slots, PairOut::default());
+        self.pair_out.resize(self.pairs.slots(), PairOut::default());
         self.x_ref.clone_from(&self.p.position);
         self.near_wall = near_walls(&self.cfg.walls, &self.x_ref, &self.p.radius, self.cfg.skin);
         self.t_ref = self.time();
@@ -843,6 +843,8 @@ impl Simulation {
                 let mut bad: Option<usize> = None;
                 fblk.fill([0.0; 3]);
                 tblk.fill([0.0; 3]);
+                // End of the block: partners below it are in-block (j > i ≥ b).
+                let end = b + fblk.len();
                 for off in 0..fblk.len() {
                     let i = b + off;
                     let (mut fi, mut ti) = ([0.0; 3], [0.0; 3]);
@@ -861,7 +863,7 @@ impl Simulation {
                                 *xi = [0.0; 3];
                                 *mr = [0.0; 3];
                                 *touch = false;
-                                if j >= b + fblk.len() {
+                                if j >= end {
                                     slots.write(spos[k] as usize, PairOut::default());
                                 }
                             }
@@ -904,9 +906,9 @@ impl Simulation {
                         let out = resolve(pp, rolling, dt, &c, xi, mr);
                         fi = add(fi, out.f);
                         ti = add(ti, out.t_self);
-                        if j < b + fblk.len() {
-                            // Same block (j > i ≥ b): the partner's share goes straight into its
-                            // sums. Otherwise the pair crosses blocks and owns a slot.
+                        if j < end {
+                            // Same block: the partner's share goes straight into its sums.
+                            // Otherwise the pair crosses blocks and owns a slot.
                             fblk[j - b] = sub(fblk[j - b], out.f);
                             tblk[j - b] = add(tblk[j - b], out.t_partner);
                         } else {

@@ -343,7 +343,7 @@ impl Simulation {
             Vec::new()
         };
         sim.pairs = PairList::from_parts(n, pi, pj, xi, mr);
-        sim.pair_out = vec![PairOut::default(); sim.pairs.slots];
+        sim.pair_out = vec![PairOut::default(); sim.pairs.slots()];
         sim.x_ref = r.v3s()?;
         sim.t_ref = r.f64()?;
         sim.mesh_start = r.u32s()?;
