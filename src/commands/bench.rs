@@ -59,12 +59,12 @@ pub fn run(
         let p = &t.phases;
         let pct = |x: f64| 100.0 * x / p.total_s().max(f64::MIN_POSITIVE);
         println!(
-            "  phases: drift {:.0} %  rebuild {:.0} %  pairs {:.0} %  walls+meshes+gather {:.0} %  kick+checks {:.0} %",
+            "  phases: drift {:.0} %  rebuild {:.0} %  pairs {:.0} %  meshes {:.0} %  gather+walls+kick {:.0} %",
             pct(p.drift_s),
             pct(p.rebuild_s),
             pct(p.pairs_s),
-            pct(p.gather_s),
-            pct(p.kick_s)
+            pct(p.mesh_s),
+            pct(p.finish_s)
         );
     }
     println!("machine: {}", super::reproduce::machine());

@@ -153,7 +153,8 @@ impl Grid {
     }
 }
 
-/// Half neighbour list (first index < second index) in CSR order of the first particle.
+/// Half neighbour list (first index < second index) in CSR order of the first particle; within a
+/// particle's row, the pairs touching when the list was built come first (cell-scan order otherwise).
 #[derive(Clone, Debug, Default)]
 pub(crate) struct PairList {
     pub i: Vec<u32>,
@@ -199,6 +200,7 @@ impl PairList {
             .map(|blk| {
                 let (mut bi, mut bj) = (Vec::new(), Vec::new());
                 for a in blk * BLOCK..((blk + 1) * BLOCK).min(n) {
+                    let row_start = bj.len();
                     let c = grid.coords(pos[a]);
                     let lo = [0, 1, 2].map(|k| c[k].saturating_sub(1));
                     let hi = [0, 1, 2].map(|k| (c[k] + 1).min(grid.dims[k] - 1));
@@ -219,6 +221,14 @@ impl PairList {
                             }
                         }
                     }
+                    // Pairs touching now first (stable): the kernel's touching test then runs in
+                    // predictable streaks, as contacts change slowly between rebuilds.
+                    let row = &mut bj[row_start..];
+                    row.sort_by_key(|&b| {
+                        let b = b as usize;
+                        let rs = radius[a] + radius[b];
+                        norm2(sub(pos[b], pos[a])) >= rs * rs
+                    });
                 }
                 (bi, bj)
             })

@@ -12,16 +12,17 @@ pub struct PhaseTimes {
     pub rebuild_s: f64,
     /// Particle–particle contact forces.
     pub pairs_s: f64,
-    /// Mesh-tool and wall contacts, and the gather of pair forces per particle.
-    pub gather_s: f64,
-    /// Final half kick and blow-up checks.
-    pub kick_s: f64,
+    /// Mesh-tool contacts and the tool accumulators.
+    pub mesh_s: f64,
+    /// Per particle: gather of block-crossing pair forces, gravity, walls and meshes, final half kick
+    /// and blow-up checks (one fused pass).
+    pub finish_s: f64,
 }
 
 impl PhaseTimes {
     /// Sum of all phases [s].
     pub fn total_s(&self) -> f64 {
-        self.drift_s + self.rebuild_s + self.pairs_s + self.gather_s + self.kick_s
+        self.drift_s + self.rebuild_s + self.pairs_s + self.mesh_s + self.finish_s
     }
 }
 

@@ -1,7 +1,8 @@
 //! The engine loop (velocity Verlet, LIGGGHTS `nve/sphere` order): half kick + drift → tool poses →
 //! neighbour rebuild if needed → pair forces (parallel over force blocks: reactions inside a block
-//! added straight to the partner, block-crossing ones left in slots) → per-particle gather of the
-//! slots with walls and meshes (parallel, fixed order) → half kick + blow-up checks → tool accumulators.
+//! added straight to the partner, block-crossing ones left in slots) → mesh contacts and tool
+//! accumulators → one per-particle pass (parallel, fixed order): gather of the slots with gravity,
+//! walls and meshes, final half kick and blow-up checks.
 //! Every sum is taken in an order fixed by the data, never by the thread schedule, so results are
 //! bit-identical on any rayon thread count.
 
@@ -181,12 +182,16 @@ pub struct Simulation {
     params: Vec<PairParams>,
     nmat: usize,
     p: Particles,
-    /// Per (particle, wall) history, `nw` slots per particle (at least one).
+    /// Particles within R + skin of some wall at the last rebuild, ascending: only these can touch a
+    /// wall before the next rebuild, so only these have wall rows (the others skip the wall loop and
+    /// hold no history: one that touched a wall is still near it at the next rebuild).
+    wall_particles: Vec<u32>,
+    /// Per (wall row, wall) history, `nw` slots per row (at least one), rows in `wall_particles`
+    /// order: compact and streamed in particle order, where a slot for every particle was a cache
+    /// miss per wall contact.
     wall_hist: Vec<ContactHistory>,
-    /// Per particle: bit w set when wall w touched it last step (its history may be non-zero).
+    /// Per wall row: bit w set when wall w touched it last step (its history may be non-zero).
     wall_touch: Vec<u32>,
-    /// Per particle: within R + skin of some wall at the last rebuild (others skip the wall loop).
-    near_wall: Vec<bool>,
     mesh_hist: Vec<Vec<MeshContact>>,
     tools: Vec<Tool>,
     pairs: PairList,
@@ -231,9 +236,9 @@ impl Simulation {
             params,
             nmat,
             p: Particles::default(),
+            wall_particles: Vec::new(),
             wall_hist: Vec::new(),
             wall_touch: Vec::new(),
-            near_wall: Vec::new(),
             mesh_hist: Vec::new(),
             tools: Vec::new(),
             pairs: PairList::default(),
@@ -366,7 +371,6 @@ impl Simulation {
                 checked.push((q.radius, q.material));
             }
         }
-        let nw = self.nw();
         for (k, q) in init.iter().enumerate() {
             let m = &self.cfg.materials.materials[q.material];
             let mass = m.density * 4.0 / 3.0 * std::f64::consts::PI * q.radius.powi(3);
@@ -390,9 +394,6 @@ impl Simulation {
             p.torque.push([0.0; 3]);
             self.x_ref.push(q.position);
             self.mesh_hist.push(Vec::new());
-            self.wall_hist
-                .extend(std::iter::repeat_n(ContactHistory::default(), nw));
-            self.wall_touch.push(0);
             self.index_of_id.push(self.p.len() as u32 - 1);
             self.r_max = self.r_max.max(q.radius);
             self.total_mass += mass;
@@ -524,6 +525,7 @@ impl Simulation {
             + self.pair_out.capacity() * std::mem::size_of::<PairOut>()
             + self.wall_hist.capacity() * std::mem::size_of::<ContactHistory>()
             + self.wall_touch.capacity() * 4
+            + self.wall_particles.capacity() * 4
             + self.mesh_hist.capacity() * std::mem::size_of::<Vec<MeshContact>>()
             + self
                 .mesh_hist
@@ -599,17 +601,6 @@ impl Simulation {
         let mut grid = Grid::new(self.cfg.domain_lo, self.cfg.domain_hi, h);
         let perm = grid.sort_order(&self.p.position);
         self.p.permute(&perm);
-        let nw = self.nw();
-        let mut wh = vec![ContactHistory::default(); self.wall_hist.len()];
-        wh.par_chunks_mut(nw)
-            .zip(perm.par_iter())
-            .with_min_len(1024)
-            .for_each(|(w, &k)| {
-                let k = k as usize;
-                w.copy_from_slice(&self.wall_hist[k * nw..(k + 1) * nw]);
-            });
-        self.wall_hist = wh;
-        self.wall_touch = perm.iter().map(|&k| self.wall_touch[k as usize]).collect();
         let mut mh = std::mem::take(&mut self.mesh_hist);
         self.mesh_hist = perm
             .iter()
@@ -633,11 +624,41 @@ impl Simulation {
         self.pair_out.clear();
         self.pair_out.resize(self.pairs.slots(), PairOut::default());
         self.x_ref.clone_from(&self.p.position);
-        self.near_wall = near_walls(&self.cfg.walls, &self.x_ref, &self.p.radius, self.cfg.skin);
+        self.carry_wall_rows(&perm);
         self.t_ref = self.time();
         self.build_mesh_candidates(&grid);
         self.need_rebuild = false;
         self.rebuilds += 1;
+    }
+
+    /// New wall rows for the particles near a wall at `x_ref` (after the permutation `perm`, new k ←
+    /// old perm[k]), with the histories of rows that stay near carried over.
+    fn carry_wall_rows(&mut self, perm: &[u32]) {
+        let nw = self.nw();
+        let n = self.p.len();
+        let mut old_row = vec![u32::MAX; n];
+        for (row, &a) in self.wall_particles.iter().enumerate() {
+            old_row[a as usize] = row as u32;
+        }
+        let near = near_walls(&self.cfg.walls, &self.x_ref, &self.p.radius, self.cfg.skin);
+        self.wall_particles = (0..n as u32).filter(|&k| near[k as usize]).collect();
+        let rows = self.wall_particles.len();
+        let mut hist = vec![ContactHistory::default(); rows * nw];
+        let mut touch = vec![0u32; rows];
+        for (row, &k) in self.wall_particles.iter().enumerate() {
+            let o = old_row
+                .get(perm[k as usize] as usize)
+                .copied()
+                .unwrap_or(u32::MAX);
+            if o != u32::MAX {
+                let o = o as usize;
+                hist[row * nw..(row + 1) * nw]
+                    .copy_from_slice(&self.wall_hist[o * nw..(o + 1) * nw]);
+                touch[row] = self.wall_touch[o];
+            }
+        }
+        self.wall_hist = hist;
+        self.wall_touch = touch;
     }
 
     fn build_mesh_candidates(&mut self, grid: &Grid) {
@@ -755,27 +776,17 @@ impl Simulation {
             &mut clock,
             self.phase_times.as_mut().map(|p| &mut p.pairs_s),
         );
-        // 3. Mesh contacts (parallel over the particles near tools).
+        // 3. Mesh contacts (parallel over the particles near tools), then their histories and the
+        // tool accumulators (in particle order).
         let mesh_results = self.mesh_forces();
-        // 4. Gather pair slots, gravity and walls per particle.
-        if let Some((k, w, d)) = self.gather(frac) {
-            return Err(DemError::OverlapBlowUp {
-                step: self.step,
-                id: self.p.id[k],
-                partner: format!("wall {w}"),
-                overlap: d,
-                limit: frac * self.p.radius[k],
-            });
-        }
-        // 5. Mesh forces onto particles and tool accumulators, in particle order.
-        self.apply_mesh(mesh_results, frac)?;
+        let (mesh_ft, mesh_bad) = self.apply_mesh(mesh_results);
+        lap(&mut clock, self.phase_times.as_mut().map(|p| &mut p.mesh_s));
+        // 4. Per particle: pair slots, gravity, walls and mesh forces, then the half kick and checks.
+        let checked = self.finish(frac, &mesh_ft, mesh_bad);
         lap(
             &mut clock,
-            self.phase_times.as_mut().map(|p| &mut p.gather_s),
+            self.phase_times.as_mut().map(|p| &mut p.finish_s),
         );
-        // 6. Half kick and checks.
-        let checked = self.final_kick_and_check();
-        lap(&mut clock, self.phase_times.as_mut().map(|p| &mut p.kick_s));
         checked
     }
 
@@ -845,17 +856,34 @@ impl Simulation {
                 tblk.fill([0.0; 3]);
                 // End of the block: partners below it are in-block (j > i ≥ b).
                 let end = b + fblk.len();
+                let (xs, ts) = (&mut xs[..], &mut ts[..]);
+                assert!(xs.len() == ts.len() && fs[end] as usize - base == xs.len());
                 for off in 0..fblk.len() {
                     let i = b + off;
                     let (mut fi, mut ti) = ([0.0; 3], [0.0; 3]);
+                    let (pi, ri) = (position[i], radius[i]);
+                    // k indexes the pair arrays and the block's history slices at k − base.
+                    #[allow(clippy::needless_range_loop)]
                     for k in fs[i] as usize..fs[i + 1] as usize {
-                        let (xi, touch) = (&mut xs[k - base], &mut ts[k - base]);
+                        // SAFETY (the unchecked reads of this pair): k lies in the block's CSR
+                        // rows, so k − base < xs.len() = ts.len() (asserted above); the pair list
+                        // holds i < j < n for every pair (built so, validated on checkpoint load),
+                        // and every particle array has length n. Bounds checks were 15 % of the
+                        // kernel's instructions.
+                        let (xi, touch) = unsafe {
+                            (
+                                xs.get_unchecked_mut(k - base),
+                                ts.get_unchecked_mut(k - base),
+                            )
+                        };
                         let mut no_spring = [0.0; 3];
                         let mr = ms.get_mut(k - base).unwrap_or(&mut no_spring);
-                        let j = pj[k] as usize;
-                        let d = sub(position[j], position[i]);
+                        let j = unsafe { *pj.get_unchecked(k) } as usize;
+                        debug_assert!(i < j && j < position.len());
+                        let (pj_, rj) =
+                            unsafe { (*position.get_unchecked(j), *radius.get_unchecked(j)) };
+                        let d = sub(pj_, pi);
                         let d2 = norm2(d);
-                        let (ri, rj) = (radius[i], radius[j]);
                         let rs = ri + rj;
                         if d2 >= rs * rs {
                             // Separated: forget the history once; untouched slots are never read.
@@ -876,18 +904,27 @@ impl Simulation {
                         let delta = rs - dist;
                         let ci = ri - 0.5 * delta;
                         let cj = rj - 0.5 * delta;
+                        let (vj, wj, mj, act_j, mat_j) = unsafe {
+                            (
+                                *velocity.get_unchecked(j),
+                                *angular_velocity.get_unchecked(j),
+                                *mass.get_unchecked(j),
+                                *active.get_unchecked(j),
+                                *material.get_unchecked(j),
+                            )
+                        };
                         let vci = add(velocity[i], cross(angular_velocity[i], scale(nrm, ci)));
-                        let vcj = add(velocity[j], cross(angular_velocity[j], scale(nrm, -cj)));
-                        let (mi, mj) = (mass[i], mass[j]);
+                        let vcj = add(vj, cross(wj, scale(nrm, -cj)));
+                        let mi = mass[i];
                         // A frozen partner does not move: it acts as infinitely massive.
                         let m_eff = if !active[i] {
                             mj
-                        } else if !active[j] {
+                        } else if !act_j {
                             mi
                         } else {
                             mi * mj / (mi + mj)
                         };
-                        let pp = &params[material[i] as usize * nmat + material[j] as usize];
+                        let pp = &params[material[i] as usize * nmat + mat_j as usize];
                         let c = ContactIn {
                             n: nrm,
                             delta,
@@ -896,7 +933,7 @@ impl Simulation {
                             ci,
                             cj,
                             v_rel: sub(vcj, vci),
-                            w_rel: sub(angular_velocity[i], angular_velocity[j]),
+                            w_rel: sub(angular_velocity[i], wj),
                             area: if pp.cohesion > 0.0 {
                                 pair_area(dist, inv_dist, ri, rj)
                             } else {
@@ -909,8 +946,12 @@ impl Simulation {
                         if j < end {
                             // Same block: the partner's share goes straight into its sums.
                             // Otherwise the pair crosses blocks and owns a slot.
-                            fblk[j - b] = sub(fblk[j - b], out.f);
-                            tblk[j - b] = add(tblk[j - b], out.t_partner);
+                            // SAFETY: b ≤ i < j < end = b + fblk.len() = b + tblk.len().
+                            let (fj, tj) = unsafe {
+                                (fblk.get_unchecked_mut(j - b), tblk.get_unchecked_mut(j - b))
+                            };
+                            *fj = sub(*fj, out.f);
+                            *tj = add(*tj, out.t_partner);
                         } else {
                             debug_assert!(spos[k] != u32::MAX);
                             slots.write(
@@ -931,100 +972,6 @@ impl Simulation {
                 bad
             })
             .min()
-    }
-
-    /// Sums pair slots, gravity and wall contacts into each active particle's force and torque.
-    /// Returns the first (lowest index) wall overlap blow-up: (particle, wall, overlap).
-    fn gather(&mut self, frac: f64) -> Option<(usize, usize, f64)> {
-        let dt = self.cfg.dt;
-        let rolling = self.cfg.rolling;
-        let g = self.cfg.gravity;
-        let nw = self.nw();
-        let walls = &self.cfg.walls;
-        let wall_mat = self.cfg.wall_material;
-        let nmat = self.nmat;
-        let params = &self.params;
-        let pairs = &self.pairs;
-        let out = &self.pair_out;
-        let p = &mut self.p;
-        let (pos, vel, ang, rad, mass, mat, act) = (
-            &p.position,
-            &p.velocity,
-            &p.angular_velocity,
-            &p.radius,
-            &p.mass,
-            &p.material,
-            &p.active,
-        );
-        p.force
-            .par_iter_mut()
-            .zip(p.torque.par_iter_mut())
-            .zip(self.wall_hist.par_chunks_mut(nw))
-            .zip(self.wall_touch.par_iter_mut())
-            .zip(self.near_wall.par_iter())
-            .enumerate()
-            .with_min_len(512)
-            .filter_map(|(a, ((((f, t), wh), mask), &near))| {
-                if !act[a] {
-                    *f = [0.0; 3];
-                    *t = [0.0; 3];
-                    return None;
-                }
-                // `f`, `t` hold the in-block pair sums from `pair_forces`.
-                let mut fa = add(scale(g, mass[a]), *f);
-                let mut ta = *t;
-                // Second-side shares of block-crossing pairs, contiguous; slots of separated pairs
-                // hold zeros.
-                for o in &out[pairs.second_start[a] as usize..pairs.second_start[a + 1] as usize] {
-                    fa = sub(fa, o.f);
-                    ta = add(ta, o.tj);
-                }
-                let mut bad = None;
-                let r = rad[a];
-                let near_walls = if near { &walls[..] } else { &walls[..0] };
-                for (w, wall) in near_walls.iter().enumerate() {
-                    let dist = wall.distance(pos[a]);
-                    if dist >= r {
-                        if *mask & (1 << w) != 0 {
-                            wh[w] = ContactHistory::default();
-                            *mask &= !(1 << w);
-                        }
-                        continue;
-                    }
-                    *mask |= 1 << w;
-                    let delta = r - dist;
-                    let n = wall.toward();
-                    let ci = r - 0.5 * delta;
-                    let vci = add(vel[a], cross(ang[a], scale(n, ci)));
-                    let pp = &params[mat[a] as usize * nmat + wall_mat];
-                    let c = ContactIn {
-                        n,
-                        delta,
-                        r_eff: r,
-                        m_eff: mass[a],
-                        ci,
-                        cj: 0.0,
-                        v_rel: scale(vci, -1.0),
-                        w_rel: ang[a],
-                        area: if pp.cohesion > 0.0 {
-                            sphere_wall_area(r, dist)
-                        } else {
-                            0.0
-                        },
-                    };
-                    let wall_h = &mut wh[w];
-                    let o = resolve(pp, rolling, dt, &c, &mut wall_h.xi, &mut wall_h.mr);
-                    fa = add(fa, o.f);
-                    ta = add(ta, o.t_self);
-                    if bad.is_none() && delta > frac * r {
-                        bad = Some((a, w, delta));
-                    }
-                }
-                *f = fa;
-                *t = ta;
-                bad
-            })
-            .min_by(|x, y| x.0.cmp(&y.0))
     }
 
     /// Per particle near a tool: new histories, force, torque, records, worst overlap.
@@ -1136,6 +1083,9 @@ impl Simulation {
             .collect()
     }
 
+    /// Mesh contact results in particle order: new histories, per-triangle and per-tool
+    /// accumulators. Returns each mesh particle's force and torque (in `mesh_particles` order) and
+    /// the first mesh overlap blow-up (particle, (tool, triangle, overlap)).
     #[allow(clippy::type_complexity)]
     fn apply_mesh(
         &mut self,
@@ -1146,8 +1096,7 @@ impl Simulation {
             Vec<MeshRecord>,
             Option<(u32, u32, f64)>,
         )>,
-        frac: f64,
-    ) -> DemResult<()> {
+    ) -> (Vec<(V3, V3)>, Option<(usize, (u32, u32, f64))>) {
         for tool in &mut self.tools {
             tool.force = [0.0; 3];
             tool.torque = [0.0; 3];
@@ -1155,11 +1104,11 @@ impl Simulation {
             tool.tri_contacts.iter_mut().for_each(|c| *c = 0);
         }
         let mut first_bad = None;
+        let mut ft = Vec::with_capacity(results.len());
         for (&a, (nh, fa, ta, recs, bad)) in self.mesh_particles.iter().zip(results) {
             let a = a as usize;
             self.mesh_hist[a] = nh;
-            self.p.force[a] = add(self.p.force[a], fa);
-            self.p.torque[a] = add(self.p.torque[a], ta);
+            ft.push((fa, ta));
             for r in &recs {
                 let tool = &mut self.tools[r.tool as usize];
                 let tri = r.tri as usize;
@@ -1184,75 +1133,201 @@ impl Simulation {
             }
             tool.accumulated_steps += 1;
         }
-        if let Some((a, (tl, tri, d))) = first_bad {
-            return Err(DemError::OverlapBlowUp {
-                step: self.step,
-                id: self.p.id[a],
-                partner: format!("tool {tl} triangle {tri}"),
-                overlap: d,
-                limit: frac * self.p.radius[a],
-            });
-        }
-        Ok(())
+        (ft, first_bad)
     }
 
-    fn final_kick_and_check(&mut self) -> DemResult<()> {
-        let half = 0.5 * self.cfg.dt;
+    /// Per particle, in one pass over fixed chunks: the force and torque (gravity + the in-block pair
+    /// sums left by `pair_forces` + the slots of block-crossing pairs + walls + meshes, in that
+    /// order), then the final half kick, the kinetic energy and the blow-up checks. One pass instead
+    /// of a gather and a kick saves a read and write of every force and torque per step.
+    /// `mesh_ft` holds the mesh force and torque of each particle in `mesh_particles` (ascending).
+    /// Errors come in a fixed order: wall overlap, then mesh overlap (`mesh_bad`), then non-finite,
+    /// out-of-domain and speed (lowest particle first within each), then the energy jump.
+    fn finish(
+        &mut self,
+        frac: f64,
+        mesh_ft: &[(V3, V3)],
+        mesh_bad: Option<(usize, (u32, u32, f64))>,
+    ) -> DemResult<()> {
+        let dt = self.cfg.dt;
+        let half = 0.5 * dt;
+        let rolling = self.cfg.rolling;
+        let g = self.cfg.gravity;
+        let nw = self.nw();
+        let walls = &self.cfg.walls;
+        let wall_mat = self.cfg.wall_material;
+        let nmat = self.nmat;
+        let params = &self.params;
+        let pairs = &self.pairs;
+        let out = &self.pair_out;
         let lim = self.cfg.limits;
         let (lo, hi) = (self.cfg.domain_lo, self.cfg.domain_hi);
+        let mesh_particles = &self.mesh_particles;
+        let wall_particles = &self.wall_particles;
         let p = &mut self.p;
-        // Error codes: 0 position non-finite, 1 velocity, 2 angular velocity, 3 outside, 4 speed.
         // Kinetic energy is summed in fixed chunks (independent of the thread count).
         const CHUNK: usize = 2048;
-        let (mass, inertia, force, torque, position, active) = (
+        let (pos, rad, mass, inertia, mat, act) = (
+            &p.position,
+            &p.radius,
             &p.mass,
             &p.inertia,
-            &p.force,
-            &p.torque,
-            &p.position,
+            &p.material,
             &p.active,
         );
-        let chunks: Vec<(f64, Option<(usize, u8)>)> = p
-            .velocity
+        // Per chunk: kinetic energy, first wall blow-up (particle, wall, overlap), first kick check
+        // failure (particle, code: 0 position non-finite, 1 velocity, 2 angular velocity, 3 outside,
+        // 4 speed).
+        type ChunkOut = (f64, Option<(usize, usize, f64)>, Option<(usize, u8)>);
+        // Each chunk's share of the wall rows: (first row, histories, touch masks).
+        let mut wall_parts = Vec::with_capacity(p.len().div_ceil(CHUNK));
+        {
+            let (mut h_rest, mut t_rest) = (&mut self.wall_hist[..], &mut self.wall_touch[..]);
+            let mut row = 0;
+            for c in 0..p.len().div_ceil(CHUNK) {
+                let end = wall_particles.partition_point(|&a| (a as usize) < (c + 1) * CHUNK);
+                let (h1, h2) = std::mem::take(&mut h_rest).split_at_mut((end - row) * nw);
+                let (t1, t2) = std::mem::take(&mut t_rest).split_at_mut(end - row);
+                (h_rest, t_rest) = (h2, t2);
+                wall_parts.push((row, h1, t1));
+                row = end;
+            }
+        }
+        let chunks: Vec<ChunkOut> = p
+            .force
             .par_chunks_mut(CHUNK)
+            .zip(p.torque.par_chunks_mut(CHUNK))
+            .zip(p.velocity.par_chunks_mut(CHUNK))
             .zip(p.angular_velocity.par_chunks_mut(CHUNK))
+            .zip(wall_parts)
             .enumerate()
-            .map(|(c, (vs, ws))| {
+            .map(|(c, ((((fs, ts), vs), ws), (row0, whs, masks)))| {
+                let first = c * CHUNK;
+                // Mesh particles and wall rows of this chunk start here.
+                let mut m = mesh_particles.partition_point(|&a| (a as usize) < first);
+                let mut row = row0;
                 let mut ke = 0.0;
+                let mut wall_bad = None;
                 let mut bad = None;
-                for (off, (v, w)) in vs.iter_mut().zip(ws.iter_mut()).enumerate() {
-                    let k = c * CHUNK + off;
-                    if !active[k] {
+                let rows = fs.iter_mut().zip(ts.iter_mut()).zip(vs.iter_mut());
+                for (off, (((f, t), v), w)) in rows.zip(ws.iter_mut()).enumerate() {
+                    let a = first + off;
+                    let near = wall_particles.get(row) == Some(&(a as u32));
+                    let (wh, mk): (&mut [ContactHistory], &mut u32) = if near {
+                        row += 1;
+                        let r = row - 1 - row0;
+                        (&mut whs[r * nw..(r + 1) * nw], &mut masks[r])
+                    } else {
+                        (&mut [], &mut 0)
+                    };
+                    if !act[a] {
+                        *f = [0.0; 3];
+                        *t = [0.0; 3];
                         continue;
                     }
-                    *v = axpy(*v, half / mass[k], force[k]);
-                    *w = axpy(*w, half / inertia[k], torque[k]);
-                    ke += 0.5 * mass[k] * norm2(*v) + 0.5 * inertia[k] * norm2(*w);
+                    // `f`, `t` hold the in-block pair sums from `pair_forces`.
+                    let mut fa = add(scale(g, mass[a]), *f);
+                    let mut ta = *t;
+                    // Second-side shares of block-crossing pairs, contiguous; slots of separated
+                    // pairs hold zeros.
+                    let (s, e) = (pairs.second_start[a], pairs.second_start[a + 1]);
+                    for o in &out[s as usize..e as usize] {
+                        fa = sub(fa, o.f);
+                        ta = add(ta, o.tj);
+                    }
+                    let r = rad[a];
+                    let near_walls = if near { &walls[..] } else { &walls[..0] };
+                    for (wi, wall) in near_walls.iter().enumerate() {
+                        let dist = wall.distance(pos[a]);
+                        if dist >= r {
+                            if *mk & (1 << wi) != 0 {
+                                wh[wi] = ContactHistory::default();
+                                *mk &= !(1 << wi);
+                            }
+                            continue;
+                        }
+                        *mk |= 1 << wi;
+                        let delta = r - dist;
+                        let n = wall.toward();
+                        let ci = r - 0.5 * delta;
+                        let vci = add(*v, cross(*w, scale(n, ci)));
+                        let pp = &params[mat[a] as usize * nmat + wall_mat];
+                        let cin = ContactIn {
+                            n,
+                            delta,
+                            r_eff: r,
+                            m_eff: mass[a],
+                            ci,
+                            cj: 0.0,
+                            v_rel: scale(vci, -1.0),
+                            w_rel: *w,
+                            area: if pp.cohesion > 0.0 {
+                                sphere_wall_area(r, dist)
+                            } else {
+                                0.0
+                            },
+                        };
+                        let wall_h = &mut wh[wi];
+                        let o = resolve(pp, rolling, dt, &cin, &mut wall_h.xi, &mut wall_h.mr);
+                        fa = add(fa, o.f);
+                        ta = add(ta, o.t_self);
+                        if wall_bad.is_none() && delta > frac * r {
+                            wall_bad = Some((a, wi, delta));
+                        }
+                    }
+                    if mesh_particles.get(m) == Some(&(a as u32)) {
+                        fa = add(fa, mesh_ft[m].0);
+                        ta = add(ta, mesh_ft[m].1);
+                        m += 1;
+                    }
+                    *f = fa;
+                    *t = ta;
+                    // Final half kick.
+                    *v = axpy(*v, half / mass[a], fa);
+                    *w = axpy(*w, half / inertia[a], ta);
+                    ke += 0.5 * mass[a] * norm2(*v) + 0.5 * inertia[a] * norm2(*w);
                     if bad.is_some() {
                         continue;
                     }
-                    let x = position[k];
+                    let x = pos[a];
                     bad = if !is_finite(x) {
-                        Some((k, 0u8))
+                        Some((a, 0u8))
                     } else if !is_finite(*v) {
-                        Some((k, 1))
+                        Some((a, 1))
                     } else if !is_finite(*w) {
-                        Some((k, 2))
+                        Some((a, 2))
                     } else if (0..3).any(|d| x[d] < lo[d] || x[d] > hi[d]) {
-                        Some((k, 3))
+                        Some((a, 3))
                     } else if norm2(*v) > lim.max_speed * lim.max_speed {
-                        Some((k, 4))
+                        Some((a, 4))
                     } else {
                         None
                     };
                 }
-                (ke, bad)
+                (ke, wall_bad, bad)
             })
             .collect();
-        let bad = chunks.iter().find_map(|c| c.1);
-        let ke: f64 = chunks.iter().map(|c| c.0).sum();
         let step = self.step;
-        if let Some((k, code)) = bad {
+        if let Some((k, w, d)) = chunks.iter().find_map(|c| c.1) {
+            return Err(DemError::OverlapBlowUp {
+                step,
+                id: p.id[k],
+                partner: format!("wall {w}"),
+                overlap: d,
+                limit: frac * p.radius[k],
+            });
+        }
+        if let Some((a, (tl, tri, d))) = mesh_bad {
+            return Err(DemError::OverlapBlowUp {
+                step,
+                id: p.id[a],
+                partner: format!("tool {tl} triangle {tri}"),
+                overlap: d,
+                limit: frac * p.radius[a],
+            });
+        }
+        let ke: f64 = chunks.iter().map(|c| c.0).sum();
+        if let Some((k, code)) = chunks.iter().find_map(|c| c.2) {
             let id = p.id[k];
             let x = p.position[k];
             return Err(match code {
@@ -1313,4 +1388,58 @@ fn near_walls(walls: &[AxisWall], x: &[V3], r: &[f64], skin: f64) -> Vec<bool> {
         .zip(r)
         .map(|(&x, &r)| walls.iter().any(|w| w.distance(x) < r + skin))
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dem::SOIL;
+
+    /// Wall histories by particle id: (id, floor spring ξ, touch mask) of each wall row.
+    fn wall_rows_by_id(sim: &Simulation) -> Vec<(u32, V3, u32)> {
+        let mut rows: Vec<_> = (sim.wall_particles.iter().enumerate())
+            .map(|(row, &k)| {
+                let xi = sim.wall_hist[row * sim.nw()].xi;
+                (sim.p.id[k as usize], xi, sim.wall_touch[row])
+            })
+            .collect();
+        rows.sort_by_key(|r| r.0);
+        rows
+    }
+
+    /// Wall rows are compact (near-wall particles only) and renumbered at every rebuild: a sticking
+    /// particle's tangential spring must come through a reordering of the particles unchanged.
+    #[test]
+    fn wall_histories_survive_a_reordering() {
+        let hi = [0.04, 0.02, 0.04];
+        let mut c = SimConfig::new(1e-5, [0.0; 3], hi);
+        c.walls = AxisWall::open_box([0.0; 3], hi);
+        let mut sim = Simulation::new(c).unwrap();
+        // Two spheres creeping on the floor (sticking: non-zero springs) and one floating far from
+        // every wall (no wall row).
+        let mut a = ParticleInit::at_rest([0.03, 0.01, 0.002], 0.002, SOIL);
+        a.velocity = [1e-3, 0.0, 0.0];
+        let mut b = ParticleInit::at_rest([0.01, 0.01, 0.002], 0.002, SOIL);
+        b.velocity = [0.0, -2e-3, 0.0];
+        let f = ParticleInit::at_rest([0.02, 0.01, 0.02], 0.002, SOIL);
+        sim.add_particles(&[a, b, f]).unwrap();
+        sim.run(200).unwrap();
+        let before = wall_rows_by_id(&sim);
+        assert_eq!(before.iter().map(|r| r.0).collect::<Vec<_>>(), [0, 1]);
+        assert!(
+            before.iter().all(|r| norm(r.1) > 0.0 && r.2 == 1),
+            "{before:?}"
+        );
+        // Reverse the particle order (new k ← old perm[k]) and carry the wall rows over.
+        let n = sim.p.len() as u32;
+        let perm: Vec<u32> = (0..n).rev().collect();
+        sim.p.permute(&perm);
+        sim.x_ref.clone_from(&sim.p.position);
+        sim.carry_wall_rows(&perm);
+        assert_eq!(wall_rows_by_id(&sim), before);
+        assert!(sim.wall_particles.windows(2).all(|w| w[0] < w[1]));
+        // A checkpoint keeps them too (rows expanded per particle on write, compacted on read).
+        let back = Simulation::restore(&sim.checkpoint()).unwrap();
+        assert_eq!(wall_rows_by_id(&back), before);
+    }
 }

@@ -84,8 +84,18 @@ impl Simulation {
         w.bools(&p.active);
         w.v3s(&p.force);
         w.v3s(&p.torque);
-        w.usize(self.wall_hist.len());
-        self.wall_hist.iter().for_each(|h| put_hist(&mut w, h));
+        // Wall histories per particle (rows expanded; particles far from every wall hold none).
+        let nw = self.nw();
+        w.usize(p.len() * nw);
+        let mut rows = self.wall_particles.iter().enumerate().peekable();
+        for k in 0..p.len() {
+            match rows.next_if(|(_, &a)| a as usize == k) {
+                Some((row, _)) => self.wall_hist[row * nw..(row + 1) * nw]
+                    .iter()
+                    .for_each(|h| put_hist(&mut w, h)),
+                None => (0..nw).for_each(|_| put_hist(&mut w, &ContactHistory::default())),
+            }
+        }
         w.usize(self.mesh_hist.len());
         for mh in &self.mesh_hist {
             w.usize(mh.len());
@@ -247,20 +257,9 @@ impl Simulation {
         if nwh != n * sim.nw() {
             return Err(bad("wall history length"));
         }
-        sim.wall_hist = (0..nwh)
+        let full_wall: Vec<ContactHistory> = (0..nwh)
             .map(|_| get_hist(&mut r))
             .collect::<DemResult<_>>()?;
-        let nwl = sim.nw();
-        sim.wall_touch = sim
-            .wall_hist
-            .chunks(nwl)
-            .map(|c| {
-                c.iter()
-                    .enumerate()
-                    .filter(|(_, h)| **h != ContactHistory::default())
-                    .fold(0u32, |m, (w, _)| m | (1 << w))
-            })
-            .collect();
         let nmh = r.usize()?;
         if nmh != n {
             return Err(bad("mesh history length"));
@@ -330,6 +329,7 @@ impl Simulation {
         if pi.len() != pj.len()
             || pi.iter().chain(&pj).any(|&k| k as usize >= n)
             || pi.windows(2).any(|w| w[0] > w[1])
+            || pi.iter().zip(&pj).any(|(&a, &b)| b <= a)
         {
             return Err(bad("pair list"));
         }
@@ -357,7 +357,29 @@ impl Simulation {
         sim.r_max = r.f64()?;
         sim.rebuilds = r.u64()?;
         sim.total_mass = sim.p.mass.iter().sum();
-        sim.near_wall = near_walls(&sim.cfg.walls, &sim.x_ref, &sim.p.radius, sim.cfg.skin);
+        // Wall rows for the particles near a wall at x_ref, as the last rebuild made them.
+        let near = near_walls(&sim.cfg.walls, &sim.x_ref, &sim.p.radius, sim.cfg.skin);
+        sim.wall_particles = (0..n as u32).filter(|&k| near[k as usize]).collect();
+        let nwl = sim.nw();
+        sim.wall_hist = sim
+            .wall_particles
+            .iter()
+            .flat_map(|&k| {
+                full_wall[k as usize * nwl..(k as usize + 1) * nwl]
+                    .iter()
+                    .copied()
+            })
+            .collect();
+        sim.wall_touch = sim
+            .wall_hist
+            .chunks(nwl)
+            .map(|c| {
+                c.iter()
+                    .enumerate()
+                    .filter(|(_, h)| **h != ContactHistory::default())
+                    .fold(0u32, |m, (w, _)| m | (1 << w))
+            })
+            .collect();
         let ok_mesh = sim.mesh_start.len() == n + 1
             && sim.mesh_start.windows(2).all(|w| w[0] <= w[1])
             && *sim.mesh_start.last().unwrap_or(&0) as usize == sim.mesh_tri.len()
