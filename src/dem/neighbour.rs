@@ -7,21 +7,27 @@ use rayon::prelude::*;
 use super::contact::ContactHistory;
 use super::vec3::{norm2, sub, V3};
 
-/// Force blocks per pair list: the pair kernel adds a pair's reaction straight into its second
-/// particle when both lie in the same block (consecutive particles in cell order), and leaves it in a
-/// slot for the gather otherwise. Blocks hold equal shares of the listed pairs (the work, which in a
-/// ploughing scene sits in the active region), so the pair phase balances on up to this many
-/// threads; their bounds depend on the list only, never on the thread count, so neither does the
-/// summation order. A neighbour lies a few hundred particles on in cell order, so few pairs cross a
-/// boundary (8 % on the 51 480-sphere benchmark bed).
+/// Force blocks per pair list, at least: the pair kernel adds a pair's reaction straight into its
+/// second particle when both lie in the same block (consecutive particles in cell order), and leaves
+/// it in a slot for the gather otherwise. Blocks hold equal shares of the listed pairs (the work,
+/// which in a ploughing scene sits in the active region), so the pair phase balances on up to this
+/// many threads, and on more for big lists ([`MAX_BLOCK_PAIRS`]); their bounds depend on the list
+/// only, never on the thread count, so neither does the summation order. A neighbour lies a few
+/// hundred particles on in cell order, so few pairs cross a boundary (8 % on the 51 480-sphere
+/// benchmark bed).
 pub(crate) const FORCE_BLOCKS: usize = 16;
 
-/// First particle of each force block, and n at the end: blocks of ≈ pairs/FORCE_BLOCKS pairs,
-/// cut at particle boundaries of the CSR `first_start`.
+/// Most pairs per force block: lists longer than FORCE_BLOCKS × this (≈ 2 M pairs, some 500 k
+/// particles) get more blocks, so wide machines have work for every thread.
+pub(crate) const MAX_BLOCK_PAIRS: usize = 1 << 17;
+
+/// First particle of each force block, and n at the end: max(FORCE_BLOCKS, pairs/MAX_BLOCK_PAIRS)
+/// blocks of ≈ equal pair counts, cut at particle boundaries of the CSR `first_start`.
 fn force_block_starts(first_start: &[u32]) -> Vec<u32> {
     let n = first_start.len() - 1;
     let total = first_start[n] as usize;
-    let share = total.div_ceil(FORCE_BLOCKS).max(1);
+    let blocks = FORCE_BLOCKS.max(total.div_ceil(MAX_BLOCK_PAIRS));
+    let share = total.div_ceil(blocks).max(1);
     let mut starts = vec![0u32];
     let mut last = 0;
     for a in 1..n {
@@ -431,6 +437,19 @@ mod tests {
         }
         assert_eq!(got, want);
         assert!(want.len() > 100, "test scene too sparse: {}", want.len());
+        // Within each particle's row the touching pairs come first.
+        for a in 0..n {
+            let row = pl.first_start[a] as usize..pl.first_start[a + 1] as usize;
+            let touching = pl.j[row].iter().map(|&b| {
+                let rs = radius[a] + radius[b as usize];
+                norm2(sub(pos[b as usize], pos[a])) < rs * rs
+            });
+            let flags: Vec<bool> = touching.collect();
+            assert!(
+                flags.windows(2).all(|w| w[0] || !w[1]),
+                "row {a}: {flags:?}"
+            );
+        }
         // Second-particle slots of the block-crossing pairs: a permutation of 0..slots, each inside
         // its particle's range; pairs inside a block have none.
         let mut seen = vec![0; pl.slots()];
@@ -453,6 +472,31 @@ mod tests {
             pl.i.len()
         );
     }
+    #[test]
+    fn force_blocks_grow_with_the_list() {
+        // 16 blocks up to 16 × MAX_BLOCK_PAIRS pairs, one per MAX_BLOCK_PAIRS beyond; each block within
+        // its share plus one row; the blocks cover every particle in order.
+        for (n, per) in [
+            (1000usize, 4u32),
+            (100_000, 4),
+            (1_000_000, 4),
+            (1_000_000, 9),
+        ] {
+            let first: Vec<u32> = (0..=n as u32).map(|a| a * per).collect();
+            let total = n * per as usize;
+            let starts = force_block_starts(&first);
+            let want = FORCE_BLOCKS.max(total.div_ceil(MAX_BLOCK_PAIRS));
+            assert_eq!(starts.len() - 1, want, "n {n} × {per}");
+            assert!(starts[0] == 0 && *starts.last().unwrap() as usize == n);
+            assert!(starts.windows(2).all(|w| w[0] < w[1]));
+            let share = total.div_ceil(want);
+            for w in starts.windows(2) {
+                let pairs = (first[w[1] as usize] - first[w[0] as usize]) as usize;
+                assert!(pairs <= share + per as usize, "{pairs} > {share}");
+            }
+        }
+    }
+
     #[test]
     fn histories_follow_their_pairs_through_a_permutation() {
         // Each touching pair's spring must reach the same two particles after they are re-sorted,
