@@ -640,8 +640,8 @@ impl Simulation {
         for (row, &a) in self.wall_particles.iter().enumerate() {
             old_row[a as usize] = row as u32;
         }
-        let near = near_walls(&self.cfg.walls, &self.x_ref, &self.p.radius, self.cfg.skin);
-        self.wall_particles = (0..n as u32).filter(|&k| near[k as usize]).collect();
+        self.wall_particles =
+            near_walls(&self.cfg.walls, &self.x_ref, &self.p.radius, self.cfg.skin);
         let rows = self.wall_particles.len();
         let mut hist = vec![ContactHistory::default(); rows * nw];
         let mut touch = vec![0u32; rows];
@@ -856,7 +856,6 @@ impl Simulation {
                 tblk.fill([0.0; 3]);
                 // End of the block: partners below it are in-block (j > i ≥ b).
                 let end = b + fblk.len();
-                let (xs, ts) = (&mut xs[..], &mut ts[..]);
                 assert!(xs.len() == ts.len() && fs[end] as usize - base == xs.len());
                 for off in 0..fblk.len() {
                     let i = b + off;
@@ -1308,22 +1307,17 @@ impl Simulation {
             })
             .collect();
         let step = self.step;
-        if let Some((k, w, d)) = chunks.iter().find_map(|c| c.1) {
+        let wall_bad = chunks.iter().find_map(|c| c.1);
+        let overlap = (wall_bad.map(|(k, w, d)| (k, format!("wall {w}"), d))).or_else(|| {
+            mesh_bad.map(|(a, (tl, tri, d))| (a, format!("tool {tl} triangle {tri}"), d))
+        });
+        if let Some((k, partner, overlap)) = overlap {
             return Err(DemError::OverlapBlowUp {
                 step,
                 id: p.id[k],
-                partner: format!("wall {w}"),
-                overlap: d,
+                partner,
+                overlap,
                 limit: frac * p.radius[k],
-            });
-        }
-        if let Some((a, (tl, tri, d))) = mesh_bad {
-            return Err(DemError::OverlapBlowUp {
-                step,
-                id: p.id[a],
-                partner: format!("tool {tl} triangle {tri}"),
-                overlap: d,
-                limit: frac * p.radius[a],
             });
         }
         let ke: f64 = chunks.iter().map(|c| c.0).sum();
@@ -1381,12 +1375,14 @@ impl Simulation {
     }
 }
 
-/// Which particles (at positions `x`) lie within R + skin of a wall; only these can touch one
+/// The particles (at positions `x`, ascending) within R + skin of a wall; only these can touch one
 /// before the next rebuild (a rebuild comes after skin/2 of motion).
-fn near_walls(walls: &[AxisWall], x: &[V3], r: &[f64], skin: f64) -> Vec<bool> {
-    x.iter()
-        .zip(r)
-        .map(|(&x, &r)| walls.iter().any(|w| w.distance(x) < r + skin))
+fn near_walls(walls: &[AxisWall], x: &[V3], r: &[f64], skin: f64) -> Vec<u32> {
+    (0..x.len() as u32)
+        .filter(|&k| {
+            let k = k as usize;
+            walls.iter().any(|w| w.distance(x[k]) < r[k] + skin)
+        })
         .collect()
 }
 

@@ -358,8 +358,7 @@ impl Simulation {
         sim.rebuilds = r.u64()?;
         sim.total_mass = sim.p.mass.iter().sum();
         // Wall rows for the particles near a wall at x_ref, as the last rebuild made them.
-        let near = near_walls(&sim.cfg.walls, &sim.x_ref, &sim.p.radius, sim.cfg.skin);
-        sim.wall_particles = (0..n as u32).filter(|&k| near[k as usize]).collect();
+        sim.wall_particles = near_walls(&sim.cfg.walls, &sim.x_ref, &sim.p.radius, sim.cfg.skin);
         let nwl = sim.nw();
         sim.wall_hist = sim
             .wall_particles
