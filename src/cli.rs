@@ -101,6 +101,9 @@ pub enum Command {
         /// Verlet skin [mm] instead of the scene's 2 mm (LIGGGHTS `neighbor` skin; a speed knob only).
         #[arg(long)]
         skin_mm: Option<f64>,
+        /// Resolve particle pairs one at a time instead of in SIMD lanes (same bits; for A/B runs).
+        #[arg(long)]
+        scalar_pairs: bool,
         /// Settled-bed checkpoint (written on the first run, reused after).
         #[arg(long, default_value = "out/bench-bed.ckpt")]
         bed: PathBuf,

@@ -11,9 +11,10 @@ fn main() {
             steps,
             threads,
             skin_mm,
+            scalar_pairs,
             bed,
             out,
-        } => commands::bench::run(steps, &threads, skin_mm, &bed, out.as_deref()),
+        } => commands::bench::run(steps, &threads, skin_mm, scalar_pairs, &bed, out.as_deref()),
         Command::Reproduce {
             fidelity,
             soil,

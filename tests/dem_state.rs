@@ -1,17 +1,42 @@
 //! Determinism across thread counts and bit-identical checkpoint/restore (issue 3, items 5 and 6).
 
 use mbopt::dem::{
-    AxisWall, ParticleInit, RigidMotion, RollingModel, SimConfig, Simulation, SOIL, STEEL,
+    AxisWall, Interaction, LeverArm, MaterialTable, ParticleInit, RigidMotion, RollingModel,
+    SimConfig, Simulation, SOIL, STEEL,
 };
 use mbopt::mesh::TriMesh;
 
 /// A dense polydisperse block of paper soil (cohesion, cdt rolling) in an open box, with a tilted steel
 /// plate moving through it and rotating slowly: every contact kind and the neighbour rebuild run.
 fn scene(rolling: RollingModel) -> Simulation {
+    scene_with(rolling, false)
+}
+
+/// [`scene`]; with `mixed`, every fifth sphere is a second soil whose pairs have other friction,
+/// rolling friction and no cohesion, and one sphere is frozen.
+fn scene_with(rolling: RollingModel, mixed: bool) -> Simulation {
     let hi = [0.06, 0.04, 0.06];
     let mut c = SimConfig::new(1e-5, [0.0; 3], hi);
     c.walls = AxisWall::open_box([0.0; 3], hi);
     c.rolling = rolling;
+    const SOIL_B: usize = 2;
+    if mixed {
+        let mut m = c.materials.materials.clone();
+        m.push(m[SOIL]);
+        let base = *c.materials.interaction(SOIL, STEEL);
+        let mut t = MaterialTable::new(m, base).unwrap();
+        t.set_interaction(SOIL, SOIL, *c.materials.interaction(SOIL, SOIL))
+            .unwrap();
+        let other = Interaction {
+            friction: 0.3,
+            rolling_friction: 0.1,
+            restitution: 0.4,
+            cohesion_energy_density: 0.0,
+        };
+        t.set_interaction(SOIL, SOIL_B, other).unwrap();
+        t.set_interaction(SOIL_B, SOIL_B, other).unwrap();
+        c.materials = t;
+    }
     let mut sim = Simulation::new(c).unwrap();
     let mut init = Vec::new();
     let mut k = 0u32;
@@ -31,13 +56,16 @@ fn scene(rolling: RollingModel) -> Simulation {
                             0.0022 + 0.0041 * iz as f64,
                         ],
                         0.0019 + 0.0002 * (h(k + 5) + 0.5),
-                        SOIL,
+                        if mixed && k % 5 == 0 { SOIL_B } else { SOIL },
                     )
                 });
             }
         }
     }
     sim.add_particles(&init).unwrap();
+    if mixed {
+        sim.set_active(40, false).unwrap();
+    }
     // A 30 mm × 40 mm plate tilted 30° about y, entering the block from the −x side at 2 m/s.
     let mut plate = TriMesh::rectangle(-0.015, 0.015, 0.0, 0.04, 0.0, 6, 8);
     let (s, co) = (0.5f64, 0.75f64.sqrt());
@@ -81,6 +109,34 @@ fn bit_identical_on_one_and_two_threads() {
             a.checkpoint() == b.checkpoint(),
             "{rolling:?}: 1- and 2-thread runs differ"
         );
+    }
+}
+
+/// The lane kernel (8 contacts at a time, whatever vector unit this CPU has) must do exactly the
+/// scalar law's operations: same bits for every rolling model it serves, with mixed pair
+/// parameters in one lane group and a frozen partner.
+#[test]
+fn lane_and_scalar_pair_kernels_agree_bit_for_bit() {
+    for rolling in [
+        RollingModel::Cdt(LeverArm::ContactDistance),
+        RollingModel::Cdt(LeverArm::EffectiveRadius),
+        RollingModel::None,
+    ] {
+        let run = |scalar: bool| {
+            let mut sim = scene_with(rolling, true);
+            sim.set_scalar_pairs(scalar);
+            sim.run(400).unwrap();
+            sim
+        };
+        let (lanes, scalar) = (run(false), run(true));
+        assert!(lanes.rebuild_count() > 1 && lanes.pair_count() > 500);
+        assert!(
+            lanes.checkpoint() == scalar.checkpoint(),
+            "{rolling:?}: lane and scalar kernels differ"
+        );
+        // And the run is not trivially at rest: the particles moved and rotated.
+        let e = lanes.kinetic_energy();
+        assert!(e > 0.0 && e.is_finite());
     }
 }
 

@@ -13,6 +13,7 @@ pub fn run(
     steps: u64,
     threads: &[usize],
     skin_mm: Option<f64>,
+    scalar_pairs: bool,
     bed: &Path,
     out: Option<&Path>,
 ) -> Result<()> {
@@ -40,6 +41,7 @@ pub fn run(
         }
         sim.set_skin(mm * 1e-3)?;
     }
+    sim.set_scalar_pairs(scalar_pairs);
     let r = measure(&sim, &cfg, secs)?;
     println!(
         "particles {}  settle {:.1} s  bed top {:.4} m  pairs {}  memory {:.0} bytes/particle",

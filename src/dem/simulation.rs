@@ -8,10 +8,14 @@
 
 use rayon::prelude::*;
 
+mod f64x8;
+mod pair_kernel;
 mod state;
 
+use pair_kernel::{BlockMut, PairInputs, PairRows};
+
 use super::cohesion::sphere_wall_area;
-use super::contact::{pair_area, resolve, ContactHistory, ContactIn};
+use super::contact::{resolve, ContactHistory, ContactIn};
 use super::error::{check_positive, DemError, DemResult};
 use super::materials::{Interaction, Material};
 use super::materials::{MaterialTable, PairParams, STEEL};
@@ -196,6 +200,8 @@ pub struct Simulation {
     tools: Vec<Tool>,
     pairs: PairList,
     pair_out: Vec<PairOut>,
+    /// Particle pairs resolved one at a time instead of in lanes (same bits; not checkpointed).
+    scalar_pairs: bool,
     x_ref: Vec<V3>,
     t_ref: f64,
     mesh_start: Vec<u32>,
@@ -243,6 +249,7 @@ impl Simulation {
             tools: Vec::new(),
             pairs: PairList::default(),
             pair_out: Vec::new(),
+            scalar_pairs: false,
             x_ref: Vec::new(),
             t_ref: 0.0,
             mesh_start: vec![0],
@@ -711,6 +718,12 @@ impl Simulation {
         }
     }
 
+    /// Resolves particle pairs one at a time (`true`) instead of in SIMD lanes. The two kernels give
+    /// the same bits (tested); the scalar one is the reference and the A/B baseline.
+    pub fn set_scalar_pairs(&mut self, on: bool) {
+        self.scalar_pairs = on;
+    }
+
     /// Advances one time step.
     pub fn step(&mut self) -> DemResult<()> {
         let mut clock = self.phase_times.is_some().then(std::time::Instant::now);
@@ -790,17 +803,13 @@ impl Simulation {
         checked
     }
 
-    /// Pair forces, parallel over force blocks of first particles (`neighbour::FORCE_BLOCKS`). In list
-    /// order, a pair adds its reaction straight into a second particle of the same block and leaves
-    /// it in the pair's slot otherwise; each particle then adds its own (first-side) sum. So every
-    /// particle's `force`/`torque` is (in-block second-side shares in list order) + (first-side sum
-    /// in list order), the same on any thread count; the gather adds the slots.
+    /// Pair forces, parallel over force blocks of first particles (`neighbour::FORCE_BLOCKS`),
+    /// [`pair_kernel::block`] per block. Each particle sums its shares of the block's contacts in
+    /// list order, and a pair whose second particle is in a later block leaves that share in the
+    /// pair's slot, so every particle's `force`/`torque` is the same on any thread count; the gather
+    /// adds the slots.
     /// Returns the lowest pair index with an overlap beyond the blow-up limit.
     fn pair_forces(&mut self, frac: f64) -> Option<usize> {
-        let dt = self.cfg.dt;
-        let rolling = self.cfg.rolling;
-        let params = &self.params;
-        let nmat = self.nmat;
         let Particles {
             position,
             velocity,
@@ -813,13 +822,29 @@ impl Simulation {
             torque,
             ..
         } = &mut self.p;
-        let (position, velocity, angular_velocity) = (&*position, &*velocity, &*angular_velocity);
-        let (radius, mass, material, active) = (&*radius, &*mass, &*material, &*active);
-        let fs = &self.pairs.first_start;
-        let pj = &self.pairs.j;
-        let spos = &self.pairs.second_pos;
+        let inp = PairInputs {
+            position,
+            velocity,
+            angular_velocity,
+            radius,
+            mass,
+            material,
+            active,
+            params: &self.params,
+            nmat: self.nmat,
+            dt: self.cfg.dt,
+            rolling: self.cfg.rolling,
+        };
         let slots = SlotWriter(self.pair_out.as_mut_ptr(), self.pair_out.len());
-        let slots = &slots;
+        let rows = PairRows {
+            first_start: &self.pairs.first_start,
+            i: &self.pairs.i,
+            j: &self.pairs.j,
+            second_pos: &self.pairs.second_pos,
+            slots: &slots,
+            frac,
+        };
+        let fs = &self.pairs.first_start;
         // The list's force blocks (set when it was built for these particles).
         let bounds = &self.pairs.block_start;
         let mut blocks = Vec::with_capacity(bounds.len());
@@ -844,132 +869,20 @@ impl Simulation {
                 t_rest = t2;
                 f_rest = f2;
                 q_rest = q2;
-                blocks.push((b, x1, m1, t1, f1, q1));
+                blocks.push(BlockMut {
+                    first: b,
+                    xi: x1,
+                    mr: m1,
+                    touch: t1,
+                    force: f1,
+                    torque: q1,
+                });
             }
         }
+        let kernel = pair_kernel::kernel_for(self.cfg.rolling, self.scalar_pairs);
         blocks
             .into_par_iter()
-            .filter_map(|(b, xs, ms, ts, fblk, tblk)| {
-                let base = fs[b] as usize;
-                let mut bad: Option<usize> = None;
-                fblk.fill([0.0; 3]);
-                tblk.fill([0.0; 3]);
-                // End of the block: partners below it are in-block (j > i ≥ b).
-                let end = b + fblk.len();
-                assert!(xs.len() == ts.len() && fs[end] as usize - base == xs.len());
-                for off in 0..fblk.len() {
-                    let i = b + off;
-                    let (mut fi, mut ti) = ([0.0; 3], [0.0; 3]);
-                    let (pi, ri) = (position[i], radius[i]);
-                    // k indexes the pair arrays and the block's history slices at k − base.
-                    #[allow(clippy::needless_range_loop)]
-                    for k in fs[i] as usize..fs[i + 1] as usize {
-                        // SAFETY (the unchecked reads of this pair): k lies in the block's CSR
-                        // rows, so k − base < xs.len() = ts.len() (asserted above); the pair list
-                        // holds i < j < n for every pair (built so, validated on checkpoint load),
-                        // and every particle array has length n. Bounds checks were 15 % of the
-                        // kernel's instructions.
-                        let (xi, touch) = unsafe {
-                            (
-                                xs.get_unchecked_mut(k - base),
-                                ts.get_unchecked_mut(k - base),
-                            )
-                        };
-                        let mut no_spring = [0.0; 3];
-                        let mr = ms.get_mut(k - base).unwrap_or(&mut no_spring);
-                        let j = unsafe { *pj.get_unchecked(k) } as usize;
-                        debug_assert!(i < j && j < position.len());
-                        let (pj_, rj) =
-                            unsafe { (*position.get_unchecked(j), *radius.get_unchecked(j)) };
-                        let d = sub(pj_, pi);
-                        let d2 = norm2(d);
-                        let rs = ri + rj;
-                        if d2 >= rs * rs {
-                            // Separated: forget the history once; untouched slots are never read.
-                            if *touch {
-                                *xi = [0.0; 3];
-                                *mr = [0.0; 3];
-                                *touch = false;
-                                if j >= end {
-                                    slots.write(spos[k] as usize, PairOut::default());
-                                }
-                            }
-                            continue;
-                        }
-                        *touch = true;
-                        let dist = d2.sqrt();
-                        let inv_dist = 1.0 / dist;
-                        let nrm = scale(d, inv_dist);
-                        let delta = rs - dist;
-                        let ci = ri - 0.5 * delta;
-                        let cj = rj - 0.5 * delta;
-                        let (vj, wj, mj, act_j, mat_j) = unsafe {
-                            (
-                                *velocity.get_unchecked(j),
-                                *angular_velocity.get_unchecked(j),
-                                *mass.get_unchecked(j),
-                                *active.get_unchecked(j),
-                                *material.get_unchecked(j),
-                            )
-                        };
-                        let vci = add(velocity[i], cross(angular_velocity[i], scale(nrm, ci)));
-                        let vcj = add(vj, cross(wj, scale(nrm, -cj)));
-                        let mi = mass[i];
-                        // A frozen partner does not move: it acts as infinitely massive.
-                        let m_eff = if !active[i] {
-                            mj
-                        } else if !act_j {
-                            mi
-                        } else {
-                            mi * mj / (mi + mj)
-                        };
-                        let pp = &params[material[i] as usize * nmat + mat_j as usize];
-                        let c = ContactIn {
-                            n: nrm,
-                            delta,
-                            r_eff: ri * rj / rs,
-                            m_eff,
-                            ci,
-                            cj,
-                            v_rel: sub(vcj, vci),
-                            w_rel: sub(angular_velocity[i], wj),
-                            area: if pp.cohesion > 0.0 {
-                                pair_area(dist, inv_dist, ri, rj)
-                            } else {
-                                0.0
-                            },
-                        };
-                        let out = resolve(pp, rolling, dt, &c, xi, mr);
-                        fi = add(fi, out.f);
-                        ti = add(ti, out.t_self);
-                        if j < end {
-                            // Same block: the partner's share goes straight into its sums.
-                            // Otherwise the pair crosses blocks and owns a slot.
-                            // SAFETY: b ≤ i < j < end = b + fblk.len() = b + tblk.len().
-                            let (fj, tj) = unsafe {
-                                (fblk.get_unchecked_mut(j - b), tblk.get_unchecked_mut(j - b))
-                            };
-                            *fj = sub(*fj, out.f);
-                            *tj = add(*tj, out.t_partner);
-                        } else {
-                            debug_assert!(spos[k] != u32::MAX);
-                            slots.write(
-                                spos[k] as usize,
-                                PairOut {
-                                    f: out.f,
-                                    tj: out.t_partner,
-                                },
-                            );
-                        }
-                        if bad.is_none() && delta > frac * ri.min(rj) {
-                            bad = Some(k);
-                        }
-                    }
-                    fblk[off] = add(fblk[off], fi);
-                    tblk[off] = add(tblk[off], ti);
-                }
-                bad
-            })
+            .filter_map(|blk| pair_kernel::block(&inp, &rows, blk, kernel))
             .min()
     }
 

@@ -35,7 +35,7 @@ pub struct BedSpec {
 }
 
 /// Current bed-preparation algorithm version.
-pub const BED_ALGORITHM: u32 = 4;
+pub const BED_ALGORITHM: u32 = 5;
 
 /// A settled bed: particle centres and radii, at rest, tops at or below `depth_m`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
