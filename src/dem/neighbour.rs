@@ -227,8 +227,9 @@ impl PairList {
                             }
                         }
                     }
-                    // Pairs touching now first (stable): the kernel's touching test then runs in
-                    // predictable streaks, as contacts change slowly between rebuilds.
+                    // Pairs touching now first (stable). This made the old per-row kernel's touching
+                    // test predictable; the lane kernel scans branch-free, and the order keeps each
+                    // row's contacts together in its lane groups.
                     let row = &mut bj[row_start..];
                     row.sort_by_key(|&b| {
                         let b = b as usize;
