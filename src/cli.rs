@@ -101,9 +101,10 @@ pub enum Command {
         /// Verlet skin [mm] instead of the scene's 2 mm (LIGGGHTS `neighbor` skin; a speed knob only).
         #[arg(long)]
         skin_mm: Option<f64>,
-        /// Resolve particle pairs one at a time instead of in SIMD lanes (same bits; for A/B runs).
-        #[arg(long)]
-        scalar_pairs: bool,
+        /// Pair kernel: `lanes` (widest vector unit), `avx2`, `baseline` (SSE2) or `scalar` (one
+        /// contact at a time). All give the same bits; for A/B runs.
+        #[arg(long, default_value = "lanes", value_parser = ["lanes", "avx2", "baseline", "scalar"])]
+        pair_kernel: String,
         /// Settled-bed checkpoint (written on the first run, reused after).
         #[arg(long, default_value = "out/bench-bed.ckpt")]
         bed: PathBuf,

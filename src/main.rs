@@ -11,10 +11,10 @@ fn main() {
             steps,
             threads,
             skin_mm,
-            scalar_pairs,
+            pair_kernel,
             bed,
             out,
-        } => commands::bench::run(steps, &threads, skin_mm, scalar_pairs, &bed, out.as_deref()),
+        } => commands::bench::run(steps, &threads, skin_mm, &pair_kernel, &bed, out.as_deref()),
         Command::Reproduce {
             fidelity,
             soil,

@@ -1,8 +1,8 @@
 //! Determinism across thread counts and bit-identical checkpoint/restore (issue 3, items 5 and 6).
 
 use mbopt::dem::{
-    AxisWall, Interaction, LeverArm, MaterialTable, ParticleInit, RigidMotion, RollingModel,
-    SimConfig, Simulation, SOIL, STEEL,
+    AxisWall, Interaction, LeverArm, MaterialTable, PairKernel, ParticleInit, RigidMotion,
+    RollingModel, SimConfig, Simulation, SOIL, STEEL,
 };
 use mbopt::mesh::TriMesh;
 
@@ -112,31 +112,38 @@ fn bit_identical_on_one_and_two_threads() {
     }
 }
 
-/// The lane kernel (8 contacts at a time, whatever vector unit this CPU has) must do exactly the
-/// scalar law's operations: same bits for every rolling model it serves, with mixed pair
-/// parameters in one lane group and a frozen partner.
+/// The lane kernel (8 contacts at a time) must do exactly the scalar law's operations on every
+/// instruction set: same bits for every rolling model it serves, with mixed pair parameters in one
+/// lane group and a frozen partner. (AVX-512 and AVX2 are compared where this CPU has them; a CPU
+/// without them runs the baseline code under those names.)
 #[test]
-fn lane_and_scalar_pair_kernels_agree_bit_for_bit() {
+fn every_pair_kernel_gives_the_same_bits() {
     for rolling in [
         RollingModel::Cdt(LeverArm::ContactDistance),
         RollingModel::Cdt(LeverArm::EffectiveRadius),
         RollingModel::None,
     ] {
-        let run = |scalar: bool| {
+        let run = |kernel: PairKernel| {
             let mut sim = scene_with(rolling, true);
-            sim.set_scalar_pairs(scalar);
+            sim.set_pair_kernel(kernel);
             sim.run(400).unwrap();
             sim
         };
-        let (lanes, scalar) = (run(false), run(true));
+        let lanes = run(PairKernel::Lanes);
         assert!(lanes.rebuild_count() > 1 && lanes.pair_count() > 500);
-        assert!(
-            lanes.checkpoint() == scalar.checkpoint(),
-            "{rolling:?}: lane and scalar kernels differ"
-        );
-        // And the run is not trivially at rest: the particles moved and rotated.
         let e = lanes.kinetic_energy();
         assert!(e > 0.0 && e.is_finite());
+        let want = lanes.checkpoint();
+        for other in [
+            PairKernel::LanesAvx2,
+            PairKernel::LanesBaseline,
+            PairKernel::Scalar,
+        ] {
+            assert!(
+                run(other).checkpoint() == want,
+                "{rolling:?}: {other:?} differs from the widest lanes"
+            );
+        }
     }
 }
 

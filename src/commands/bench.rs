@@ -13,7 +13,7 @@ pub fn run(
     steps: u64,
     threads: &[usize],
     skin_mm: Option<f64>,
-    scalar_pairs: bool,
+    pair_kernel: &str,
     bed: &Path,
     out: Option<&Path>,
 ) -> Result<()> {
@@ -41,7 +41,13 @@ pub fn run(
         }
         sim.set_skin(mm * 1e-3)?;
     }
-    sim.set_scalar_pairs(scalar_pairs);
+    use crate::dem::PairKernel;
+    sim.set_pair_kernel(match pair_kernel {
+        "avx2" => PairKernel::LanesAvx2,
+        "baseline" => PairKernel::LanesBaseline,
+        "scalar" => PairKernel::Scalar,
+        _ => PairKernel::Lanes,
+    });
     let r = measure(&sim, &cfg, secs)?;
     println!(
         "particles {}  settle {:.1} s  bed top {:.4} m  pairs {}  memory {:.0} bytes/particle",

@@ -27,6 +27,6 @@ pub use mesh_tool::{trimesh_from_stl, RigidMotion, Tool};
 pub use particles::{ParticleInit, Particles};
 pub use phase_times::PhaseTimes;
 pub use rolling::{LeverArm, RollingModel};
-pub use simulation::{SimConfig, Simulation, Snapshot, ToolSnapshot};
+pub use simulation::{PairKernel, SimConfig, Simulation, Snapshot, ToolSnapshot};
 pub use timestep::{hertz_contact_time, rayleigh_time, StabilityLimits};
 pub use walls::AxisWall;

@@ -12,6 +12,7 @@ mod f64x8;
 mod pair_kernel;
 mod state;
 
+pub use pair_kernel::PairKernel;
 use pair_kernel::{BlockMut, PairInputs, PairRows};
 
 use super::cohesion::sphere_wall_area;
@@ -200,8 +201,8 @@ pub struct Simulation {
     tools: Vec<Tool>,
     pairs: PairList,
     pair_out: Vec<PairOut>,
-    /// Particle pairs resolved one at a time instead of in lanes (same bits; not checkpointed).
-    scalar_pairs: bool,
+    /// How particle pairs are resolved (same bits whichever; not checkpointed).
+    pair_kernel: PairKernel,
     x_ref: Vec<V3>,
     t_ref: f64,
     mesh_start: Vec<u32>,
@@ -249,7 +250,7 @@ impl Simulation {
             tools: Vec::new(),
             pairs: PairList::default(),
             pair_out: Vec::new(),
-            scalar_pairs: false,
+            pair_kernel: PairKernel::default(),
             x_ref: Vec::new(),
             t_ref: 0.0,
             mesh_start: vec![0],
@@ -718,10 +719,10 @@ impl Simulation {
         }
     }
 
-    /// Resolves particle pairs one at a time (`true`) instead of in SIMD lanes. The two kernels give
-    /// the same bits (tested); the scalar one is the reference and the A/B baseline.
-    pub fn set_scalar_pairs(&mut self, on: bool) {
-        self.scalar_pairs = on;
+    /// How particle pairs are resolved: in SIMD lanes (the default) or one at a time. Every kernel
+    /// gives the same bits (tested); the choice is for tests and A/B runs.
+    pub fn set_pair_kernel(&mut self, kernel: PairKernel) {
+        self.pair_kernel = kernel;
     }
 
     /// Advances one time step.
@@ -879,7 +880,7 @@ impl Simulation {
                 });
             }
         }
-        let kernel = pair_kernel::kernel_for(self.cfg.rolling, self.scalar_pairs);
+        let kernel = self.pair_kernel;
         blocks
             .into_par_iter()
             .filter_map(|blk| pair_kernel::block(&inp, &rows, blk, kernel))

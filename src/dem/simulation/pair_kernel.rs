@@ -102,23 +102,20 @@ impl LaneOut {
     }
 }
 
-/// Which law runs pass B.
-#[derive(Clone, Copy, PartialEq, Eq, Debug)]
-pub(super) enum Kernel {
-    /// One contact at a time with [`resolve`] (any rolling model).
-    Scalar,
-    /// [`W`] contacts at a time (not `epsd2`).
+/// How particle–particle contacts are resolved. Every choice gives the same bits (tested); they
+/// differ only in speed, and exist for tests and A/B runs.
+#[derive(Clone, Copy, PartialEq, Eq, Debug, Default)]
+pub enum PairKernel {
+    /// 8 contacts at a time on the widest vector unit this CPU has (AVX-512, AVX2 or SSE2).
+    #[default]
     Lanes,
-}
-
-/// The kernel for a rolling model: lanes unless the `epsd2` spring is on (its history is not
-/// staged) or the scalar kernel is asked for.
-pub(super) fn kernel_for(rolling: RollingModel, scalar: bool) -> Kernel {
-    if rolling == RollingModel::Epsd2 || scalar {
-        Kernel::Scalar
-    } else {
-        Kernel::Lanes
-    }
+    /// Lanes, at most AVX2.
+    LanesAvx2,
+    /// Lanes on the baseline instruction set only (SSE2 on x86-64).
+    LanesBaseline,
+    /// One contact at a time with the scalar law. Always used with the `epsd2` rolling spring, whose
+    /// history the lanes do not stage.
+    Scalar,
 }
 
 /// The law's input for touching pair (i, j) with centre offset `d` = xj − xi and radius sum `rs`;
@@ -169,48 +166,51 @@ pub(super) fn block(
     inp: &PairInputs,
     rows: &PairRows,
     blk: BlockMut,
-    kernel: Kernel,
+    kernel: PairKernel,
 ) -> Option<usize> {
+    if kernel == PairKernel::Scalar || inp.rolling == RollingModel::Epsd2 {
+        return block_any(inp, rows, blk, false);
+    }
     #[cfg(target_arch = "x86_64")]
-    if kernel == Kernel::Lanes {
-        if std::arch::is_x86_feature_detected!("avx512f") {
+    {
+        if kernel == PairKernel::Lanes && std::arch::is_x86_feature_detected!("avx512f") {
             // SAFETY: the CPU supports AVX-512F (checked on the line above).
             return unsafe { block_avx512(inp, rows, blk) };
         }
-        if std::arch::is_x86_feature_detected!("avx2") {
+        if kernel != PairKernel::LanesBaseline && std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU supports AVX2 (checked on the line above).
             return unsafe { block_avx2(inp, rows, blk) };
         }
     }
-    block_any(inp, rows, blk, kernel)
+    block_any(inp, rows, blk, true)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 fn block_avx512(inp: &PairInputs, rows: &PairRows, blk: BlockMut) -> Option<usize> {
-    block_any(inp, rows, blk, Kernel::Lanes)
+    block_any(inp, rows, blk, true)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn block_avx2(inp: &PairInputs, rows: &PairRows, blk: BlockMut) -> Option<usize> {
-    block_any(inp, rows, blk, Kernel::Lanes)
+    block_any(inp, rows, blk, true)
 }
 
-/// One instantiation per kernel and rolling model, so the loops carry no model branch.
+/// One instantiation per law (`lanes` or scalar) and rolling model, so the loops carry no model
+/// branch. `epsd2` always takes the scalar law.
 #[inline(always)]
-fn block_any(inp: &PairInputs, rows: &PairRows, blk: BlockMut, kernel: Kernel) -> Option<usize> {
+fn block_any(inp: &PairInputs, rows: &PairRows, blk: BlockMut, lanes: bool) -> Option<usize> {
     use LeverArm::*;
-    match (kernel, inp.rolling) {
-        (Kernel::Scalar, _) => block_body(inp, rows, blk, None),
-        (Kernel::Lanes, RollingModel::None) => block_body(inp, rows, blk, Some(RollingModel::None)),
-        (Kernel::Lanes, RollingModel::Cdt(ContactDistance)) => {
+    match (lanes, inp.rolling) {
+        (false, _) | (true, RollingModel::Epsd2) => block_body(inp, rows, blk, None),
+        (true, RollingModel::None) => block_body(inp, rows, blk, Some(RollingModel::None)),
+        (true, RollingModel::Cdt(ContactDistance)) => {
             block_body(inp, rows, blk, Some(RollingModel::Cdt(ContactDistance)))
         }
-        (Kernel::Lanes, RollingModel::Cdt(EffectiveRadius)) => {
+        (true, RollingModel::Cdt(EffectiveRadius)) => {
             block_body(inp, rows, blk, Some(RollingModel::Cdt(EffectiveRadius)))
         }
-        (Kernel::Lanes, RollingModel::Epsd2) => block_body(inp, rows, blk, None),
     }
 }
 
