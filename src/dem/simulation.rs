@@ -811,26 +811,16 @@ impl Simulation {
     /// adds the slots.
     /// Returns the lowest pair index with an overlap beyond the blow-up limit.
     fn pair_forces(&mut self, frac: f64) -> Option<usize> {
-        let Particles {
-            position,
-            velocity,
-            angular_velocity,
-            radius,
-            mass,
-            material,
-            active,
-            force,
-            torque,
-            ..
-        } = &mut self.p;
+        let p = &mut self.p;
+        let (force, torque) = (&mut p.force, &mut p.torque);
         let inp = PairInputs {
-            position,
-            velocity,
-            angular_velocity,
-            radius,
-            mass,
-            material,
-            active,
+            position: &p.position,
+            velocity: &p.velocity,
+            angular_velocity: &p.angular_velocity,
+            radius: &p.radius,
+            mass: &p.mass,
+            material: &p.material,
+            active: &p.active,
             params: &self.params,
             nmat: self.nmat,
             dt: self.cfg.dt,

@@ -118,11 +118,12 @@ pub enum PairKernel {
     Scalar,
 }
 
-/// The law's input for touching pair (i, j) with centre offset `d` = xj − xi and radius sum `rs`;
-/// also returns the overlap δ. The lane loop repeats these operations in this order.
+/// The law's input for touching pair (i, j). The lane loop repeats these operations in this order.
 #[inline(always)]
-fn pair_contact(inp: &PairInputs, i: usize, j: usize, d: V3, rs: f64, cohesive: bool) -> ContactIn {
+fn pair_contact(inp: &PairInputs, i: usize, j: usize, cohesive: bool) -> ContactIn {
     let (ri, rj) = (inp.radius[i], inp.radius[j]);
+    let d = sub(inp.position[j], inp.position[i]);
+    let rs = ri + rj;
     let dist = norm2(d).sqrt();
     let inv_dist = 1.0 / dist;
     let nrm = scale(d, inv_dist);
@@ -265,6 +266,16 @@ fn block_body(
     assert!(blk.mr.is_empty() || blk.mr.len() == npairs);
     assert!(blk.force.len() == blk.torque.len() && fs[end] as usize <= rows.j.len());
     assert!(rows.i.len() == rows.j.len() && rows.j.len() == rows.second_pos.len());
+    // Every particle array has the same length (the lane law's unchecked loads rest on it).
+    let n = inp.position.len();
+    assert!(
+        [
+            inp.velocity.len(),
+            inp.angular_velocity.len(),
+            inp.radius.len()
+        ] == [n; 3]
+    );
+    assert!([inp.mass.len(), inp.material.len(), inp.active.len()] == [n; 3]);
     blk.force.fill([0.0; 3]);
     blk.torque.fill([0.0; 3]);
     let mut bad: Option<usize> = None;
@@ -392,9 +403,7 @@ fn scalar_law(
     let k = base + o;
     let (i, j) = (rows.i[k] as usize, rows.j[k] as usize);
     let pp = &inp.params[inp.material[i] as usize * inp.nmat + inp.material[j] as usize];
-    let d = sub(inp.position[j], inp.position[i]);
-    let rs = inp.radius[i] + inp.radius[j];
-    let c = pair_contact(inp, i, j, d, rs, pp.cohesion > 0.0);
+    let c = pair_contact(inp, i, j, pp.cohesion > 0.0);
     let mut xi = blk.xi[o];
     let mut no_spring = [0.0; 3];
     let mr = blk.mr.get_mut(o).unwrap_or(&mut no_spring);
@@ -439,8 +448,9 @@ fn lane_law(
             F8::from_fn(|l| f(&params[pk[l]]))
         }
     };
-    // SAFETY (the unchecked loads below): every index was checked against n = the length of every
-    // particle array just above, and every offset against the block's history length.
+    // SAFETY (the unchecked loads below): every index was checked against n just above, and every
+    // offset against the block's history length; every particle array has length n (asserted once
+    // per block in `block_body`).
     let load3 = |a: &[V3], idx: &[usize; W]| -> V8 {
         let comp = |c: usize| F8::from_fn(|l| unsafe { a.get_unchecked(idx[l])[c] });
         [comp(0), comp(1), comp(2)]
