@@ -147,6 +147,38 @@ fn every_pair_kernel_gives_the_same_bits() {
     }
 }
 
+/// `run` fuses each step's final half kick with the next step's half kick and drift; it must
+/// leave exactly the state of as many single `step` calls, with every contact kind, rebuilds, a
+/// frozen sphere and both rolling models, and show `run_observed`'s observer each step's tool force.
+#[test]
+fn fused_run_equals_single_steps() {
+    for rolling in [RollingModel::default(), RollingModel::Epsd2] {
+        let mut fused = scene_with(rolling, true);
+        let mut seen = Vec::new();
+        fused
+            .run_observed(350, |tools| seen.push(tools[0].force))
+            .unwrap();
+        fused.run(1).unwrap();
+        fused.run(49).unwrap();
+        let mut single = scene_with(rolling, true);
+        let mut want = Vec::new();
+        for _ in 0..350 {
+            single.step().unwrap();
+            want.push(single.tools()[0].force);
+        }
+        for _ in 0..50 {
+            single.step().unwrap();
+        }
+        assert!(single.rebuild_count() > 1);
+        assert!(want.iter().filter(|f| f[0] != 0.0).count() > 100);
+        assert_eq!(seen, want, "{rolling:?}: observed tool forces differ");
+        assert!(
+            fused.checkpoint() == single.checkpoint(),
+            "{rolling:?}: fused run differs from single steps"
+        );
+    }
+}
+
 #[test]
 fn checkpoint_restore_continues_bit_identically() {
     let mut a = scene(RollingModel::Epsd2);

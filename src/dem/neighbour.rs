@@ -184,6 +184,8 @@ pub(crate) struct PairList {
     pub second_pos: Vec<u32>,
     /// First particle of each force block, then n ([`FORCE_BLOCKS`]).
     pub block_start: Vec<u32>,
+    /// Effective radius r* and mass m* of each pair, both particles free ([`PairList::set_effective`]).
+    pub eff: Vec<[f64; 2]>,
 }
 
 impl PairList {
@@ -372,11 +374,30 @@ impl PairList {
             .for_each(|(t, s)| *t = s.is_some());
     }
 
+    /// Sets each pair's r* = rᵢrⱼ/(rᵢ + rⱼ) and m* = mᵢmⱼ/(mᵢ + mⱼ) with the contact law's own
+    /// operations (the same bits), so the lane kernel loads them instead of dividing twice per
+    /// contact and step: the divider is its narrowest unit. Call after the list or the particles'
+    /// order changes.
+    pub fn set_effective(&mut self, radius: &[f64], mass: &[f64]) {
+        self.eff = self
+            .i
+            .par_iter()
+            .zip(self.j.par_iter())
+            .with_min_len(4096)
+            .map(|(&a, &b)| {
+                let (ri, rj) = (radius[a as usize], radius[b as usize]);
+                let (mi, mj) = (mass[a as usize], mass[b as usize]);
+                [ri * rj / (ri + rj), mi * mj / (mi + mj)]
+            })
+            .collect();
+    }
+
     /// Bytes held (capacity).
     pub fn memory_bytes(&self) -> usize {
         (self.i.capacity() + self.j.capacity() + self.second_pos.capacity()) * 4
             + (self.first_start.capacity() + self.second_start.capacity()) * 4
             + (self.xi.capacity() + self.mr.capacity()) * 24
+            + self.eff.capacity() * 16
             + self.touch.capacity()
     }
 }

@@ -2,7 +2,8 @@
 //! neighbour rebuild if needed → pair forces (parallel over force blocks: reactions inside a block
 //! added straight to the partner, block-crossing ones left in slots) → mesh contacts and tool
 //! accumulators → one per-particle pass (parallel, fixed order): gather of the slots with gravity,
-//! walls and meshes, final half kick and blow-up checks.
+//! walls and meshes, final half kick and blow-up checks. Inside [`Simulation::run`] that pass also
+//! does the next step's half kick and drift (same operations, one pass and one barrier less).
 //! Every sum is taken in an order fixed by the data, never by the thread schedule, so results are
 //! bit-identical on any rayon thread count.
 
@@ -565,10 +566,24 @@ impl Simulation {
         Ok(())
     }
 
-    /// Runs `n` steps.
+    /// Runs `n` steps; the same bits as `n` calls of [`Simulation::step`], faster.
     pub fn run(&mut self, n: u64) -> DemResult<()> {
-        for _ in 0..n {
-            self.step()?;
+        self.run_observed(n, |_| ())
+    }
+
+    /// Runs `n` steps and shows the tools (their forces and accumulators) to `observe` after each.
+    ///
+    /// Inside the run, each step's final half kick is fused with the next step's half kick and
+    /// drift into one per-particle pass (one read and write of the particle state and one parallel
+    /// barrier less per step); that is why `observe` sees only the tools, whose state is that of
+    /// the step just done, and not the particles, which are already half a step ahead. The last
+    /// step is not fused, so the state between calls is that of [`Simulation::step`], bit for bit
+    /// (tested). After an error the particle state is not meant to be continued from.
+    pub fn run_observed(&mut self, n: u64, mut observe: impl FnMut(&[Tool])) -> DemResult<()> {
+        let mut drifted = None;
+        for k in 0..n {
+            drifted = self.advance(drifted, k + 1 < n)?;
+            observe(&self.tools);
         }
         Ok(())
     }
@@ -628,6 +643,7 @@ impl Simulation {
             self.cfg.rolling == RollingModel::Epsd2,
         );
         self.pairs.carry_history(&old, &perm);
+        self.pairs.set_effective(&self.p.radius, &self.p.mass);
         drop(old);
         self.pair_out.clear();
         self.pair_out.resize(self.pairs.slots(), PairOut::default());
@@ -727,11 +743,20 @@ impl Simulation {
 
     /// Advances one time step.
     pub fn step(&mut self) -> DemResult<()> {
+        self.advance(None, false).map(|_| ())
+    }
+
+    /// One time step. `drifted` is `Some(max |x − x_ref|²)` when the previous step's final pass
+    /// already did this step's half kick and drift; with `drift_next`, this step's final pass does
+    /// the next one's and returns its `Some(max |x − x_ref|²)`.
+    fn advance(&mut self, drifted: Option<f64>, drift_next: bool) -> DemResult<Option<f64>> {
         let mut clock = self.phase_times.is_some().then(std::time::Instant::now);
         let dt = self.cfg.dt;
         let half = 0.5 * dt;
-        // 1. Half kick + drift.
-        let max_d2 = {
+        // 1. Half kick + drift (unless the previous step's final pass did it: same operations).
+        let max_d2 = if let Some(d2) = drifted {
+            d2
+        } else {
             let p = &mut self.p;
             let x_ref = &self.x_ref;
             p.position
@@ -795,8 +820,9 @@ impl Simulation {
         let mesh_results = self.mesh_forces();
         let (mesh_ft, mesh_bad) = self.apply_mesh(mesh_results);
         lap(&mut clock, self.phase_times.as_mut().map(|p| &mut p.mesh_s));
-        // 4. Per particle: pair slots, gravity, walls and mesh forces, then the half kick and checks.
-        let checked = self.finish(frac, &mesh_ft, mesh_bad);
+        // 4. Per particle: pair slots, gravity, walls and mesh forces, then the half kick and checks
+        // (and, with `drift_next`, the next step's half kick and drift).
+        let checked = self.finish(frac, &mesh_ft, mesh_bad, drift_next);
         lap(
             &mut clock,
             self.phase_times.as_mut().map(|p| &mut p.finish_s),
@@ -832,6 +858,7 @@ impl Simulation {
             i: &self.pairs.i,
             j: &self.pairs.j,
             second_pos: &self.pairs.second_pos,
+            eff: &self.pairs.eff,
             slots: &slots,
             frac,
         };
@@ -1046,12 +1073,15 @@ impl Simulation {
     /// `mesh_ft` holds the mesh force and torque of each particle in `mesh_particles` (ascending).
     /// Errors come in a fixed order: wall overlap, then mesh overlap (`mesh_bad`), then non-finite,
     /// out-of-domain and speed (lowest particle first within each), then the energy jump.
+    /// With `drift_next`, each particle then also gets the next step's half kick and drift (the
+    /// same operations as the drift pass of `advance`), and the largest |x − x_ref|² is returned.
     fn finish(
         &mut self,
         frac: f64,
         mesh_ft: &[(V3, V3)],
         mesh_bad: Option<(usize, (u32, u32, f64))>,
-    ) -> DemResult<()> {
+        drift_next: bool,
+    ) -> DemResult<Option<f64>> {
         let dt = self.cfg.dt;
         let half = 0.5 * dt;
         let rolling = self.cfg.rolling;
@@ -1070,18 +1100,21 @@ impl Simulation {
         let p = &mut self.p;
         // Kinetic energy is summed in fixed chunks (independent of the thread count).
         const CHUNK: usize = 2048;
-        let (pos, rad, mass, inertia, mat, act) = (
-            &p.position,
-            &p.radius,
-            &p.mass,
-            &p.inertia,
-            &p.material,
-            &p.active,
-        );
+        let x_ref = &self.x_ref;
+        let (rad, mass, inertia, mat, act) =
+            (&p.radius, &p.mass, &p.inertia, &p.material, &p.active);
         // Per chunk: kinetic energy, first wall blow-up (particle, wall, overlap), first kick check
         // failure (particle, code: 0 position non-finite, 1 velocity, 2 angular velocity, 3 outside,
-        // 4 speed).
-        type ChunkOut = (f64, Option<(usize, usize, f64)>, Option<(usize, u8)>);
+        // 4 speed; its position or velocity), the fastest particle (lowest first among equals; its
+        // |v|²) and, with `drift_next`, the largest |x − x_ref|² after the drift. The failure data
+        // is taken here because with `drift_next` the state moves on.
+        struct ChunkOut {
+            ke: f64,
+            wall_bad: Option<(usize, usize, f64)>,
+            bad: Option<(usize, u8, V3)>,
+            fastest: (usize, f64),
+            max_d2: f64,
+        }
         // Each chunk's share of the wall rows: (first row, histories, touch masks).
         let mut wall_parts = Vec::with_capacity(p.len().div_ceil(CHUNK));
         {
@@ -1102,46 +1135,49 @@ impl Simulation {
             .zip(p.torque.par_chunks_mut(CHUNK))
             .zip(p.velocity.par_chunks_mut(CHUNK))
             .zip(p.angular_velocity.par_chunks_mut(CHUNK))
+            .zip(p.position.par_chunks_mut(CHUNK))
             .zip(wall_parts)
             .enumerate()
-            .map(|(c, ((((fs, ts), vs), ws), (row0, whs, masks)))| {
+            .map(|(c, (((((fs, ts), vs), ws), xs), (row0, whs, masks)))| {
                 let first = c * CHUNK;
-                // Mesh particles and wall rows of this chunk start here.
-                let mut m = mesh_particles.partition_point(|&a| (a as usize) < first);
-                let mut row = row0;
-                let mut ke = 0.0;
-                let mut wall_bad = None;
-                let mut bad = None;
-                let rows = fs.iter_mut().zip(ts.iter_mut()).zip(vs.iter_mut());
-                for (off, (((f, t), v), w)) in rows.zip(ws.iter_mut()).enumerate() {
+                let acts = &act[first..first + fs.len()];
+                // Each sum below is taken in the order gravity, in-block pair sums, slots, walls,
+                // meshes, as one loop did before; separate loops over the chunk (in L2) keep the
+                // common path short, and the walls and meshes visit only their own particles.
+                // (a) Gravity + the in-block pair sums left by `pair_forces` in `f`, `t`, then the
+                // second-side shares of block-crossing pairs (contiguous; slots of separated pairs
+                // hold zeros).
+                for (off, (f, t)) in fs.iter_mut().zip(ts.iter_mut()).enumerate() {
                     let a = first + off;
-                    let near = wall_particles.get(row) == Some(&(a as u32));
-                    let (wh, mk): (&mut [ContactHistory], &mut u32) = if near {
-                        row += 1;
-                        let r = row - 1 - row0;
-                        (&mut whs[r * nw..(r + 1) * nw], &mut masks[r])
-                    } else {
-                        (&mut [], &mut 0)
-                    };
-                    if !act[a] {
+                    if !acts[off] {
                         *f = [0.0; 3];
                         *t = [0.0; 3];
                         continue;
                     }
-                    // `f`, `t` hold the in-block pair sums from `pair_forces`.
                     let mut fa = add(scale(g, mass[a]), *f);
                     let mut ta = *t;
-                    // Second-side shares of block-crossing pairs, contiguous; slots of separated
-                    // pairs hold zeros.
                     let (s, e) = (pairs.second_start[a], pairs.second_start[a + 1]);
                     for o in &out[s as usize..e as usize] {
                         fa = sub(fa, o.f);
                         ta = add(ta, o.tj);
                     }
+                    *f = fa;
+                    *t = ta;
+                }
+                // (b) Walls, over this chunk's wall rows.
+                let mut wall_bad = None;
+                let chunk_rows = &wall_particles[row0..row0 + masks.len()];
+                for (r, (&a, mk)) in chunk_rows.iter().zip(masks.iter_mut()).enumerate() {
+                    let (a, off) = (a as usize, a as usize - first);
+                    if !acts[off] {
+                        continue;
+                    }
+                    let wh = &mut whs[r * nw..(r + 1) * nw];
+                    let (x, v, w) = (xs[off], vs[off], ws[off]);
+                    let (mut fa, mut ta) = (fs[off], ts[off]);
                     let r = rad[a];
-                    let near_walls = if near { &walls[..] } else { &walls[..0] };
-                    for (wi, wall) in near_walls.iter().enumerate() {
-                        let dist = wall.distance(pos[a]);
+                    for (wi, wall) in walls.iter().enumerate() {
+                        let dist = wall.distance(x);
                         if dist >= r {
                             if *mk & (1 << wi) != 0 {
                                 wh[wi] = ContactHistory::default();
@@ -1153,7 +1189,7 @@ impl Simulation {
                         let delta = r - dist;
                         let n = wall.toward();
                         let ci = r - 0.5 * delta;
-                        let vci = add(*v, cross(*w, scale(n, ci)));
+                        let vci = add(v, cross(w, scale(n, ci)));
                         let pp = &params[mat[a] as usize * nmat + wall_mat];
                         let cin = ContactIn {
                             n,
@@ -1163,7 +1199,7 @@ impl Simulation {
                             ci,
                             cj: 0.0,
                             v_rel: scale(vci, -1.0),
-                            w_rel: *w,
+                            w_rel: w,
                             area: if pp.cohesion > 0.0 {
                                 sphere_wall_area(r, dist)
                             } else {
@@ -1178,40 +1214,78 @@ impl Simulation {
                             wall_bad = Some((a, wi, delta));
                         }
                     }
-                    if mesh_particles.get(m) == Some(&(a as u32)) {
-                        fa = add(fa, mesh_ft[m].0);
-                        ta = add(ta, mesh_ft[m].1);
-                        m += 1;
-                    }
-                    *f = fa;
-                    *t = ta;
-                    // Final half kick.
-                    *v = axpy(*v, half / mass[a], fa);
-                    *w = axpy(*w, half / inertia[a], ta);
-                    ke += 0.5 * mass[a] * norm2(*v) + 0.5 * inertia[a] * norm2(*w);
-                    if bad.is_some() {
+                    fs[off] = fa;
+                    ts[off] = ta;
+                }
+                // (c) Meshes, over this chunk's mesh particles (all active: the candidate lists
+                // hold active particles only and are rebuilt when one is frozen).
+                let m0 = mesh_particles.partition_point(|&a| (a as usize) < first);
+                let m1 = mesh_particles.partition_point(|&a| (a as usize) < first + fs.len());
+                for (&a, ft) in mesh_particles[m0..m1].iter().zip(&mesh_ft[m0..m1]) {
+                    let off = a as usize - first;
+                    fs[off] = add(fs[off], ft.0);
+                    ts[off] = add(ts[off], ft.1);
+                }
+                // (d) Final half kick, kinetic energy, checks and (with `drift_next`) the next
+                // step's half kick and drift.
+                let mut ke = 0.0;
+                let mut bad = None;
+                let mut fastest = (first, -1.0);
+                let mut max_d2: f64 = 0.0;
+                let rows = fs.iter().zip(ts.iter()).zip(vs.iter_mut());
+                let rows = rows.zip(ws.iter_mut()).zip(xs.iter_mut());
+                for (off, ((((&fa, &ta), v), w), x)) in rows.enumerate() {
+                    let a = first + off;
+                    if !acts[off] {
+                        let v2 = norm2(*v);
+                        if v2 > fastest.1 {
+                            fastest = (a, v2);
+                        }
                         continue;
                     }
-                    let x = pos[a];
-                    bad = if !is_finite(x) {
-                        Some((a, 0u8))
-                    } else if !is_finite(*v) {
-                        Some((a, 1))
-                    } else if !is_finite(*w) {
-                        Some((a, 2))
-                    } else if (0..3).any(|d| x[d] < lo[d] || x[d] > hi[d]) {
-                        Some((a, 3))
-                    } else if norm2(*v) > lim.max_speed * lim.max_speed {
-                        Some((a, 4))
-                    } else {
-                        None
-                    };
+                    *v = axpy(*v, half / mass[a], fa);
+                    *w = axpy(*w, half / inertia[a], ta);
+                    let v2 = norm2(*v);
+                    ke += 0.5 * mass[a] * v2 + 0.5 * inertia[a] * norm2(*w);
+                    if v2 > fastest.1 {
+                        fastest = (a, v2);
+                    }
+                    if bad.is_none() {
+                        let xa = *x;
+                        bad = if !is_finite(xa) {
+                            Some((a, 0u8, xa))
+                        } else if !is_finite(*v) {
+                            Some((a, 1, *v))
+                        } else if !is_finite(*w) {
+                            Some((a, 2, *w))
+                        } else if (0..3).any(|d| xa[d] < lo[d] || xa[d] > hi[d]) {
+                            Some((a, 3, xa))
+                        } else if v2 > lim.max_speed * lim.max_speed {
+                            Some((a, 4, *v))
+                        } else {
+                            None
+                        };
+                    }
+                    if drift_next {
+                        // The next step's half kick and drift, as in `advance`.
+                        let im = 1.0 / mass[a];
+                        *v = axpy(*v, half * im, fa);
+                        *w = axpy(*w, half / inertia[a], ta);
+                        *x = axpy(*x, dt, *v);
+                        max_d2 = max_d2.max(norm2(sub(*x, x_ref[a])));
+                    }
                 }
-                (ke, wall_bad, bad)
+                ChunkOut {
+                    ke,
+                    wall_bad,
+                    bad,
+                    fastest,
+                    max_d2,
+                }
             })
             .collect();
         let step = self.step;
-        let wall_bad = chunks.iter().find_map(|c| c.1);
+        let wall_bad = chunks.iter().find_map(|c| c.wall_bad);
         let overlap = (wall_bad.map(|(k, w, d)| (k, format!("wall {w}"), d))).or_else(|| {
             mesh_bad.map(|(a, (tl, tri, d))| (a, format!("tool {tl} triangle {tri}"), d))
         });
@@ -1224,10 +1298,9 @@ impl Simulation {
                 limit: frac * p.radius[k],
             });
         }
-        let ke: f64 = chunks.iter().map(|c| c.0).sum();
-        if let Some((k, code)) = chunks.iter().find_map(|c| c.2) {
+        let ke: f64 = chunks.iter().map(|c| c.ke).sum();
+        if let Some((k, code, x)) = chunks.iter().find_map(|c| c.bad) {
             let id = p.id[k];
-            let x = p.position[k];
             return Err(match code {
                 0 => DemError::NonFinite {
                     step,
@@ -1254,28 +1327,29 @@ impl Simulation {
                 _ => DemError::SpeedBlowUp {
                     step,
                     id,
-                    speed: norm(p.velocity[k]),
+                    speed: norm(x),
                     limit: lim.max_speed,
                 },
             });
         }
         let floor = 0.5 * self.total_mass * lim.ke_floor_speed * lim.ke_floor_speed;
         if ke > lim.ke_jump_factor * self.ke_last + floor {
-            let mut fastest = 0;
-            for k in 0..p.len() {
-                if norm2(p.velocity[k]) > norm2(p.velocity[fastest]) {
-                    fastest = k;
+            // The first chunk holding the largest |v|² (lowest index among equals).
+            let mut fastest = (0, -1.0);
+            for c in &chunks {
+                if c.fastest.1 > fastest.1 {
+                    fastest = c.fastest;
                 }
             }
             return Err(DemError::EnergyBlowUp {
                 step,
-                id: p.id[fastest],
+                id: p.id[fastest.0],
                 before: self.ke_last,
                 after: ke,
             });
         }
         self.ke_last = ke;
-        Ok(())
+        Ok(drift_next.then(|| chunks.iter().map(|c| c.max_d2).fold(0.0, f64::max)))
     }
 }
 

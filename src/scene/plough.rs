@@ -308,14 +308,13 @@ pub fn run_observed(
             n = n.min(every - step % every);
         }
         let mut fsum = [[0.0f64; 3]; 3];
-        for _ in 0..n {
-            sim.step()?;
-            for (acc, t) in fsum.iter_mut().zip(sim.tools()) {
+        sim.run_observed(n, |tools| {
+            for (acc, t) in fsum.iter_mut().zip(tools) {
                 for (a, f) in acc.iter_mut().zip(t.force) {
                     *a += f;
                 }
             }
-        }
+        })?;
         step += n;
         active_steps += n * n_active;
         let vmax2 = sim

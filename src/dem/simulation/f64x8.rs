@@ -83,6 +83,12 @@ impl M8 {
         M8(r)
     }
 
+    /// Whether any lane is set.
+    #[inline(always)]
+    pub fn any(self) -> bool {
+        self.0.iter().any(|&b| b)
+    }
+
     /// `if self { a } else { b }` per lane.
     #[inline(always)]
     pub fn select(self, a: F8, b: F8) -> F8 {

@@ -51,6 +51,8 @@ pub(super) struct PairRows<'a> {
     pub j: &'a [u32],
     /// Slot of each block-crossing pair.
     pub second_pos: &'a [u32],
+    /// r* and m* of each pair (both free).
+    pub eff: &'a [[f64; 2]],
     pub slots: &'a SlotWriter,
     /// Blow-up limit: overlap / min radius.
     pub frac: f64,
@@ -431,11 +433,13 @@ fn lane_law(
     out: &mut LaneOut,
 ) {
     let (mut ii, mut jj, mut pk) = ([0usize; W], [0usize; W], [0usize; W]);
+    let (mut r_eff, mut m_free) = (F8::splat(0.0), F8::splat(0.0));
     let n = inp.position.len();
     for l in 0..W {
         let k = base + idx[l];
         ii[l] = rows.i[k] as usize;
         jj[l] = rows.j[k] as usize;
+        [r_eff.0[l], m_free.0[l]] = rows.eff[k];
         assert!(ii[l] < jj[l] && jj[l] < n && idx[l] < blk.xi.len());
         pk[l] = inp.material[ii[l]] as usize * inp.nmat + inp.material[jj[l]] as usize;
     }
@@ -469,7 +473,6 @@ fn lane_law(
     );
     let d = l8::sub(load3(inp.position, &jj), load3(inp.position, &ii));
     let (ri, rj) = (load(inp.radius, &ii), load(inp.radius, &jj));
-    let (mi, mj) = (load(inp.mass, &ii), load(inp.mass, &jj));
     let (vi, vj) = (load3(inp.velocity, &ii), load3(inp.velocity, &jj));
     let (wi, wj) = (
         load3(inp.angular_velocity, &ii),
@@ -485,8 +488,15 @@ fn lane_law(
     let cj = rj - F8::splat(0.5) * delta;
     let vci = l8::add(vi, l8::cross(wi, l8::scale(nrm, ci)));
     let vcj = l8::add(vj, l8::cross(wj, l8::scale(nrm, -cj)));
-    let m_eff = frozen(&ii).select(mj, frozen(&jj).select(mi, mi * mj / (mi + mj)));
-    let r_eff = ri * rj / rs;
+    // m* and r* as `pair_contact` computes them: stored per pair, the masses gathered only when a
+    // lane has a frozen particle.
+    let (fi, fj) = (frozen(&ii), frozen(&jj));
+    let m_eff = if fi.any() || fj.any() {
+        let (mi, mj) = (load(inp.mass, &ii), load(inp.mass, &jj));
+        fi.select(mj, fj.select(mi, m_free))
+    } else {
+        m_free
+    };
     let v_rel = l8::sub(vcj, vci);
     let w_rel = l8::sub(wi, wj);
     // cohesion::sphere_sphere_area_inv
@@ -513,10 +523,19 @@ fn lane_law(
     let limit = mu * fn_abs;
     let fe2 = l8::norm2(f_spring);
     let slides = fe2.gt(limit * limit);
-    let ratio = fe2.gt(zero).select(limit / fe2.sqrt(), zero);
-    let x_cap = l8::scale(x, ratio);
-    let ft = slides.select3(l8::scale(x_cap, st), l8::axpy(f_spring, gt, vt));
-    let x_new = slides.select3(x_cap, x);
+    let stick = l8::axpy(f_spring, gt, vt);
+    // The cap's square root and division only when some lane slides (most groups stick): the
+    // divider is the kernel's narrowest unit, and skipping selects what the select would.
+    let (ft, x_new) = if slides.any() {
+        let ratio = fe2.gt(zero).select(limit / fe2.sqrt(), zero);
+        let x_cap = l8::scale(x, ratio);
+        (
+            slides.select3(l8::scale(x_cap, st), stick),
+            slides.select3(x_cap, x),
+        )
+    } else {
+        (stick, x)
+    };
     let f = l8::axpy(ft, coh * area - fn_s, nrm);
     let nxf = l8::cross(nrm, ft);
     let mut t_self = l8::scale(nxf, ci);

@@ -343,6 +343,7 @@ impl Simulation {
             Vec::new()
         };
         sim.pairs = PairList::from_parts(n, pi, pj, xi, mr);
+        sim.pairs.set_effective(&sim.p.radius, &sim.p.mass);
         sim.pair_out = vec![PairOut::default(); sim.pairs.slots()];
         sim.x_ref = r.v3s()?;
         sim.t_ref = r.f64()?;
