@@ -218,6 +218,9 @@ pub struct Simulation {
     rebuilds: u64,
     /// Σ m of all particles [kg] (kinetic-energy floor).
     total_mass: f64,
+    /// Per particle, the kick factors (½dt/m, ½dt/I, 1/m), in the particles' current order
+    /// ([`Simulation::set_kick_factors`]).
+    kick: Vec<[f64; 3]>,
     /// Wall time per step phase, when switched on ([`Simulation::set_phase_timing`]).
     phase_times: Option<PhaseTimes>,
 }
@@ -265,6 +268,7 @@ impl Simulation {
             r_max: 0.0,
             rebuilds: 0,
             total_mass: 0.0,
+            kick: Vec::new(),
             phase_times: None,
         })
     }
@@ -408,6 +412,7 @@ impl Simulation {
             self.total_mass += mass;
         }
         self.need_rebuild = true;
+        self.set_kick_factors();
         self.ke_last = self.kinetic_energy();
         Ok(first)
     }
@@ -541,7 +546,7 @@ impl Simulation {
                 .iter()
                 .map(|v| v.capacity() * std::mem::size_of::<MeshContact>())
                 .sum::<usize>()
-            + self.x_ref.capacity() * 24
+            + (self.x_ref.capacity() + self.kick.capacity()) * 24
             + self.index_of_id.capacity() * 4
             + (self.mesh_start.capacity() + self.mesh_tool.capacity() + self.mesh_tri.capacity())
                 * 4
@@ -564,6 +569,21 @@ impl Simulation {
         self.cfg.skin = skin;
         self.need_rebuild = true;
         Ok(())
+    }
+
+    /// Sets the per-particle kick factors (½dt/m, ½dt/I, 1/m) from the masses and inertias, by
+    /// the operations the kicks did per step before (the same bits): three divisions per particle
+    /// and step were a tenth of the per-particle pass. Call when particles are added or reordered.
+    pub(crate) fn set_kick_factors(&mut self) {
+        let half = 0.5 * self.cfg.dt;
+        self.kick = self
+            .p
+            .mass
+            .par_iter()
+            .zip(self.p.inertia.par_iter())
+            .with_min_len(4096)
+            .map(|(&m, &i)| [half / m, half / i, 1.0 / m])
+            .collect();
     }
 
     /// Runs `n` steps; the same bits as `n` calls of [`Simulation::step`], faster.
@@ -624,6 +644,7 @@ impl Simulation {
         let mut grid = Grid::new(self.cfg.domain_lo, self.cfg.domain_hi, h);
         let perm = grid.sort_order(&self.p.position);
         self.p.permute(&perm);
+        self.set_kick_factors();
         let mut mh = std::mem::take(&mut self.mesh_hist);
         self.mesh_hist = perm
             .iter()
@@ -759,6 +780,7 @@ impl Simulation {
         } else {
             let p = &mut self.p;
             let x_ref = &self.x_ref;
+            let kick = &self.kick;
             p.position
                 .par_iter_mut()
                 .zip(p.velocity.par_iter_mut())
@@ -769,9 +791,9 @@ impl Simulation {
                     if !p.active[k] {
                         return 0.0;
                     }
-                    let im = 1.0 / p.mass[k];
+                    let [_, kw, im] = kick[k];
                     *v = axpy(*v, half * im, p.force[k]);
-                    *w = axpy(*w, half / p.inertia[k], p.torque[k]);
+                    *w = axpy(*w, kw, p.torque[k]);
                     *x = axpy(*x, dt, *v);
                     norm2(sub(*x, x_ref[k]))
                 })
@@ -1101,6 +1123,7 @@ impl Simulation {
         // Kinetic energy is summed in fixed chunks (independent of the thread count).
         const CHUNK: usize = 2048;
         let x_ref = &self.x_ref;
+        let kick = &self.kick;
         let (rad, mass, inertia, mat, act) =
             (&p.radius, &p.mass, &p.inertia, &p.material, &p.active);
         // Per chunk: kinetic energy, first wall blow-up (particle, wall, overlap), first kick check
@@ -1243,8 +1266,9 @@ impl Simulation {
                         }
                         continue;
                     }
-                    *v = axpy(*v, half / mass[a], fa);
-                    *w = axpy(*w, half / inertia[a], ta);
+                    let [kv, kw, im] = kick[a];
+                    *v = axpy(*v, kv, fa);
+                    *w = axpy(*w, kw, ta);
                     let v2 = norm2(*v);
                     ke += 0.5 * mass[a] * v2 + 0.5 * inertia[a] * norm2(*w);
                     if v2 > fastest.1 {
@@ -1268,9 +1292,8 @@ impl Simulation {
                     }
                     if drift_next {
                         // The next step's half kick and drift, as in `advance`.
-                        let im = 1.0 / mass[a];
                         *v = axpy(*v, half * im, fa);
-                        *w = axpy(*w, half / inertia[a], ta);
+                        *w = axpy(*w, kw, ta);
                         *x = axpy(*x, dt, *v);
                         max_d2 = max_d2.max(norm2(sub(*x, x_ref[a])));
                     }

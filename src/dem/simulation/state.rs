@@ -358,6 +358,7 @@ impl Simulation {
         sim.r_max = r.f64()?;
         sim.rebuilds = r.u64()?;
         sim.total_mass = sim.p.mass.iter().sum();
+        sim.set_kick_factors();
         // Wall rows for the particles near a wall at x_ref, as the last rebuild made them.
         sim.wall_particles = near_walls(&sim.cfg.walls, &sim.x_ref, &sim.p.radius, sim.cfg.skin);
         let nwl = sim.nw();
