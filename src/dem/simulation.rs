@@ -820,7 +820,8 @@ impl Simulation {
         );
         // 2. Pair forces into per-pair slots.
         let frac = self.cfg.limits.max_overlap_fraction;
-        let bad_pair = self.pair_forces(frac);
+        // After a fused pass the sums are already zero (it cleared them as it used them).
+        let bad_pair = self.pair_forces(frac, drifted.is_some());
         if let Some(k) = bad_pair {
             let (i, j) = (self.pairs.i[k] as usize, self.pairs.j[k] as usize);
             let d = self.p.radius[i] + self.p.radius[j]
@@ -858,7 +859,8 @@ impl Simulation {
     /// pair's slot, so every particle's `force`/`torque` is the same on any thread count; the gather
     /// adds the slots.
     /// Returns the lowest pair index with an overlap beyond the blow-up limit.
-    fn pair_forces(&mut self, frac: f64) -> Option<usize> {
+    /// `zeroed`: every particle's `force` and `torque` is already zero.
+    fn pair_forces(&mut self, frac: f64, zeroed: bool) -> Option<usize> {
         let p = &mut self.p;
         let (force, torque) = (&mut p.force, &mut p.torque);
         let inp = PairInputs {
@@ -916,6 +918,7 @@ impl Simulation {
                     touch: t1,
                     force: f1,
                     torque: q1,
+                    zeroed,
                 });
             }
         }
@@ -1255,9 +1258,10 @@ impl Simulation {
                 let mut bad = None;
                 let mut fastest = (first, -1.0);
                 let mut max_d2: f64 = 0.0;
-                let rows = fs.iter().zip(ts.iter()).zip(vs.iter_mut());
+                let rows = fs.iter_mut().zip(ts.iter_mut()).zip(vs.iter_mut());
                 let rows = rows.zip(ws.iter_mut()).zip(xs.iter_mut());
-                for (off, ((((&fa, &ta), v), w), x)) in rows.enumerate() {
+                for (off, ((((f, t), v), w), x)) in rows.enumerate() {
+                    let (fa, ta) = (*f, *t);
                     let a = first + off;
                     if !acts[off] {
                         let v2 = norm2(*v);
@@ -1295,6 +1299,10 @@ impl Simulation {
                         *v = axpy(*v, half * im, fa);
                         *w = axpy(*w, kw, ta);
                         *x = axpy(*x, dt, *v);
+                        // The sums are used up: cleared here, where their lines are in cache,
+                        // instead of by the next step's pair kernel.
+                        *f = [0.0; 3];
+                        *t = [0.0; 3];
                         max_d2 = max_d2.max(norm2(sub(*x, x_ref[a])));
                     }
                 }

@@ -68,6 +68,8 @@ pub(super) struct BlockMut<'a> {
     pub touch: &'a mut [bool],
     pub force: &'a mut [V3],
     pub torque: &'a mut [V3],
+    /// `force` and `torque` are already zero.
+    pub zeroed: bool,
 }
 
 /// What one resolved contact hands to the sums.
@@ -278,8 +280,10 @@ fn block_body(
         ] == [n; 3]
     );
     assert!([inp.mass.len(), inp.material.len(), inp.active.len()] == [n; 3]);
-    blk.force.fill([0.0; 3]);
-    blk.torque.fill([0.0; 3]);
+    if !blk.zeroed {
+        blk.force.fill([0.0; 3]);
+        blk.torque.fill([0.0; 3]);
+    }
     let mut bad: Option<usize> = None;
     // Touching pairs not yet resolved (offsets from `base`), in list order.
     let mut touching = [0u32; CHUNK + W];
