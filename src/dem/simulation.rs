@@ -218,7 +218,7 @@ pub struct Simulation {
     rebuilds: u64,
     /// Σ m of all particles [kg] (kinetic-energy floor).
     total_mass: f64,
-    /// Per particle, the kick factors (½dt/m, ½dt/I, 1/m), in the particles' current order
+    /// Per particle, the kick factors (½dt/m, ½dt/I, ½dt·(1/m)), in the particles' current order
     /// ([`Simulation::set_kick_factors`]).
     kick: Vec<[f64; 3]>,
     /// Wall time per step phase, when switched on ([`Simulation::set_phase_timing`]).
@@ -571,9 +571,10 @@ impl Simulation {
         Ok(())
     }
 
-    /// Sets the per-particle kick factors (½dt/m, ½dt/I, 1/m) from the masses and inertias, by
-    /// the operations the kicks did per step before (the same bits): three divisions per particle
-    /// and step were a tenth of the per-particle pass. Call when particles are added or reordered.
+    /// Sets the per-particle kick factors from the masses and inertias, by the operations the kicks
+    /// did per step before (the same bits): ½dt/m for the final half kick, ½dt/I for both angular
+    /// ones, ½dt·(1/m) for the first half kick. Three divisions per particle and step were a tenth
+    /// of the per-particle pass. Call when particles are added or reordered.
     pub(crate) fn set_kick_factors(&mut self) {
         let half = 0.5 * self.cfg.dt;
         self.kick = self
@@ -582,7 +583,7 @@ impl Simulation {
             .par_iter()
             .zip(self.p.inertia.par_iter())
             .with_min_len(4096)
-            .map(|(&m, &i)| [half / m, half / i, 1.0 / m])
+            .map(|(&m, &i)| [half / m, half / i, half * (1.0 / m)])
             .collect();
     }
 
@@ -773,7 +774,6 @@ impl Simulation {
     fn advance(&mut self, drifted: Option<f64>, drift_next: bool) -> DemResult<Option<f64>> {
         let mut clock = self.phase_times.is_some().then(std::time::Instant::now);
         let dt = self.cfg.dt;
-        let half = 0.5 * dt;
         // 1. Half kick + drift (unless the previous step's final pass did it: same operations).
         let max_d2 = if let Some(d2) = drifted {
             d2
@@ -791,10 +791,7 @@ impl Simulation {
                     if !p.active[k] {
                         return 0.0;
                     }
-                    let [_, kw, im] = kick[k];
-                    *v = axpy(*v, half * im, p.force[k]);
-                    *w = axpy(*w, kw, p.torque[k]);
-                    *x = axpy(*x, dt, *v);
+                    (*x, *v, *w) = kick_drift(*x, *v, *w, p.force[k], p.torque[k], kick[k], dt);
                     norm2(sub(*x, x_ref[k]))
                 })
                 .reduce(|| 0.0, f64::max)
@@ -1108,7 +1105,6 @@ impl Simulation {
         drift_next: bool,
     ) -> DemResult<Option<f64>> {
         let dt = self.cfg.dt;
-        let half = 0.5 * dt;
         let rolling = self.cfg.rolling;
         let g = self.cfg.gravity;
         let nw = self.nw();
@@ -1193,12 +1189,12 @@ impl Simulation {
                 // (b) Walls, over this chunk's wall rows.
                 let mut wall_bad = None;
                 let chunk_rows = &wall_particles[row0..row0 + masks.len()];
-                for (r, (&a, mk)) in chunk_rows.iter().zip(masks.iter_mut()).enumerate() {
+                for (row, (&a, mk)) in chunk_rows.iter().zip(masks.iter_mut()).enumerate() {
                     let (a, off) = (a as usize, a as usize - first);
                     if !acts[off] {
                         continue;
                     }
-                    let wh = &mut whs[r * nw..(r + 1) * nw];
+                    let wh = &mut whs[row * nw..(row + 1) * nw];
                     let (x, v, w) = (xs[off], vs[off], ws[off]);
                     let (mut fa, mut ta) = (fs[off], ts[off]);
                     let r = rad[a];
@@ -1270,7 +1266,7 @@ impl Simulation {
                         }
                         continue;
                     }
-                    let [kv, kw, im] = kick[a];
+                    let [kv, kw, _] = kick[a];
                     *v = axpy(*v, kv, fa);
                     *w = axpy(*w, kw, ta);
                     let v2 = norm2(*v);
@@ -1296,9 +1292,7 @@ impl Simulation {
                     }
                     if drift_next {
                         // The next step's half kick and drift, as in `advance`.
-                        *v = axpy(*v, half * im, fa);
-                        *w = axpy(*w, kw, ta);
-                        *x = axpy(*x, dt, *v);
+                        (*x, *v, *w) = kick_drift(*x, *v, *w, fa, ta, kick[a], dt);
                         // The sums are used up: cleared here, where their lines are in cache,
                         // instead of by the next step's pair kernel.
                         *f = [0.0; 3];
@@ -1382,6 +1376,16 @@ impl Simulation {
         self.ke_last = ke;
         Ok(drift_next.then(|| chunks.iter().map(|c| c.max_d2).fold(0.0, f64::max)))
     }
+}
+
+/// The first half kick and drift of velocity Verlet (v += ½dt·F/m, ω += ½dt·T/I, x += dt·v) with
+/// a particle's kick factors ([`Simulation::set_kick_factors`]); returns the new (x, v, ω). The one
+/// definition for the drift pass and the fused pass, which must agree bit for bit.
+#[inline(always)]
+fn kick_drift(x: V3, v: V3, w: V3, f: V3, t: V3, kick: [f64; 3], dt: f64) -> (V3, V3, V3) {
+    let [_, kw, kd] = kick;
+    let v = axpy(v, kd, f);
+    (axpy(x, dt, v), v, axpy(w, kw, t))
 }
 
 /// The particles (at positions `x`, ascending) within R + skin of a wall; only these can touch one
