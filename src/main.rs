@@ -4,7 +4,20 @@ use mbopt::commands;
 
 fn main() {
     let cli = Cli::parse();
-    let result = match cli.command {
+    // The whole command runs on a worker of the pool, so each parallel loop of a time step starts
+    // on a thread that is already awake. Called from outside, every loop hands its work to the
+    // pool and puts the caller to sleep until it is done: a few microseconds of wake-ups per loop,
+    // several loops per step, and ploughing steps take about a millisecond (21 % of a tiny
+    // ploughing run's wall time went there).
+    let result = match rayon::ThreadPoolBuilder::new().build() {
+        Ok(pool) => pool.install(|| run(cli)),
+        Err(e) => Err(anyhow::anyhow!("cannot start the thread pool: {e}")),
+    };
+    finish(result);
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
         Command::Surface { design, out } => commands::surface::run(&design, out.as_deref()),
         Command::Check { file } => commands::check::run(&file),
         Command::Bench {
@@ -84,7 +97,10 @@ fn main() {
             bed_cache,
             eval_cache,
         } => commands::pareto::run(&study, bed_cache.as_deref(), eval_cache.as_deref()),
-    };
+    }
+}
+
+fn finish(result: anyhow::Result<()>) {
     if let Err(e) = result {
         eprintln!("error: {e:#}");
         std::process::exit(1);

@@ -47,21 +47,30 @@ const MAX_CELLS: usize = 1 << 24;
 /// fastest (for a soil bin, depth): a particle's neighbours then lie close to it in the cell-sorted
 /// order, which keeps the pair kernel's partner data in cache and most pairs inside one force block
 /// ([`FORCE_BLOCKS`]). `coords`, `dims` and `index` all work in that permuted axis order.
+///
+/// Only the box of cells the particles occupy is stored (`first`, `ext`; set by [`Grid::fit`]):
+/// a ploughing domain keeps headroom for thrown soil and room for the tools to enter, and scanning
+/// its empty cells at every rebuild cost more than the particles did. The cells themselves are
+/// those of the whole domain grid, and the stored box is indexed in the same axis order, so the
+/// sorted order and every scan are the same as over the whole grid (empty cells add nothing).
 #[derive(Clone, Debug)]
 pub(crate) struct Grid {
     /// World axis of each grid axis, fastest first.
     axes: [usize; 3],
     lo: V3,
     inv_h: V3,
+    /// Cells of the whole domain grid along each grid axis.
     pub dims: [usize; 3],
-    /// CSR start of each cell in the cell-sorted particle order (len = cells + 1).
+    /// First stored cell along each grid axis.
+    first: [usize; 3],
+    /// Stored cells along each grid axis.
+    ext: [usize; 3],
+    /// CSR start of each stored cell in the cell-sorted particle order (len = stored cells + 1).
     pub cell_start: Vec<u32>,
-    /// Cell of each particle (after binning).
-    pub cell_of: Vec<u32>,
 }
 
 impl Grid {
-    /// A grid over [lo, hi] with cells of edge at least `h`.
+    /// A grid over [lo, hi] with cells of edge at least `h` (all of it stored until [`Grid::fit`]).
     pub fn new(lo: V3, hi: V3, h: f64) -> Self {
         let mut h = h;
         let dims = loop {
@@ -80,12 +89,39 @@ impl Grid {
             lo: axes.map(|a| lo[a]),
             inv_h: axes.map(|a| dims[a] as f64 / (hi[a] - lo[a])),
             dims: axes.map(|a| dims[a]),
+            first: [0; 3],
+            ext: axes.map(|a| dims[a]),
             cell_start: Vec::new(),
-            cell_of: Vec::new(),
         }
     }
 
-    /// Cell coordinates of `x` along the grid axes (fastest first).
+    /// Stores only the box of cells that holds `pos` (the whole grid's cells, indexed within it).
+    pub fn fit(&mut self, pos: &[V3]) {
+        let (lo, hi) = pos
+            .par_iter()
+            .with_min_len(4096)
+            .map(|&x| {
+                let c = self.coords(x);
+                (c, c)
+            })
+            .reduce(
+                || ([usize::MAX; 3], [0; 3]),
+                |a, b| {
+                    (
+                        [0, 1, 2].map(|k| a.0[k].min(b.0[k])),
+                        [0, 1, 2].map(|k| a.1[k].max(b.1[k])),
+                    )
+                },
+            );
+        if pos.is_empty() {
+            (self.first, self.ext) = ([0; 3], [1; 3]);
+        } else {
+            self.first = lo;
+            self.ext = [0, 1, 2].map(|k| hi[k] - lo[k] + 1);
+        }
+    }
+
+    /// Cell coordinates of `x` along the grid axes (fastest first), in the whole grid.
     #[inline(always)]
     pub fn coords(&self, x: V3) -> [usize; 3] {
         [0, 1, 2].map(|k| {
@@ -98,18 +134,37 @@ impl Grid {
         })
     }
 
+    /// Stored-cell index of cell `c` (which must lie in the stored box).
     #[inline(always)]
     pub fn index(&self, c: [usize; 3]) -> usize {
-        (c[2] * self.dims[1] + c[1]) * self.dims[0] + c[0]
+        let [f, e] = [self.first, self.ext];
+        ((c[2] - f[2]) * e[1] + (c[1] - f[1])) * e[0] + (c[0] - f[0])
     }
 
-    /// Stable counting sort of particles by cell: returns the permutation (new k ← old perm[k]).
-    pub fn sort_order(&self, pos: &[V3]) -> Vec<u32> {
-        let cells: Vec<u32> = pos
-            .iter()
+    /// The stored cells of the box [lo, hi] of cell coordinates, clamped to the stored box
+    /// (`None` when they miss it).
+    #[inline(always)]
+    pub fn clamp_box(&self, lo: [usize; 3], hi: [usize; 3]) -> Option<([usize; 3], [usize; 3])> {
+        let a = [0, 1, 2].map(|k| lo[k].max(self.first[k]));
+        let b = [0, 1, 2].map(|k| hi[k].min(self.first[k] + self.ext[k] - 1));
+        (0..3).all(|k| a[k] <= b[k]).then_some((a, b))
+    }
+
+    /// Cell of each particle, and the number of stored cells.
+    fn cells(&self, pos: &[V3]) -> (Vec<u32>, usize) {
+        let cells = pos
+            .par_iter()
+            .with_min_len(4096)
             .map(|&x| self.index(self.coords(x)) as u32)
             .collect();
-        let ncell = self.dims[0] * self.dims[1] * self.dims[2];
+        (cells, self.ext[0] * self.ext[1] * self.ext[2])
+    }
+
+    /// Fits the stored box to `pos`, then a stable counting sort of particles by cell: returns the
+    /// permutation (new k ← old perm[k]).
+    pub fn sort_order(&mut self, pos: &[V3]) -> Vec<u32> {
+        self.fit(pos);
+        let (cells, ncell) = self.cells(pos);
         let mut count = vec![0u32; ncell + 1];
         for &c in &cells {
             count[c as usize + 1] += 1;
@@ -125,15 +180,13 @@ impl Grid {
         perm
     }
 
-    /// Bins particles already in cell order (after permutation) and fills `cell_start`/`cell_of`.
+    /// Fits the stored box to `pos` and bins particles already in cell order (after permutation):
+    /// fills `cell_start`.
     pub fn bin(&mut self, pos: &[V3]) {
-        let ncell = self.dims[0] * self.dims[1] * self.dims[2];
-        self.cell_of = pos
-            .iter()
-            .map(|&x| self.index(self.coords(x)) as u32)
-            .collect();
+        self.fit(pos);
+        let (cells, ncell) = self.cells(pos);
         let mut start = vec![0u32; ncell + 1];
-        for &c in &self.cell_of {
+        for &c in &cells {
             start[c as usize + 1] += 1;
         }
         for k in 0..ncell {
@@ -144,8 +197,9 @@ impl Grid {
 
     /// Particle index range of the cells overlapping the box [lo, hi], visited in a fixed order.
     pub fn for_each_in_box(&self, lo: V3, hi: V3, mut f: impl FnMut(usize)) {
-        let a = self.coords(lo);
-        let b = self.coords(hi);
+        let Some((a, b)) = self.clamp_box(self.coords(lo), self.coords(hi)) else {
+            return;
+        };
         for cz in a[2]..=b[2] {
             for cy in a[1]..=b[1] {
                 let row = self.index([a[0], cy, cz]);
@@ -211,7 +265,10 @@ impl PairList {
                     let row_start = bj.len();
                     let c = grid.coords(pos[a]);
                     let lo = [0, 1, 2].map(|k| c[k].saturating_sub(1));
-                    let hi = [0, 1, 2].map(|k| (c[k] + 1).min(grid.dims[k] - 1));
+                    // The particle's own cell is stored, so the clamped box is never empty.
+                    let (lo, hi) = grid
+                        .clamp_box(lo, [0, 1, 2].map(|k| c[k] + 1))
+                        .expect("a particle's own cell is stored");
                     for cz in lo[2]..=hi[2] {
                         for cy in lo[1]..=hi[1] {
                             let row = grid.index([lo[0], cy, cz]);
@@ -417,6 +474,72 @@ mod tests {
         assert_eq!(at([0.305, 0.205, 0.065]), c + 1);
         assert_eq!(at([0.305, 0.215, 0.055]), c + 10);
         assert_eq!(at([0.315, 0.205, 0.055]), c + 500);
+    }
+
+    #[test]
+    fn fitted_grid_sorts_and_scans_as_the_whole_grid() {
+        // Particles in a corner of a tall domain (a bed under the headroom of a ploughing box): the
+        // stored box holds only their cells, the order is the whole grid's cell order (stable), and
+        // box scans and the pair list find exactly what a brute-force search does.
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let n = 2000;
+        let pos: Vec<V3> = (0..n)
+            .map(|_| {
+                [
+                    0.3 + 0.2 * rng.random::<f64>(),
+                    0.2 + 0.2 * rng.random::<f64>(),
+                    0.04 * rng.random::<f64>(),
+                ]
+            })
+            .collect();
+        let mut grid = Grid::new([0.0; 3], [1.0, 1.0, 0.5], 0.01);
+        let whole = grid.dims[0] * grid.dims[1] * grid.dims[2];
+        let perm = grid.sort_order(&pos);
+        let full_index = |x: V3| {
+            let c = grid.coords(x);
+            (c[2] * grid.dims[1] + c[1]) * grid.dims[0] + c[0]
+        };
+        let mut want: Vec<u32> = (0..n as u32).collect();
+        want.sort_by_key(|&k| full_index(pos[k as usize]));
+        assert_eq!(perm, want);
+        let pos: Vec<V3> = perm.iter().map(|&k| pos[k as usize]).collect();
+        grid.bin(&pos);
+        let stored = grid.cell_start.len() - 1;
+        assert!(stored * 20 < whole, "{stored} of {whole} cells stored");
+        // A box scan, partly outside the particles' cells, and one that misses them.
+        let (lo, hi) = ([0.25, 0.35, 0.01], [0.42, 0.9, 0.3]);
+        let mut got = Vec::new();
+        grid.for_each_in_box(lo, hi, |p| got.push(p));
+        let cell = |x: V3| grid.coords(x);
+        let (a, b) = (cell(lo), cell(hi));
+        let inside: Vec<usize> = (0..n)
+            .filter(|&p| (0..3).all(|k| a[k] <= cell(pos[p])[k] && cell(pos[p])[k] <= b[k]))
+            .collect();
+        got.sort();
+        assert!(
+            inside.len() > 50 && got == inside,
+            "{} vs {}",
+            got.len(),
+            inside.len()
+        );
+        let mut none = 0;
+        grid.for_each_in_box([0.6, 0.6, 0.2], [0.9, 0.9, 0.4], |_| none += 1);
+        assert_eq!(none, 0);
+        let radius = vec![0.003; n];
+        let active = vec![true; n];
+        let pl = PairList::build(&grid, &pos, &radius, &active, 0.002, false);
+        let mut pairs: Vec<(u32, u32)> = pl.i.iter().zip(&pl.j).map(|(&a, &b)| (a, b)).collect();
+        pairs.sort();
+        let mut brute = Vec::new();
+        for a in 0..n {
+            for b in a + 1..n {
+                if norm2(sub(pos[b], pos[a])) < 0.008 * 0.008 {
+                    brute.push((a as u32, b as u32));
+                }
+            }
+        }
+        assert!(brute.len() > 100);
+        assert_eq!(pairs, brute);
     }
 
     #[test]

@@ -600,7 +600,22 @@ impl Simulation {
     /// the step just done, and not the particles, which are already half a step ahead. The last
     /// step is not fused, so the state between calls is that of [`Simulation::step`], bit for bit
     /// (tested). After an error the particle state is not meant to be continued from.
-    pub fn run_observed(&mut self, n: u64, mut observe: impl FnMut(&[Tool])) -> DemResult<()> {
+    ///
+    /// Called from outside the rayon pool, the steps run on one of its workers: every step has
+    /// several parallel loops, and each started from outside would hand its work over and sleep
+    /// until it is done (wake-ups that cost a few percent of a step to a fifth of it).
+    pub fn run_observed(
+        &mut self,
+        n: u64,
+        mut observe: impl FnMut(&[Tool]) + Send,
+    ) -> DemResult<()> {
+        if rayon::current_thread_index().is_none() {
+            return rayon::scope(|_| self.run_steps(n, &mut observe));
+        }
+        self.run_steps(n, &mut observe)
+    }
+
+    fn run_steps(&mut self, n: u64, observe: &mut impl FnMut(&[Tool])) -> DemResult<()> {
         let mut drifted = None;
         for k in 0..n {
             drifted = self.advance(drifted, k + 1 < n)?;
