@@ -10,11 +10,14 @@
 use rayon::prelude::*;
 
 mod f64x8;
+mod lane_law;
 mod pair_kernel;
 mod state;
+mod wall_contacts;
 
 pub use pair_kernel::PairKernel;
 use pair_kernel::{BlockMut, PairInputs, PairRows};
+use wall_contacts::{WallChunk, WallInputs};
 
 use super::cohesion::sphere_wall_area;
 use super::contact::{resolve, ContactHistory, ContactIn};
@@ -198,6 +201,9 @@ pub struct Simulation {
     wall_hist: Vec<ContactHistory>,
     /// Per wall row: bit w set when wall w touched it last step (its history may be non-zero).
     wall_touch: Vec<u32>,
+    /// Walls each wall row was near at the last rebuild (bit per wall): the only ones it can touch
+    /// before the next (it moves less than skin/2 in between).
+    wall_near: Vec<u32>,
     mesh_hist: Vec<Vec<MeshContact>>,
     tools: Vec<Tool>,
     pairs: PairList,
@@ -250,6 +256,7 @@ impl Simulation {
             wall_particles: Vec::new(),
             wall_hist: Vec::new(),
             wall_touch: Vec::new(),
+            wall_near: Vec::new(),
             mesh_hist: Vec::new(),
             tools: Vec::new(),
             pairs: PairList::default(),
@@ -539,6 +546,7 @@ impl Simulation {
             + self.pair_out.capacity() * std::mem::size_of::<PairOut>()
             + self.wall_hist.capacity() * std::mem::size_of::<ContactHistory>()
             + self.wall_touch.capacity() * 4
+            + self.wall_near.capacity() * 4
             + self.wall_particles.capacity() * 4
             + self.mesh_hist.capacity() * std::mem::size_of::<Vec<MeshContact>>()
             + self
@@ -701,7 +709,7 @@ impl Simulation {
         for (row, &a) in self.wall_particles.iter().enumerate() {
             old_row[a as usize] = row as u32;
         }
-        self.wall_particles =
+        (self.wall_particles, self.wall_near) =
             near_walls(&self.cfg.walls, &self.x_ref, &self.p.radius, self.cfg.skin);
         let rows = self.wall_particles.len();
         let mut hist = vec![ContactHistory::default(); rows * nw];
@@ -1133,6 +1141,7 @@ impl Simulation {
         let (lo, hi) = (self.cfg.domain_lo, self.cfg.domain_hi);
         let mesh_particles = &self.mesh_particles;
         let wall_particles = &self.wall_particles;
+        let wall_near = &self.wall_near;
         let p = &mut self.p;
         // Kinetic energy is summed in fixed chunks (independent of the thread count).
         const CHUNK: usize = 2048;
@@ -1166,6 +1175,18 @@ impl Simulation {
                 row = end;
             }
         }
+        let wall_inp = WallInputs {
+            walls,
+            wall_mat,
+            radius: rad,
+            mass,
+            material: mat,
+            params,
+            nmat,
+            dt,
+            rolling,
+            frac,
+        };
         let chunks: Vec<ChunkOut> = p
             .force
             .par_chunks_mut(CHUNK)
@@ -1202,58 +1223,22 @@ impl Simulation {
                     *t = ta;
                 }
                 // (b) Walls, over this chunk's wall rows.
-                let mut wall_bad = None;
-                let chunk_rows = &wall_particles[row0..row0 + masks.len()];
-                for (row, (&a, mk)) in chunk_rows.iter().zip(masks.iter_mut()).enumerate() {
-                    let (a, off) = (a as usize, a as usize - first);
-                    if !acts[off] {
-                        continue;
-                    }
-                    let wh = &mut whs[row * nw..(row + 1) * nw];
-                    let (x, v, w) = (xs[off], vs[off], ws[off]);
-                    let (mut fa, mut ta) = (fs[off], ts[off]);
-                    let r = rad[a];
-                    for (wi, wall) in walls.iter().enumerate() {
-                        let dist = wall.distance(x);
-                        if dist >= r {
-                            if *mk & (1 << wi) != 0 {
-                                wh[wi] = ContactHistory::default();
-                                *mk &= !(1 << wi);
-                            }
-                            continue;
-                        }
-                        *mk |= 1 << wi;
-                        let delta = r - dist;
-                        let n = wall.toward();
-                        let ci = r - 0.5 * delta;
-                        let vci = add(v, cross(w, scale(n, ci)));
-                        let pp = &params[mat[a] as usize * nmat + wall_mat];
-                        let cin = ContactIn {
-                            n,
-                            delta,
-                            r_eff: r,
-                            m_eff: mass[a],
-                            ci,
-                            cj: 0.0,
-                            v_rel: scale(vci, -1.0),
-                            w_rel: w,
-                            area: if pp.cohesion > 0.0 {
-                                sphere_wall_area(r, dist)
-                            } else {
-                                0.0
-                            },
-                        };
-                        let wall_h = &mut wh[wi];
-                        let o = resolve(pp, rolling, dt, &cin, &mut wall_h.xi, &mut wall_h.mr);
-                        fa = add(fa, o.f);
-                        ta = add(ta, o.t_self);
-                        if wall_bad.is_none() && delta > frac * r {
-                            wall_bad = Some((a, wi, delta));
-                        }
-                    }
-                    fs[off] = fa;
-                    ts[off] = ta;
-                }
+                let wall_bad = wall_contacts::chunk(
+                    &wall_inp,
+                    &mut WallChunk {
+                        first,
+                        active: acts,
+                        rows: &wall_particles[row0..row0 + masks.len()],
+                        near: &wall_near[row0..row0 + masks.len()],
+                        hist: whs,
+                        touch: masks,
+                        position: xs,
+                        velocity: vs,
+                        angular_velocity: ws,
+                        force: fs,
+                        torque: ts,
+                    },
+                );
                 // (c) Meshes, over this chunk's mesh particles (all active: the candidate lists
                 // hold active particles only and are rebuilt when one is frozen).
                 let m0 = mesh_particles.partition_point(|&a| (a as usize) < first);
@@ -1405,13 +1390,16 @@ fn kick_drift(x: V3, v: V3, w: V3, f: V3, t: V3, kick: [f64; 3], dt: f64) -> (V3
 
 /// The particles (at positions `x`, ascending) within R + skin of a wall; only these can touch one
 /// before the next rebuild (a rebuild comes after skin/2 of motion).
-fn near_walls(walls: &[AxisWall], x: &[V3], r: &[f64], skin: f64) -> Vec<u32> {
+fn near_walls(walls: &[AxisWall], x: &[V3], r: &[f64], skin: f64) -> (Vec<u32>, Vec<u32>) {
     (0..x.len() as u32)
-        .filter(|&k| {
-            let k = k as usize;
-            walls.iter().any(|w| w.distance(x[k]) < r[k] + skin)
+        .filter_map(|k| {
+            let a = k as usize;
+            let near = (walls.iter().enumerate())
+                .filter(|(_, w)| w.distance(x[a]) < r[a] + skin)
+                .fold(0u32, |m, (wi, _)| m | 1 << wi);
+            (near != 0).then_some((k, near))
         })
-        .collect()
+        .unzip()
 }
 
 #[cfg(test)]

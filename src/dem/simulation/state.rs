@@ -360,7 +360,8 @@ impl Simulation {
         sim.total_mass = sim.p.mass.iter().sum();
         sim.set_kick_factors();
         // Wall rows for the particles near a wall at x_ref, as the last rebuild made them.
-        sim.wall_particles = near_walls(&sim.cfg.walls, &sim.x_ref, &sim.p.radius, sim.cfg.skin);
+        (sim.wall_particles, sim.wall_near) =
+            near_walls(&sim.cfg.walls, &sim.x_ref, &sim.p.radius, sim.cfg.skin);
         let nwl = sim.nw();
         sim.wall_hist = sim
             .wall_particles
