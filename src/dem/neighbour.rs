@@ -125,11 +125,13 @@ impl Grid {
     #[inline(always)]
     pub fn coords(&self, x: V3) -> [usize; 3] {
         [0, 1, 2].map(|k| {
-            let c = ((x[self.axes[k]] - self.lo[k]) * self.inv_h[k]).floor();
-            if c <= 0.0 {
-                0
-            } else {
+            // ⌊c⌋ clamped to the grid: truncation is the floor for c ≥ 1, and below 1 (or NaN)
+            // the cell is 0. Spelled without `floor`, which is a libm call on baseline x86-64.
+            let c = (x[self.axes[k]] - self.lo[k]) * self.inv_h[k];
+            if c >= 1.0 {
                 (c as usize).min(self.dims[k] - 1)
+            } else {
+                0
             }
         })
     }
@@ -161,7 +163,8 @@ impl Grid {
     }
 
     /// Fits the stored box to `pos`, then a stable counting sort of particles by cell: returns the
-    /// permutation (new k ← old perm[k]).
+    /// permutation (new k ← old perm[k]). Also bins them as they will lie once permuted (fills
+    /// `cell_start`, as [`Grid::bin`] of the permuted positions would).
     pub fn sort_order(&mut self, pos: &[V3]) -> Vec<u32> {
         self.fit(pos);
         let (cells, ncell) = self.cells(pos);
@@ -172,6 +175,7 @@ impl Grid {
         for k in 0..ncell {
             count[k + 1] += count[k];
         }
+        self.cell_start.clone_from(&count);
         let mut perm = vec![0u32; pos.len()];
         for (p, &c) in cells.iter().enumerate() {
             perm[count[c as usize] as usize] = p as u32;
@@ -181,7 +185,9 @@ impl Grid {
     }
 
     /// Fits the stored box to `pos` and bins particles already in cell order (after permutation):
-    /// fills `cell_start`.
+    /// fills `cell_start`. (The engine takes `cell_start` from [`Grid::sort_order`]; the tests
+    /// check the two agree.)
+    #[cfg(test)]
     pub fn bin(&mut self, pos: &[V3]) {
         self.fit(pos);
         let (cells, ncell) = self.cells(pos);
@@ -261,8 +267,9 @@ impl PairList {
             .into_par_iter()
             .map(|blk| {
                 let (mut bi, mut bj) = (Vec::new(), Vec::new());
+                // Pairs not touching now, of the row being scanned.
+                let mut apart = Vec::new();
                 for a in blk * BLOCK..((blk + 1) * BLOCK).min(n) {
-                    let row_start = bj.len();
                     let c = grid.coords(pos[a]);
                     let lo = [0, 1, 2].map(|k| c[k].saturating_sub(1));
                     // The particle's own cell is stored, so the clamped box is never empty.
@@ -278,23 +285,22 @@ impl PairList {
                                 if !active[a] && !active[b] {
                                     continue;
                                 }
-                                let cut = radius[a] + radius[b] + skin;
-                                if norm2(sub(pos[b], pos[a])) < cut * cut {
-                                    bi.push(a as u32);
+                                let rs = radius[a] + radius[b];
+                                let cut = rs + skin;
+                                let d2 = norm2(sub(pos[b], pos[a]));
+                                if d2 < rs * rs {
                                     bj.push(b as u32);
+                                } else if d2 < cut * cut {
+                                    apart.push(b as u32);
                                 }
                             }
                         }
                     }
-                    // Pairs touching now first (stable). This made the old per-row kernel's touching
-                    // test predictable; the lane kernel scans branch-free, and the order keeps each
-                    // row's contacts together in its lane groups.
-                    let row = &mut bj[row_start..];
-                    row.sort_by_key(|&b| {
-                        let b = b as usize;
-                        let rs = radius[a] + radius[b];
-                        norm2(sub(pos[b], pos[a])) >= rs * rs
-                    });
+                    // Pairs touching now first, each part in scan order. This made the old per-row
+                    // kernel's touching test predictable; the lane kernel scans branch-free, and
+                    // the order keeps each row's contacts together in its lane groups.
+                    bj.append(&mut apart);
+                    bi.resize(bj.len(), a as u32);
                 }
                 (bi, bj)
             })
@@ -477,6 +483,44 @@ mod tests {
     }
 
     #[test]
+    fn coords_are_the_clamped_floor() {
+        // ⌊(x − lo)/edge⌋ clamped to [0, dims − 1], NaN to 0, at and around cell boundaries.
+        let grid = Grid::new([-0.1, 0.0, 0.2], [0.9, 0.5, 0.3], 0.01);
+        let want = |x: V3| {
+            [0, 1, 2].map(|k| {
+                let a = grid.axes[k];
+                let c = ((x[a] - grid.lo[k]) * grid.inv_h[k]).floor();
+                if c.is_nan() || c <= 0.0 {
+                    0
+                } else {
+                    (c as usize).min(grid.dims[k] - 1)
+                }
+            })
+        };
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        for _ in 0..20_000 {
+            let x = [0, 1, 2].map(|_| rng.random::<f64>() * 1.6 - 0.3);
+            assert_eq!(grid.coords(x), want(x), "{x:?}");
+        }
+        for v in [
+            -1.0,
+            -0.0,
+            0.0,
+            0.01,
+            0.02 - 1e-17,
+            0.5,
+            0.9,
+            5.0,
+            f64::NAN,
+            f64::INFINITY,
+        ] {
+            for x in [[v, 0.25, 0.25], [0.4, v, 0.25], [0.4, 0.25, v]] {
+                assert_eq!(grid.coords(x), want(x), "{x:?}");
+            }
+        }
+    }
+
+    #[test]
     fn fitted_grid_sorts_and_scans_as_the_whole_grid() {
         // Particles in a corner of a tall domain (a bed under the headroom of a ploughing box): the
         // stored box holds only their cells, the order is the whole grid's cell order (stable), and
@@ -503,7 +547,10 @@ mod tests {
         want.sort_by_key(|&k| full_index(pos[k as usize]));
         assert_eq!(perm, want);
         let pos: Vec<V3> = perm.iter().map(|&k| pos[k as usize]).collect();
+        // The sort bins the particles as they lie once permuted.
+        let from_sort = grid.cell_start.clone();
         grid.bin(&pos);
+        assert_eq!(grid.cell_start, from_sort);
         let stored = grid.cell_start.len() - 1;
         assert!(stored * 20 < whole, "{stored} of {whole} cells stored");
         // A box scan, partly outside the particles' cells, and one that misses them.

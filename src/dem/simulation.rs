@@ -677,7 +677,6 @@ impl Simulation {
         for (k, &id) in self.p.id.iter().enumerate() {
             self.index_of_id[id as usize] = k as u32;
         }
-        grid.bin(&self.p.position);
         let old = std::mem::take(&mut self.pairs);
         self.pairs = PairList::build(
             &grid,
