@@ -470,6 +470,14 @@ mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
 
+    /// `n` points uniform in the box [lo, lo + size], from a seeded generator.
+    fn points(seed: u64, n: usize, lo: V3, size: V3) -> Vec<V3> {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        (0..n)
+            .map(|_| [0, 1, 2].map(|k| lo[k] + size[k] * rng.random::<f64>()))
+            .collect()
+    }
+
     #[test]
     fn cells_run_fastest_along_the_axis_of_fewest_cells() {
         // A 1.0 × 0.5 × 0.1 m bin in 10 mm cells: 100 × 50 × 10 cells, depth fastest, then y, then x.
@@ -525,17 +533,8 @@ mod tests {
         // Particles in a corner of a tall domain (a bed under the headroom of a ploughing box): the
         // stored box holds only their cells, the order is the whole grid's cell order (stable), and
         // box scans and the pair list find exactly what a brute-force search does.
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
         let n = 2000;
-        let pos: Vec<V3> = (0..n)
-            .map(|_| {
-                [
-                    0.3 + 0.2 * rng.random::<f64>(),
-                    0.2 + 0.2 * rng.random::<f64>(),
-                    0.04 * rng.random::<f64>(),
-                ]
-            })
-            .collect();
+        let pos = points(3, n, [0.3, 0.2, 0.0], [0.2, 0.2, 0.04]);
         let mut grid = Grid::new([0.0; 3], [1.0, 1.0, 0.5], 0.01);
         let whole = grid.dims[0] * grid.dims[1] * grid.dims[2];
         let perm = grid.sort_order(&pos);
