@@ -48,7 +48,8 @@ const MAX_CELLS: usize = 1 << 24;
 /// order, which keeps the pair kernel's partner data in cache and most pairs inside one force block
 /// ([`FORCE_BLOCKS`]). `coords`, `dims` and `index` all work in that permuted axis order.
 ///
-/// Only the box of cells the particles occupy is stored (`first`, `ext`; set by [`Grid::fit`]):
+/// Only the box of cells the particles occupy is stored (`first`, `ext`; set by `fit_cells` when
+/// the particles are sorted):
 /// a ploughing domain keeps headroom for thrown soil and room for the tools to enter, and scanning
 /// its empty cells at every rebuild cost more than the particles did. The cells themselves are
 /// those of the whole domain grid, and the stored box is indexed in the same axis order, so the
@@ -70,7 +71,7 @@ pub(crate) struct Grid {
 }
 
 impl Grid {
-    /// A grid over [lo, hi] with cells of edge at least `h` (all of it stored until [`Grid::fit`]).
+    /// A grid over [lo, hi] with cells of edge at least `h` (all of it stored until the particles are sorted).
     pub fn new(lo: V3, hi: V3, h: f64) -> Self {
         let mut h = h;
         let dims = loop {
@@ -92,32 +93,6 @@ impl Grid {
             first: [0; 3],
             ext: axes.map(|a| dims[a]),
             cell_start: Vec::new(),
-        }
-    }
-
-    /// Stores only the box of cells that holds `pos` (the whole grid's cells, indexed within it).
-    pub fn fit(&mut self, pos: &[V3]) {
-        let (lo, hi) = pos
-            .par_iter()
-            .with_min_len(4096)
-            .map(|&x| {
-                let c = self.coords(x);
-                (c, c)
-            })
-            .reduce(
-                || ([usize::MAX; 3], [0; 3]),
-                |a, b| {
-                    (
-                        [0, 1, 2].map(|k| a.0[k].min(b.0[k])),
-                        [0, 1, 2].map(|k| a.1[k].max(b.1[k])),
-                    )
-                },
-            );
-        if pos.is_empty() {
-            (self.first, self.ext) = ([0; 3], [1; 3]);
-        } else {
-            self.first = lo;
-            self.ext = [0, 1, 2].map(|k| hi[k] - lo[k] + 1);
         }
     }
 
@@ -152,12 +127,45 @@ impl Grid {
         (0..3).all(|k| a[k] <= b[k]).then_some((a, b))
     }
 
-    /// Cell of each particle, and the number of stored cells.
-    fn cells(&self, pos: &[V3]) -> (Vec<u32>, usize) {
-        let cells = pos
+    /// Stores only the box of cells that holds `pos` (the whole grid's cells, indexed within it);
+    /// returns the stored cell of each particle and the number of stored cells.
+    fn fit_cells(&mut self, pos: &[V3]) -> (Vec<u32>, usize) {
+        let coords: Vec<[usize; 3]> = pos
             .par_iter()
             .with_min_len(4096)
-            .map(|&x| self.index(self.coords(x)) as u32)
+            .map(|&x| self.coords(x))
+            .collect();
+        let (lo, hi) = coords
+            .par_iter()
+            .with_min_len(4096)
+            .fold(
+                || ([usize::MAX; 3], [0; 3]),
+                |(lo, hi), c| {
+                    (
+                        [0, 1, 2].map(|k| lo[k].min(c[k])),
+                        [0, 1, 2].map(|k| hi[k].max(c[k])),
+                    )
+                },
+            )
+            .reduce(
+                || ([usize::MAX; 3], [0; 3]),
+                |a, b| {
+                    (
+                        [0, 1, 2].map(|k| a.0[k].min(b.0[k])),
+                        [0, 1, 2].map(|k| a.1[k].max(b.1[k])),
+                    )
+                },
+            );
+        if pos.is_empty() {
+            (self.first, self.ext) = ([0; 3], [1; 3]);
+        } else {
+            self.first = lo;
+            self.ext = [0, 1, 2].map(|k| hi[k] - lo[k] + 1);
+        }
+        let cells = coords
+            .par_iter()
+            .with_min_len(4096)
+            .map(|&c| self.index(c) as u32)
             .collect();
         (cells, self.ext[0] * self.ext[1] * self.ext[2])
     }
@@ -166,8 +174,7 @@ impl Grid {
     /// permutation (new k ← old perm[k]). Also bins them as they will lie once permuted (fills
     /// `cell_start`, as [`Grid::bin`] of the permuted positions would).
     pub fn sort_order(&mut self, pos: &[V3]) -> Vec<u32> {
-        self.fit(pos);
-        let (cells, ncell) = self.cells(pos);
+        let (cells, ncell) = self.fit_cells(pos);
         let mut count = vec![0u32; ncell + 1];
         for &c in &cells {
             count[c as usize + 1] += 1;
@@ -189,8 +196,7 @@ impl Grid {
     /// check the two agree.)
     #[cfg(test)]
     pub fn bin(&mut self, pos: &[V3]) {
-        self.fit(pos);
-        let (cells, ncell) = self.cells(pos);
+        let (cells, ncell) = self.fit_cells(pos);
         let mut start = vec![0u32; ncell + 1];
         for &c in &cells {
             start[c as usize + 1] += 1;

@@ -10,7 +10,6 @@
 use rayon::prelude::*;
 
 mod f64x8;
-mod lane_law;
 mod pair_kernel;
 mod state;
 mod wall_contacts;

@@ -17,7 +17,6 @@
 //! registers), which a generic SIMD crate does not give.
 
 use super::f64x8::{self as l8, F8, M8, V8, W};
-use super::lane_law::{self, LaneContact, LaneParams};
 use super::{PairOut, SlotWriter};
 use crate::dem::contact::{pair_area, resolve, ContactIn};
 use crate::dem::materials::PairParams;
@@ -448,6 +447,15 @@ fn lane_law(
         assert!(ii[l] < jj[l] && jj[l] < n && idx[l] < blk.xi.len());
         pk[l] = inp.material[ii[l]] as usize * inp.nmat + inp.material[jj[l]] as usize;
     }
+    let uniform = pk.iter().all(|&p| p == pk[0]);
+    let params = inp.params;
+    let par = |f: fn(&PairParams) -> f64| {
+        if uniform {
+            F8::splat(f(&params[pk[0]]))
+        } else {
+            F8::from_fn(|l| f(&params[pk[l]]))
+        }
+    };
     // SAFETY (the unchecked loads below): every index was checked against n just above, and every
     // offset against the block's history length; every particle array has length n (asserted once
     // per block in `block_body`).
@@ -458,7 +466,15 @@ fn lane_law(
     let load = |a: &[f64], idx: &[usize; W]| F8::from_fn(|l| unsafe { *a.get_unchecked(idx[l]) });
     let frozen = |idx: &[usize; W]| M8::from_fn(|l| unsafe { !*inp.active.get_unchecked(idx[l]) });
     let zero = F8::splat(0.0);
-    let par = LaneParams::gather(inp.params, &pk);
+    let (e_star, damp, mu, mu_r, coh, t_ratio, sqrt_t_ratio) = (
+        par(|p| p.e_star),
+        par(|p| p.damp),
+        par(|p| p.mu),
+        par(|p| p.mu_r),
+        par(|p| p.cohesion),
+        par(|p| p.t_ratio),
+        par(|p| p.sqrt_t_ratio),
+    );
     let d = l8::sub(load3(inp.position, &jj), load3(inp.position, &ii));
     let (ri, rj) = (load(inp.radius, &ii), load(inp.radius, &jj));
     let (vi, vj) = (load3(inp.velocity, &ii), load3(inp.velocity, &jj));
@@ -490,29 +506,61 @@ fn lane_law(
     // cohesion::sphere_sphere_area_inv
     let lens = (dist - ri - rj) * (dist + ri - rj) * (dist - ri + rj) * (dist + ri + rj);
     let area = (F8::splat(-0.25 * std::f64::consts::PI) * lens * inv_dist * inv_dist).max(zero);
-    let area = par.cohesion.gt(zero).select(area, zero);
+    let area = coh.gt(zero).select(area, zero);
+    // resolve: normal (hertz_mindlin::normal_force)
+    let vn = l8::dot(v_rel, nrm);
+    let sq = (r_eff * delta).sqrt();
+    let sn = F8::splat(2.0) * e_star * sq;
+    let f_el = F8::splat(4.0 / 3.0) * e_star * sq * delta;
+    let root = (sn * m_eff).sqrt();
+    let fn_s = f_el + (-damp) * root * vn;
+    let fn_abs = fn_s.abs();
+    let vt = l8::axpy(v_rel, -vn, nrm);
+    let st = sn * t_ratio;
+    let gt = damp * root * sqrt_t_ratio;
+    // resolve: tangential history with the Coulomb cap (hertz_mindlin::tangential_force)
     let hist = |c: usize| F8::from_fn(|l| unsafe { blk.xi.get_unchecked(idx[l])[c] });
-    let r = lane_law::resolve(
-        &par,
-        rolling,
-        inp.dt,
-        &LaneContact {
-            n: nrm,
-            delta,
-            r_eff,
-            m_eff,
-            ci,
-            cj,
-            v_rel,
-            w_rel,
-            area,
-            xi: [hist(0), hist(1), hist(2)],
-        },
-    );
+    let xi0: V8 = [hist(0), hist(1), hist(2)];
+    let x = l8::axpy(xi0, F8::splat(inp.dt), vt);
+    let x = l8::axpy(x, -l8::dot(x, nrm), nrm);
+    let f_spring = l8::scale(x, st);
+    let limit = mu * fn_abs;
+    let fe2 = l8::norm2(f_spring);
+    let slides = fe2.gt(limit * limit);
+    let stick = l8::axpy(f_spring, gt, vt);
+    // The cap's square root and division only when some lane slides (most groups stick): the
+    // divider is the kernel's narrowest unit, and skipping selects what the select would.
+    let (ft, x_new) = if slides.any() {
+        let ratio = fe2.gt(zero).select(limit / fe2.sqrt(), zero);
+        let x_cap = l8::scale(x, ratio);
+        (
+            slides.select3(l8::scale(x_cap, st), stick),
+            slides.select3(x_cap, x),
+        )
+    } else {
+        (stick, x)
+    };
+    let f = l8::axpy(ft, coh * area - fn_s, nrm);
+    let nxf = l8::cross(nrm, ft);
+    let mut t_self = l8::scale(nxf, ci);
+    let mut t_partner = l8::scale(nxf, cj);
+    if let RollingModel::Cdt(lever) = rolling {
+        // rolling::cdt_torque
+        let (ls, lp) = match lever {
+            LeverArm::ContactDistance => (ci, cj),
+            LeverArm::EffectiveRadius => (r_eff, r_eff),
+        };
+        let w2 = l8::norm2(w_rel);
+        let s = -(fn_abs * mu_r) / w2.sqrt();
+        let unit = w2.eq(zero).select3([zero; 3], l8::scale(w_rel, s));
+        let rolls = mu_r.gt(zero);
+        t_self = rolls.select3(l8::axpy(t_self, ls, unit), t_self);
+        t_partner = rolls.select3(l8::axpy(t_partner, -lp, unit), t_partner);
+    }
     // Whole lane vectors stored to memory: consecutive stores are what the vectorizer starts from.
-    out.f = r.f;
-    out.t_self = r.t_self;
-    out.t_partner = r.t_partner;
-    out.xi = r.xi;
+    out.f = f;
+    out.t_self = t_self;
+    out.t_partner = t_partner;
+    out.xi = x_new;
     out.delta = delta;
 }

@@ -49,8 +49,8 @@ pub(super) struct WallChunk<'a> {
     pub torque: &'a mut [V3],
 }
 
-/// The law's input for the contact of particle `a` (at `x`, `v`, `w`) with `wall` at centre
-/// distance `dist` < r.
+/// The law's input for the contact of particle `a` (velocity `v`, angular velocity `w`) with
+/// `wall` at centre distance `dist` < r.
 #[inline(always)]
 fn wall_contact(
     inp: &WallInputs,
@@ -95,15 +95,6 @@ fn bits(mut mask: u32) -> impl Iterator<Item = usize> {
     })
 }
 
-/// Ends the contact of `row` with wall `wi` if it was touching (forgets its history).
-#[inline(always)]
-fn release(hist: &mut [ContactHistory], touch: &mut u32, wi: usize) {
-    if *touch & (1 << wi) != 0 {
-        hist[wi] = ContactHistory::default();
-        *touch &= !(1 << wi);
-    }
-}
-
 /// Adds the wall contacts of the chunk to its force and torque sums; returns the first contact
 /// past the blow-up limit (particle, wall, overlap).
 pub(super) fn chunk(inp: &WallInputs, c: &mut WallChunk) -> Option<(usize, usize, f64)> {
@@ -123,7 +114,11 @@ pub(super) fn chunk(inp: &WallInputs, c: &mut WallChunk) -> Option<(usize, usize
             let wall = &inp.walls[wi];
             let dist = wall.distance(x);
             if dist >= r {
-                release(wh, mk, wi);
+                // Not touching: a contact that ended forgets its history.
+                if *mk & (1 << wi) != 0 {
+                    wh[wi] = ContactHistory::default();
+                    *mk &= !(1 << wi);
+                }
                 continue;
             }
             *mk |= 1 << wi;
