@@ -1,8 +1,12 @@
 //! mbopt: mouldboard plough design by simulation.
 //!
-//! Layout follows the data flow of DESIGN.md §1: `geometry` builds the tool surface, `dem` moves soil,
-//! `metrics` reduces probes to forces, inversion and wear, `fea` computes stress, `optimize` searches,
-//! `study` does every file I/O and `cli` is the command line. Physics modules never print or touch files.
+//! The folders follow the data flow (docs/design.md §1): `geometry` builds the tool surface from a design,
+//! `scene` prepares the soil bed and ploughs it with the `dem` engine, `metrics` reduces the run to forces,
+//! inversion and wear, `fea` computes stress; `pipeline` is the one place a request becomes a result,
+//! `objective` defines every metric and the study objective, `store` keeps evaluations and beds, `optimize`
+//! holds the solvers, `study` runs searches, sweeps and fidelity studies, `outputs` writes what they
+//! produce, and `commands` are the thin command-line entry points. Below `pipeline` nothing prints or
+//! touches files.
 pub mod cli;
 pub mod commands;
 pub mod config;
@@ -12,8 +16,12 @@ pub mod geometry;
 pub mod io;
 pub mod mesh;
 pub mod metrics;
+pub mod objective;
 pub mod optimize;
+pub mod outputs;
+pub mod pipeline;
 pub mod plot;
 pub mod repose;
 pub mod scene;
+pub mod store;
 pub mod study;

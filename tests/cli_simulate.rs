@@ -55,7 +55,12 @@ fn simulate_writes_results_plots_and_frames() {
         serde_json::from_str(&std::fs::read_to_string(out.join("result.json")).unwrap()).unwrap();
     assert_eq!(v["request"]["fidelity"]["name"], "micro");
     assert_eq!(v["request"]["seed"], 1);
-    assert_eq!(v["result"]["mbopt_version"], env!("CARGO_PKG_VERSION"));
+    assert_eq!(
+        v["result"]["provenance"]["mbopt_version"],
+        env!("CARGO_PKG_VERSION")
+    );
+    assert_eq!(v["provenance"], v["result"]["provenance"]);
+    assert_eq!(v["result"]["backend"], "dem");
     let sp = &v["result"]["speeds"][0];
     assert_eq!(sp["metrics"]["bottoms"].as_array().unwrap().len(), 3);
     assert_eq!(sp["stress"].as_array().unwrap().len(), 3);

@@ -73,7 +73,11 @@ fn surface_writes_every_output_for_the_shipped_designs() {
             "profile plot lacks B / B1: {texts:?}"
         );
         let json = std::fs::read_to_string(out.join("summary.json")).unwrap();
-        assert!(json.contains("\"gamma0_deg\": 30.0") && json.contains("mbopt_version"));
+        assert!(
+            json.contains("\"gamma0_deg\": 30.0")
+                && json.contains("\"provenance\"")
+                && json.contains("git_commit")
+        );
     }
 }
 

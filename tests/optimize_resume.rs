@@ -7,7 +7,41 @@ use mbopt::optimize::{
     search, ConstraintValue, DesignSpace, EvalError, Evaluator, Outcome, Penalty, SearchError,
     SearchProblem, SearchSettings, Strategy, Variable,
 };
-use mbopt::study::cache::{Cache, CachedEvaluator};
+use mbopt::pipeline::EngineVersion;
+use mbopt::store::{Cache, Lookup, Origin};
+
+/// The optimizer's outcomes kept in the evaluation cache (`mbopt::store::Cache`) by design vector, as a
+/// study keeps its evaluations: a stored outcome is read back, a new one stored at once.
+struct Cached<'a> {
+    inner: &'a Problem,
+    cache: Cache,
+}
+
+impl Cached<'_> {
+    fn origin() -> Origin {
+        Origin {
+            engine: EngineVersion::current(),
+            backend: "disc".into(),
+        }
+    }
+}
+
+impl Evaluator for Cached<'_> {
+    fn evaluate(&self, x: &[f64]) -> Result<Outcome, EvalError> {
+        let err = |e: mbopt::store::CacheError| EvalError::Cache {
+            path: self.cache.dir().display().to_string(),
+            reason: e.to_string(),
+        };
+        match self.cache.get::<_, Outcome>(&x, &Self::origin()) {
+            Ok(Lookup::Hit(o)) => return Ok(o),
+            Ok(Lookup::Miss { .. }) | Err(mbopt::store::CacheError::Corrupt { .. }) => {}
+            Err(e) => return Err(err(e)),
+        }
+        let o = self.inner.evaluate(x)?;
+        self.cache.put(&x, &Self::origin(), &o).map_err(err)?;
+        Ok(o)
+    }
+}
 
 /// max −(a − 2)² − (b − 2)² + noise subject to a² + b² ≤ 2; `abort_at`: the k-th call (0-based)
 /// and every later one fail as if the process had been killed.
@@ -26,9 +60,6 @@ impl Problem {
 }
 
 impl Evaluator for Problem {
-    fn fingerprint(&self) -> serde_json::Value {
-        serde_json::json!({ "problem": "disc", "seed": 11 })
-    }
     fn evaluate(&self, x: &[f64]) -> Result<Outcome, EvalError> {
         let k = self.calls.fetch_add(1, Ordering::SeqCst);
         if k >= self.abort_at {
@@ -49,17 +80,25 @@ impl Evaluator for Problem {
     }
 }
 
+/// Entries of a cache directory (one `<request key>/<key>.json` file each).
+fn entries(dir: &std::path::Path) -> Vec<std::path::PathBuf> {
+    let mut out = Vec::new();
+    for sub in std::fs::read_dir(dir).unwrap() {
+        let sub = sub.unwrap().path();
+        if sub.is_dir() {
+            for e in std::fs::read_dir(&sub).unwrap() {
+                let e = e.unwrap().path();
+                if e.extension().is_some_and(|x| x == "json") {
+                    out.push(e);
+                }
+            }
+        }
+    }
+    out
+}
+
 fn files(dir: &std::path::Path) -> usize {
-    std::fs::read_dir(dir)
-        .unwrap()
-        .filter(|e| {
-            e.as_ref()
-                .unwrap()
-                .file_name()
-                .to_string_lossy()
-                .ends_with(".json")
-        })
-        .count()
+    entries(dir).len()
 }
 
 #[test]
@@ -80,7 +119,10 @@ fn killed_search_resumes_to_the_same_result() {
     let pre = |_: &[f64]| Ok(());
     let anchors = vec![vec![0.4, 0.0], vec![0.7, -0.4]];
     let run = |inner: &Problem, dir: &std::path::Path| {
-        let cached = CachedEvaluator::new(inner, Cache::open(dir).unwrap(), space.names());
+        let cached = Cached {
+            inner,
+            cache: Cache::open(dir).unwrap(),
+        };
         let p = SearchProblem {
             space: &space,
             evaluator: &cached,
@@ -137,58 +179,16 @@ fn killed_search_resumes_to_the_same_result() {
 }
 
 #[test]
-fn cache_key_separates_evaluator_inputs() {
-    // Two evaluators that differ only in their fingerprint must not share cache entries.
-    struct Seeded(u64, AtomicUsize);
-    impl Evaluator for Seeded {
-        fn fingerprint(&self) -> serde_json::Value {
-            serde_json::json!({ "seed": self.0 })
-        }
-        fn evaluate(&self, x: &[f64]) -> Result<Outcome, EvalError> {
-            self.1.fetch_add(1, Ordering::SeqCst);
-            Ok(Outcome::Evaluated {
-                objective: x[0] + self.0 as f64,
-                constraints: vec![],
-            })
-        }
-    }
-    let dir = tempfile::tempdir().unwrap();
-    let names = vec!["a".to_string()];
-    let a = Seeded(1, AtomicUsize::new(0));
-    let b = Seeded(2, AtomicUsize::new(0));
-    let ca = CachedEvaluator::new(&a, Cache::open(dir.path()).unwrap(), names.clone());
-    let cb = CachedEvaluator::new(&b, Cache::open(dir.path()).unwrap(), names.clone());
-    assert_eq!(ca.evaluate(&[0.5]).unwrap().objective(), Some(1.5));
-    assert_eq!(cb.evaluate(&[0.5]).unwrap().objective(), Some(2.5));
-    assert_eq!(ca.evaluate(&[0.5]).unwrap().objective(), Some(1.5));
-    assert_eq!(
-        (a.1.load(Ordering::SeqCst), b.1.load(Ordering::SeqCst)),
-        (1, 1)
-    );
-    // Non-finite designs are refused (they have no canonical form).
-    assert!(matches!(
-        ca.evaluate(&[f64::NAN]),
-        Err(EvalError::Cache { .. })
-    ));
-}
-
-#[test]
 fn damaged_cache_entry_is_recomputed() {
     let dir = tempfile::tempdir().unwrap();
     let inner = Problem::new(usize::MAX);
-    let cached = CachedEvaluator::new(
-        &inner,
-        Cache::open(dir.path()).unwrap(),
-        vec!["a".into(), "b".into()],
-    );
+    let cached = Cached {
+        inner: &inner,
+        cache: Cache::open(dir.path()).unwrap(),
+    };
     let first = cached.evaluate(&[0.5, 0.5]).unwrap();
     // Truncate the one entry (not something `put` can leave behind: e.g. disk damage).
-    let entry = std::fs::read_dir(dir.path())
-        .unwrap()
-        .next()
-        .unwrap()
-        .unwrap()
-        .path();
+    let entry = entries(dir.path()).pop().unwrap();
     let text = std::fs::read_to_string(&entry).unwrap();
     std::fs::write(&entry, &text[..text.len() / 2]).unwrap();
     let again = cached.evaluate(&[0.5, 0.5]).unwrap();

@@ -48,9 +48,6 @@ impl Analytic {
 }
 
 impl Evaluator for Analytic {
-    fn fingerprint(&self) -> serde_json::Value {
-        serde_json::json!({ "problem": "analytic", "noise": self.noise })
-    }
     fn evaluate(&self, x: &[f64]) -> Result<Outcome, EvalError> {
         self.calls.fetch_add(1, Ordering::SeqCst);
         if (self.forbidden)(x) {
@@ -287,9 +284,6 @@ fn unconstructible_and_linear_infeasible_designs_never_reach_the_evaluator() {
 /// penalizes those designs and carries on.
 struct FailsRight(Analytic);
 impl Evaluator for FailsRight {
-    fn fingerprint(&self) -> serde_json::Value {
-        self.0.fingerprint()
-    }
     fn evaluate(&self, x: &[f64]) -> Result<Outcome, EvalError> {
         if x[1] > 1.5 {
             return Ok(Outcome::Failed {

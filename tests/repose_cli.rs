@@ -60,7 +60,10 @@ fn tiny_sweep_writes_surface_plot_and_check() {
     assert_eq!(csv.lines().count(), 3, "{csv}");
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("surface.json")).unwrap()).unwrap();
-    assert_eq!(json["mbopt_version"], env!("CARGO_PKG_VERSION"));
+    assert_eq!(
+        json["provenance"]["mbopt_version"],
+        env!("CARGO_PKG_VERSION")
+    );
     assert_eq!(json["input"]["repose"]["seeds"][0], 4);
     assert_eq!(json["surface"].as_array().unwrap().len(), 1);
     let check = &json["check"];

@@ -1,16 +1,22 @@
-//! The `mbopt search`, `mbopt pareto` and `mbopt eval` binaries: every output file, resume after a kill
-//! (SIGKILL mid-run, rerun, same result, finished evaluations not recomputed), the ε-sweep reusing the
-//! cache, and clear request errors. Searches run on the analytic test backend (`MBOPT_TEST_BACKEND`), which
-//! exercises the command-line plumbing at a fraction of a second per evaluation; physics is not tested here.
+//! The `mbopt search` and `mbopt pareto` commands and the `mbopt eval` binary: every output file, resume
+//! after a kill (SIGKILL of a process mid-run, rerun, same result, finished evaluations not recomputed), the
+//! ε-sweep reusing the cache, and clear request errors. Searches run the commands' library entry points
+//! (`mbopt::commands::search::execute`) with the analytic backend of `tests/common` injected, which
+//! exercises the plumbing at a fraction of a second per evaluation; physics is not tested here. The killed
+//! search is this test binary re-run as a child process on its ignored test `child_search_process`.
 
+mod common;
+
+use common::{root, SyntheticBackend};
+use mbopt::study::StudyPlan;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
+/// Study file and delay of the child search process (read by this test binary only, never by mbopt).
+const CHILD_STUDY: &str = "MBOPT_TEST_CHILD_STUDY";
+const CHILD_DELAY_MS: &str = "MBOPT_TEST_CHILD_DELAY_MS";
 
 fn study(dir: &Path, budget: u64) -> PathBuf {
     let r = root();
@@ -57,34 +63,61 @@ evaluations_per_level = 6
     p
 }
 
-fn mbopt(args: &[&str], backend: Option<&str>) -> Command {
+fn mbopt(args: &[&str]) -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_mbopt"));
     c.args(args);
-    match backend {
-        Some(b) => c.env("MBOPT_TEST_BACKEND", b),
-        None => c.env_remove("MBOPT_TEST_BACKEND"),
-    };
     c
 }
 
-fn run_ok(args: &[&str], backend: Option<&str>) -> String {
-    let o = mbopt(args, backend).output().unwrap();
-    let err = String::from_utf8_lossy(&o.stderr).to_string();
-    assert!(o.status.success(), "mbopt {args:?} failed: {err}");
-    err
+fn synthetic(delay_ms: u64) -> SyntheticBackend {
+    SyntheticBackend {
+        delay: Duration::from_millis(delay_ms),
+    }
 }
 
+/// `mbopt search` on the analytic backend.
+fn search(study: &Path, delay_ms: u64) -> anyhow::Result<()> {
+    let plan = StudyPlan::load(study)?;
+    let dirs = plan.dirs(None, None);
+    mbopt::commands::search::execute(&plan, &dirs, &synthetic(delay_ms))?;
+    Ok(())
+}
+
+/// `mbopt pareto` on the analytic backend.
+fn pareto(study: &Path) -> anyhow::Result<()> {
+    let plan = StudyPlan::load(study)?;
+    let dirs = plan.dirs(None, None);
+    mbopt::commands::pareto::execute(&plan, &dirs, &synthetic(0))?;
+    Ok(())
+}
+
+/// Cache entries (`<request key>/<key>.json`) below `dir`.
 fn cache_entries(dir: &Path) -> usize {
-    std::fs::read_dir(dir).map_or(0, |d| {
-        d.filter(|e| {
-            e.as_ref()
-                .unwrap()
-                .file_name()
-                .to_string_lossy()
-                .ends_with(".json")
+    let Ok(d) = std::fs::read_dir(dir) else {
+        return 0;
+    };
+    d.filter_map(|e| e.ok())
+        .filter(|e| e.path().is_dir())
+        .map(|e| {
+            std::fs::read_dir(e.path()).map_or(0, |f| {
+                f.filter_map(|x| x.ok())
+                    .filter(|x| x.file_name().to_string_lossy().ends_with(".json"))
+                    .count()
+            })
         })
-        .count()
-    })
+        .sum()
+}
+
+/// The child of `killed_search_resumes_without_recomputing_and_ends_the_same`: a slow search of the study
+/// its parent names (does nothing when run on its own).
+#[test]
+#[ignore = "run by its parent test as a child process"]
+fn child_search_process() {
+    let Ok(study) = std::env::var(CHILD_STUDY) else {
+        return;
+    };
+    let delay = std::env::var(CHILD_DELAY_MS).map_or(0, |v| v.parse().unwrap());
+    search(Path::new(&study), delay).unwrap();
 }
 
 fn summary(out: &Path) -> Value {
@@ -106,7 +139,7 @@ fn result_of(s: &Value) -> Value {
 fn search_writes_every_output_and_best_toml_is_a_design_file() {
     let dir = tempfile::tempdir().unwrap();
     let p = study(dir.path(), 14);
-    run_ok(&["search", p.to_str().unwrap()], Some("synthetic"));
+    search(&p, 0).unwrap();
     let out = dir.path().join("out");
     for f in [
         "evaluations.csv",
@@ -124,7 +157,14 @@ fn search_writes_every_output_and_best_toml_is_a_design_file() {
     }
     let s = summary(&out);
     // Inputs, fidelity, seed and version are recorded.
-    assert_eq!(s["mbopt_version"], env!("CARGO_PKG_VERSION"));
+    assert_eq!(s["provenance"]["mbopt_version"], env!("CARGO_PKG_VERSION"));
+    assert_eq!(
+        s["provenance"]["engine"],
+        serde_json::to_value(mbopt::pipeline::EngineVersion::current()).unwrap()
+    );
+    assert!(s["provenance"]["git_commit"]
+        .as_str()
+        .is_some_and(|c| !c.is_empty()));
     assert_eq!(s["study"]["study"]["seed"], 1);
     assert_eq!(s["fidelity"]["name"], "screening");
     assert_eq!(s["backend"], "synthetic");
@@ -139,7 +179,10 @@ fn search_writes_every_output_and_best_toml_is_a_design_file() {
     let bx = s["best_x"].as_array().unwrap();
     assert_eq!(best.design.gamma0_deg, bx[0].as_f64().unwrap());
     assert_eq!(best.design.q_mm, bx[3].as_f64().unwrap());
-    run_ok(&["check", out.join("best.toml").to_str().unwrap()], None);
+    let o = mbopt(&["check", out.join("best.toml").to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let md = std::fs::read_to_string(out.join("summary.md")).unwrap();
     for w in ["| best |", "| literature |", "| modified |", "Seed spread"] {
         assert!(md.contains(w), "summary.md lacks {w}");
@@ -151,7 +194,7 @@ fn killed_search_resumes_without_recomputing_and_ends_the_same() {
     let dir = tempfile::tempdir().unwrap();
     // Reference: one uninterrupted run.
     let clean = study(&dir.path().join("clean"), 16);
-    run_ok(&["search", clean.to_str().unwrap()], Some("synthetic"));
+    search(&clean, 0).unwrap();
     let want = summary(&dir.path().join("clean/out"));
     let total = want["computed"].as_u64().unwrap() as usize;
     // A clean run also hits the cache: the modified reference on the study seed is the optimizer's anchor.
@@ -160,7 +203,15 @@ fn killed_search_resumes_without_recomputing_and_ends_the_same() {
     // Killed run: 60 ms per evaluation, SIGKILL once 8 evaluations are on disk.
     let p = study(&dir.path().join("killed"), 16);
     let cache = dir.path().join("killed/out/cache");
-    let mut child = mbopt(&["search", p.to_str().unwrap()], Some("synthetic:60"))
+    let mut child = Command::new(std::env::current_exe().unwrap())
+        .args([
+            "--exact",
+            "child_search_process",
+            "--ignored",
+            "--test-threads=1",
+        ])
+        .env(CHILD_STUDY, &p)
+        .env(CHILD_DELAY_MS, "60")
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
@@ -178,7 +229,7 @@ fn killed_search_resumes_without_recomputing_and_ends_the_same() {
     let done = cache_entries(&cache);
     assert!(done < total, "killed before the end ({done} of {total})");
     assert!(!dir.path().join("killed/out/summary.json").exists());
-    run_ok(&["search", p.to_str().unwrap()], Some("synthetic"));
+    search(&p, 0).unwrap();
     let got = summary(&dir.path().join("killed/out"));
     assert_eq!(
         got["from_cache"].as_u64().unwrap() as usize,
@@ -202,16 +253,16 @@ fn killed_search_resumes_without_recomputing_and_ends_the_same() {
 fn pareto_sweep_reuses_the_search_cache() {
     let dir = tempfile::tempdir().unwrap();
     let p = study(dir.path(), 12);
-    run_ok(&["search", p.to_str().unwrap()], Some("synthetic"));
+    search(&p, 0).unwrap();
     let out = dir.path().join("out");
     let before = cache_entries(&out.join("cache"));
-    let err = run_ok(&["pareto", p.to_str().unwrap()], Some("synthetic"));
+    pareto(&p).unwrap();
     let sweep: Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("pareto_sweep.json")).unwrap())
             .unwrap();
     assert_eq!(sweep["levels"].as_array().unwrap().len(), 3);
     // The anchors (and the sweep's first designs) were already evaluated by the search.
-    assert!(sweep["from_cache"].as_u64().unwrap() >= 2, "{err}");
+    assert!(sweep["from_cache"].as_u64().unwrap() >= 2, "{sweep}");
     assert_eq!(
         cache_entries(&out.join("cache")),
         before + sweep["computed"].as_u64().unwrap() as usize
@@ -236,9 +287,7 @@ fn bad_requests_and_studies_fail_with_file_and_field() {
     let dir = tempfile::tempdir().unwrap();
     let req = dir.path().join("req.json");
     std::fs::write(&req, r#"{"design": {}, "seed": 1, "colour": 3}"#).unwrap();
-    let o = mbopt(&["eval", req.to_str().unwrap()], None)
-        .output()
-        .unwrap();
+    let o = mbopt(&["eval", req.to_str().unwrap()]).output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1));
     assert!(err.contains("req.json") && err.contains("line 1"), "{err}");
@@ -248,9 +297,7 @@ fn bad_requests_and_studies_fail_with_file_and_field() {
         .unwrap()
         .replace("min = 180.0, max = 320.0", "min = 180.0, max = 900.0");
     std::fs::write(&p, text).unwrap();
-    let o = mbopt(&["search", p.to_str().unwrap()], Some("synthetic"))
-        .output()
-        .unwrap();
+    let o = mbopt(&["search", p.to_str().unwrap()]).output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1));
     for w in ["study.toml", "variables.q_mm.max", "900", "100 … 500"] {
@@ -273,7 +320,7 @@ fn verify_section_reevaluates_best_and_anchors_at_the_finer_fidelity() {
             micro.display()
         );
     std::fs::write(&p, text).unwrap();
-    run_ok(&["search", p.to_str().unwrap()], Some("synthetic"));
+    search(&p, 0).unwrap();
     let out = dir.path().join("out");
     let s = summary(&out);
     let v = &s["verification"];
@@ -309,9 +356,7 @@ fn verify_section_reevaluates_best_and_anchors_at_the_finer_fidelity() {
         let t = std::fs::read_to_string(&p).unwrap().replace(bad, field);
         let q = dir.path().join("bad.toml");
         std::fs::write(&q, t).unwrap();
-        let o = mbopt(&["search", q.to_str().unwrap()], Some("synthetic"))
-            .output()
-            .unwrap();
+        let o = mbopt(&["search", q.to_str().unwrap()]).output().unwrap();
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(1), "{err}");
         let want = if field.starts_with("seeds") {

@@ -5,9 +5,8 @@
 use mbopt::config::design::DesignFile;
 use mbopt::config::fidelity::FidelityFile;
 use mbopt::config::soil::SoilFile;
-use mbopt::study::cache::cache_key;
-use mbopt::study::evaluation::EvalRequest;
-use mbopt::study::search::SpeedMetrics;
+use mbopt::pipeline::EvalRequest;
+use mbopt::store::canonical::request_key as cache_key;
 use std::path::PathBuf;
 use std::process::Command;
 
@@ -40,7 +39,17 @@ fn eval_runs_one_real_evaluation_and_records_its_inputs() {
     let back: EvalRequest = serde_json::from_value(doc["request"].clone()).unwrap();
     assert_eq!(back, req);
     assert_eq!(doc["request_key"], cache_key(&req).unwrap().0);
-    assert_eq!(doc["mbopt_version"], env!("CARGO_PKG_VERSION"));
+    assert_eq!(
+        doc["provenance"]["mbopt_version"],
+        env!("CARGO_PKG_VERSION")
+    );
+    assert_eq!(
+        doc["provenance"]["engine"],
+        serde_json::to_value(mbopt::pipeline::EngineVersion::current()).unwrap()
+    );
+    assert!(doc["provenance"]["git_commit"]
+        .as_str()
+        .is_some_and(|c| !c.is_empty()));
     // Read as JSON values: a non-finite field (bed_packing_fraction is NaN on main) is written as null,
     // which `EvalResult` cannot read back.
     let r = &doc["result"];
@@ -52,8 +61,14 @@ fn eval_runs_one_real_evaluation_and_records_its_inputs() {
     assert!(n > 2000 && n < 10000, "{n}");
     let sp = &r["speeds"][0];
     let f = |v: &serde_json::Value| v.as_f64().unwrap();
-    let m = SpeedMetrics {
-        speed_m_s: f(&sp["speed_m_s"]),
+    struct Metrics {
+        inversion_left: f64,
+        inversion_centre: f64,
+        draft_total_n: f64,
+        wear_total_mm: f64,
+        stress_max_mpa: Option<f64>,
+    }
+    let m = Metrics {
         inversion_left: f(&sp["metrics"]["inversion"]["left"]["index"]),
         inversion_centre: f(&sp["metrics"]["inversion"]["centre"]["index"]),
         draft_total_n: f(&sp["metrics"]["draft_total_n"]),

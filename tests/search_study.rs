@@ -2,19 +2,20 @@
 //! objective and constraints, cache keys of requests, the seed spread, and thread-count independence (with
 //! the analytic backend, which exercises the plumbing, not physics).
 
+mod common;
+
+use common::{root, SyntheticBackend};
 use mbopt::config::study::StudyFile;
+use mbopt::objective::catalogue::{DRAFT_TOTAL as DRAFT, STRESS_MAX as STRESS, WEAR_TOTAL as WEAR};
+use mbopt::objective::{EvalSummary, SpeedValues};
 use mbopt::optimize::Outcome;
-use mbopt::study::cache::cache_key;
-use mbopt::study::search::{
-    anchors, pooled_std, run_search, sample_std, EvalSummary, ProgressState, SpeedMetrics,
-    StudyEvaluator, StudyPlan, SyntheticBackend, DRAFT, STRESS, WEAR,
-};
+use mbopt::pipeline::{Backend, EvalRequest, EvalResult, Provenance};
+use mbopt::store::canonical::request_key as cache_key;
+use mbopt::study::search::{anchors, run_search};
+use mbopt::study::stats::{pooled_std, sample_std};
+use mbopt::study::{ProgressState, StudyEvaluator, StudyPlan};
 use std::path::{Path, PathBuf};
 use std::time::Duration;
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
 
 /// A valid study in `dir` with `edit` applied to its text; returns its path.
 fn study(dir: &Path, edit: &dyn Fn(String) -> String) -> PathBuf {
@@ -178,7 +179,7 @@ fn variables_map_onto_design_fields_and_anchors_coincide() {
 
 fn summary(speeds: &[(f64, f64, f64, f64, f64, f64)]) -> EvalSummary {
     EvalSummary {
-        mbopt_version: "t".into(),
+        provenance: Provenance::current(),
         request_key: "k".into(),
         backend: "t".into(),
         fidelity: "t".into(),
@@ -186,13 +187,18 @@ fn summary(speeds: &[(f64, f64, f64, f64, f64, f64)]) -> EvalSummary {
         particles: 0,
         speeds: speeds
             .iter()
-            .map(|&(v, l, c, d, w, s)| SpeedMetrics {
+            .map(|&(v, l, c, d, w, s)| SpeedValues {
                 speed_m_s: v,
-                inversion_left: l,
-                inversion_centre: c,
-                draft_total_n: d,
-                wear_total_mm: w,
-                stress_max_mpa: Some(s),
+                values: [
+                    ("inversion_left", l),
+                    ("inversion_centre", c),
+                    ("draft_total_n", d),
+                    ("wear_total_mm", w),
+                    ("stress_max_mpa", s),
+                ]
+                .into_iter()
+                .map(|(k, v)| (k.to_string(), v))
+                .collect(),
             })
             .collect(),
         failure: None,
@@ -204,7 +210,8 @@ fn summary(speeds: &[(f64, f64, f64, f64, f64, f64)]) -> EvalSummary {
 fn objective_and_constraints_combine_as_the_study_says() {
     let dir = tempfile::tempdir().unwrap();
     let mut plan = StudyPlan::load(&study(dir.path(), &|s| s)).unwrap();
-    // Speed 1.5 is listed first: "fastest" must be found by value, not position.
+    // Each limit's metric is combined over the speeds as the catalogue says (draft, wear, stress: the
+    // largest, since a limit must hold at every speed), whatever order the speeds are listed in.
     let s = summary(&[
         (1.5, 1.0, 0.5, 300.0, 0.2, 90.0),
         (1.0, 1.2, 1.0, 250.0, 0.3, 80.0),
@@ -215,7 +222,7 @@ fn objective_and_constraints_combine_as_the_study_says() {
     assert_eq!(
         o.constraint(DRAFT).unwrap().value,
         300.0,
-        "draft at the fastest speed"
+        "largest draft over speeds"
     );
     assert_eq!(
         o.constraint(WEAR).unwrap().value,
@@ -239,6 +246,20 @@ fn objective_and_constraints_combine_as_the_study_says() {
     assert!(matches!(plan.outcome(&f), Outcome::Failed { .. }));
     let over = summary(&[(1.0, 1.0, 1.0, 330.0, 0.1, 10.0)]);
     assert!(!plan.outcome(&over).is_feasible(), "330 N > 320 N limit");
+    // The slower speed's larger draft binds too (max over speeds, not the fastest speed's).
+    let slow = summary(&[
+        (1.5, 1.0, 1.0, 300.0, 0.1, 10.0),
+        (1.0, 1.0, 1.0, 330.0, 0.1, 10.0),
+    ]);
+    assert_eq!(plan.outcome(&slow).constraint(DRAFT).unwrap().value, 330.0);
+    // A limit whose metric was not computed fails the evaluation instead of passing it.
+    let mut no_stress = s.clone();
+    for sp in &mut no_stress.speeds {
+        sp.values.remove("stress_max_mpa");
+    }
+    assert!(
+        matches!(plan.outcome(&no_stress), Outcome::Failed { ref reason } if reason.contains("stress_max_mpa"))
+    );
 }
 
 #[test]
@@ -253,7 +274,7 @@ fn request_keys_change_with_every_input() {
         cache_key(&plan.request_at(&x, 1)).unwrap(),
         "same input, same key"
     );
-    type Edit = fn(&mut mbopt::study::evaluation::EvalRequest);
+    type Edit = fn(&mut EvalRequest);
     let edits: Vec<(&str, Edit)> = vec![
         ("design γ0 by one ulp", |r| {
             r.design.design.gamma0_deg = f64::from_bits(r.design.design.gamma0_deg.to_bits() + 1)
@@ -314,7 +335,7 @@ fn search_with(parallel: u64, threads: usize) -> String {
     pool.install(|| {
         let ev = StudyEvaluator::new(&plan, &backend, &dir.path().join("cache"), &cb).unwrap();
         let r = run_search(&ev).unwrap();
-        assert_eq!(r.computed, ev.computed());
+        assert_eq!(r.computed, ev.state().computed);
         assert!(r.result.evaluations <= 16);
         assert!(r.seed_spread > 0.0, "synthetic seeds differ");
         // Only the design vectors and outcomes: wall times differ between runs.
@@ -332,14 +353,17 @@ fn results_do_not_depend_on_parallel_evaluations_or_threads() {
 /// A backend whose result has a NaN metric (a broken simulation).
 struct NanBackend;
 
-impl mbopt::study::search::Backend for NanBackend {
+impl Backend for NanBackend {
     fn name(&self) -> &str {
         "nan"
     }
-    fn run(&self, req: &mbopt::study::evaluation::EvalRequest) -> anyhow::Result<EvalSummary> {
-        let mut s = summary(&[(1.0, f64::NAN, 1.0, 5.0, 0.1, 1.0)]);
-        s.seed = req.seed;
-        Ok(s)
+    fn run(&self, req: &EvalRequest, p: &mut dyn FnMut(&str, f64)) -> anyhow::Result<EvalResult> {
+        let mut r = SyntheticBackend {
+            delay: Duration::ZERO,
+        }
+        .run(req, p)?;
+        r.speeds[0].metrics.inversion.left.index = f64::NAN;
+        Ok(r)
     }
 }
 
@@ -352,9 +376,72 @@ fn non_finite_results_are_cached_failures() {
     let req = plan.request_at(&[30.0, 45.0, 17.0, 250.0, 200.0], 1);
     let s = ev.summary(&req).unwrap();
     let why = s.failure.clone().expect("NaN inversion is a failure");
-    assert!(why.contains("inversion_left"), "{why}");
+    assert!(why.contains("inversion.left.index"), "{why}");
     assert!(matches!(plan.outcome(&s), Outcome::Failed { .. }));
     // Stored and read back, not recomputed.
     assert_eq!(ev.summary(&req).unwrap(), s);
-    assert_eq!(ev.computed(), 1);
+    assert_eq!(ev.state().computed, 1);
+    assert_eq!(ev.state().cached, 1);
+}
+
+/// A cache entry of another engine version or backend is never served: the request is recomputed, and
+/// the evaluator says so (`stale`).
+#[test]
+fn entries_of_another_engine_or_backend_are_recomputed_and_reported() {
+    use mbopt::pipeline::EngineVersion;
+    use mbopt::store::{Cache, Origin, Stored};
+    let dir = tempfile::tempdir().unwrap();
+    let plan = StudyPlan::load(&study(dir.path(), &|s| {
+        s.replace("speeds_m_s = [1.0, 1.5]", "speeds_m_s = [1.0]")
+    }))
+    .unwrap();
+    let req = plan.request_at(&[30.0, 45.0, 17.0, 250.0, 200.0], 1);
+    let cache_dir = dir.path().join("cache");
+    let synthetic = SyntheticBackend {
+        delay: Duration::ZERO,
+    };
+    // Plant a result from an older engine with a wrong objective, under this backend's name.
+    let mut planted = synthetic.run(&req, &mut |_, _| {}).unwrap();
+    planted.speeds[0].metrics.inversion.left.index = 99.0;
+    let mut old = EngineVersion::current();
+    old.results_version -= 1;
+    let cache = Cache::open(&cache_dir).unwrap();
+    let origin = |engine: EngineVersion, backend: &str| Origin {
+        engine,
+        backend: backend.into(),
+    };
+    cache
+        .put(
+            &req.at_speed(1.0),
+            &origin(old, "synthetic"),
+            &Stored::Done(Box::new(planted.clone())),
+        )
+        .unwrap();
+    // And one from another backend at the current engine.
+    cache
+        .put(
+            &req.at_speed(1.0),
+            &origin(EngineVersion::current(), "dem"),
+            &Stored::Done(Box::new(planted)),
+        )
+        .unwrap();
+    let cb = |_: &ProgressState| {};
+    let ev = StudyEvaluator::new(&plan, &synthetic, &cache_dir, &cb).unwrap();
+    let s = ev.summary(&req).unwrap();
+    assert_ne!(
+        s.at_speed("inversion_left", 1.0),
+        Some(99.0),
+        "served a foreign entry"
+    );
+    assert_eq!(
+        s.at_speed("inversion_left", 1.0),
+        Some(common::synthetic_base(&req.at_speed(1.0)))
+    );
+    assert_eq!(s.backend, "synthetic");
+    assert_eq!(s.provenance.engine, EngineVersion::current());
+    let st = ev.state();
+    assert_eq!((st.computed, st.cached, st.stale), (1, 0, 1));
+    // Now it is cached under its own engine and backend.
+    ev.summary(&req).unwrap();
+    assert_eq!(ev.state().cached, 1);
 }

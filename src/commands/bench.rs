@@ -5,18 +5,46 @@
 
 use crate::dem::bench::{measure, settle, BenchConfig};
 use crate::dem::Simulation;
+use crate::pipeline::engine::machine;
 use anyhow::{Context, Result};
-use std::path::Path;
+use std::path::PathBuf;
+
+/// DEM throughput benchmark on the LIGGGHTS reference scene (~51 500 spheres of R = 5 mm, full model):
+/// particle-steps per second on each thread count and memory per particle. Compare side by side with
+/// LIGGGHTS on the same machine (../shared/liggghts-bench/README.md).
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Timed steps.
+    #[arg(long, default_value_t = 2000)]
+    pub steps: u64,
+    /// Thread counts to time.
+    #[arg(long, value_delimiter = ',', default_value = "1,2")]
+    pub threads: Vec<usize>,
+    /// Verlet skin [mm] instead of the scene's 2 mm (LIGGGHTS `neighbor` skin; a speed knob only).
+    #[arg(long)]
+    pub skin_mm: Option<f64>,
+    /// Pair kernel: `lanes` (widest vector unit), `avx2`, `baseline` (SSE2) or `scalar` (one
+    /// contact at a time). All give the same bits; for A/B runs.
+    #[arg(long, default_value = "lanes", value_parser = ["lanes", "avx2", "baseline", "scalar"])]
+    pub pair_kernel: String,
+    /// Settled-bed checkpoint (written on the first run, reused after).
+    #[arg(long, default_value = "out/bench-bed.ckpt")]
+    pub bed: PathBuf,
+    /// JSON report.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
 
 /// Run the benchmark; the settled bed is cached as a checkpoint at `bed` (reused when present).
-pub fn run(
-    steps: u64,
-    threads: &[usize],
-    skin_mm: Option<f64>,
-    pair_kernel: &str,
-    bed: &Path,
-    out: Option<&Path>,
-) -> Result<()> {
+pub fn run(args: &Args) -> Result<()> {
+    let (steps, threads, skin_mm, pair_kernel, bed, out) = (
+        args.steps,
+        &args.threads,
+        args.skin_mm,
+        args.pair_kernel.as_str(),
+        args.bed.as_path(),
+        args.out.as_deref(),
+    );
     let cfg = BenchConfig {
         steps,
         threads: threads.to_vec(),
@@ -75,9 +103,22 @@ pub fn run(
             pct(p.finish_s)
         );
     }
-    println!("machine: {}", super::reproduce::machine());
+    println!("machine: {}", machine());
     if let Some(out) = out {
-        crate::io::write_json(out, &r)?;
+        #[derive(serde::Serialize)]
+        struct Saved<'a> {
+            provenance: crate::pipeline::Provenance,
+            machine: String,
+            report: &'a crate::dem::bench::BenchReport,
+        }
+        crate::io::write_json(
+            out,
+            &Saved {
+                provenance: crate::pipeline::Provenance::current(),
+                machine: machine(),
+                report: &r,
+            },
+        )?;
         println!("wrote {}", out.display());
     }
     Ok(())

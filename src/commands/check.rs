@@ -1,11 +1,20 @@
 //! `mbopt check`: validate any mbopt file and print what it resolves to, with units.
 
 use crate::config::{self, design::DesignFile, fidelity::FidelityFile, soil::SoilFile, FileKind};
+use crate::outputs::surface::SurfaceSummary;
 use anyhow::{Context, Result};
-use std::path::Path;
+use std::path::PathBuf;
+
+/// Validate a config or study file and print what it resolves to, with units. Exit code 1 on any error.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// A design, soil, fidelity, study, fidelity-study or repose file (TOML).
+    pub file: PathBuf,
+}
 
 /// Run `mbopt check`.
-pub fn run(file: &Path) -> Result<()> {
+pub fn run(args: &Args) -> Result<()> {
+    let file = args.file.as_path();
     match config::detect_kind(file)? {
         FileKind::Design => {
             let input = DesignFile::load(file)?;
@@ -21,7 +30,7 @@ pub fn run(file: &Path) -> Result<()> {
                 })?;
             print!(
                 "{}",
-                super::surface::SurfaceSummary::new(file, &input, &spec, &surface).text()
+                SurfaceSummary::new(file, &input, &spec, &surface).text()
             );
         }
         FileKind::Soil => {
@@ -29,7 +38,7 @@ pub fn run(file: &Path) -> Result<()> {
             let p = &s.particles;
             let g = p.youngs_modulus_pa / (2.0 * (1.0 + p.poisson_ratio));
             let r = p.radius_mm * 1e-3;
-            // Rayleigh time T_R = π R sqrt(ρ/G) / (0.1631 ν + 0.8766) (DESIGN.md §3).
+            // Rayleigh time T_R = π R sqrt(ρ/G) / (0.1631 ν + 0.8766) (docs/design.md §3).
             let t_r = std::f64::consts::PI * r * (p.density_kg_m3 / g).sqrt()
                 / (0.1631 * p.poisson_ratio + 0.8766);
             println!("soil `{}`", s.name);

@@ -1,11 +1,11 @@
-//! The study layer: each subcommand reads its inputs, calls the physics modules, and writes outputs.
-//! All file I/O of mbopt happens here and in `crate::io`.
+//! The subcommands, one file each: a clap `Args` struct and a `run` that parses inputs, calls the library
+//! and writes the outputs (`crate::outputs`). No command imports another; `progress` is the shared
+//! progress display.
 
 pub mod bench;
 pub mod check;
 pub mod eval;
 pub mod fidelity;
-pub mod paper_data;
 pub mod pareto;
 pub mod progress;
 pub mod repose;
@@ -13,6 +13,3 @@ pub mod reproduce;
 pub mod search;
 pub mod simulate;
 pub mod surface;
-
-/// Version string recorded in every output.
-pub const VERSION: &str = env!("CARGO_PKG_VERSION");

@@ -1,82 +1,59 @@
-//! `mbopt pareto STUDY.toml`: the ε-constraint sweep of a study (maximize inversion for each limit of the
-//! draft ladder, `study::search::run_pareto`) through the search's evaluation cache, writing the refined
-//! front to `<output_dir>/pareto_front.csv`, `pareto_sweep.json` and `pareto_refined.svg/png`.
+//! `mbopt pareto STUDY.toml`: the ε-constraint sweep of a study (`study::pareto::run_pareto`) through the
+//! study's evaluation cache, written by `outputs::pareto`.
 
-use crate::plot::charts::LabelledPoint;
-use crate::study::search::{run_pareto, ParetoReport, StudyEvaluator, StudyPlan};
-use anyhow::{Context, Result};
-use std::path::Path;
+use super::progress::with_progress;
+use crate::outputs::pareto::write_outputs;
+use crate::pipeline::{Backend, DemBackend};
+use crate::study::pareto::{run_pareto, ParetoReport};
+use crate::study::plan::StudyDirs;
+use crate::study::{StudyEvaluator, StudyPlan};
+use anyhow::Result;
+use std::path::PathBuf;
 
-use super::search::{backend, dirs, evaluations_csv, pareto_chart, with_progress};
-
-/// `pareto_front.csv`: the refined non-dominated designs, by increasing draft.
-pub fn front_csv(r: &ParetoReport) -> String {
-    let mut s = String::from("draft_total_n,objective");
-    for n in &r.variables {
-        s += &format!(",{n}");
-    }
-    s += "\n";
-    for (d, f, x) in &r.front {
-        s += &format!("{d},{f}");
-        for v in x {
-            s += &format!(",{v}");
-        }
-        s += "\n";
-    }
-    s
+/// Refine a study's draft–inversion Pareto front by an ε-constraint sweep over a ladder of draft limits,
+/// reusing the search's evaluation cache.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Study file (TOML).
+    pub study: PathBuf,
+    /// Directory of cached beds [default: <output_dir>/beds].
+    #[arg(long)]
+    pub bed_cache: Option<PathBuf>,
+    /// Evaluation cache [default: <output_dir>/cache, the search's].
+    #[arg(long)]
+    pub eval_cache: Option<PathBuf>,
 }
 
 /// Run `mbopt pareto`.
-pub fn run(study: &Path, bed_cache: Option<&Path>, eval_cache: Option<&Path>) -> Result<()> {
-    let plan = StudyPlan::load(study)?;
-    let (out, cache_dir, beds) = dirs(&plan, bed_cache);
-    let backend = backend(beds, eval_cache)?;
+pub fn run(args: &Args) -> Result<()> {
+    let plan = StudyPlan::load(&args.study)?;
+    let dirs = plan.dirs(args.bed_cache.as_deref(), args.eval_cache.as_deref());
+    let backend = DemBackend {
+        bed_dir: Some(dirs.beds.clone()),
+    };
+    execute(&plan, &dirs, &backend)?;
+    Ok(())
+}
+
+/// Sweeps `plan` with `backend` behind the cache in `dirs` and writes the outputs (tests inject an
+/// analytic backend here).
+pub fn execute(plan: &StudyPlan, dirs: &StudyDirs, backend: &dyn Backend) -> Result<ParetoReport> {
     let (ladder, per) = plan.pareto_ladder()?;
     let total = 2 + ladder.len() * per;
     let report = with_progress(&format!("pareto {}", plan.study.study.name), total, |cb| {
-        let ev = StudyEvaluator::new(&plan, backend.as_ref(), &cache_dir, cb)?;
+        let ev = StudyEvaluator::new(plan, backend, &dirs.cache, cb)?;
         run_pareto(&ev)
     })?;
-    let w = |name: &str, text: &str| {
-        crate::io::write_text(&out.join(name), text)
-            .with_context(|| format!("writing {}", out.join(name).display()))
-    };
-    w("pareto_front.csv", &front_csv(&report))?;
-    w(
-        "pareto_evaluations.csv",
-        &evaluations_csv(
-            &report.variables,
-            &plan.study.study.speeds_m_s,
-            &report.rows,
-        ),
-    )?;
-    crate::io::write_json(&out.join("pareto_sweep.json"), &report)
-        .with_context(|| format!("writing {}", out.join("pareto_sweep.json").display()))?;
-    let hl = report
-        .anchors
-        .iter()
-        .filter_map(|(n, d, f)| {
-            Some(LabelledPoint {
-                x: (*d)?,
-                y: (*f)?,
-                label: n.clone(),
-            })
-        })
-        .collect();
-    pareto_chart(
-        &report.history,
-        hl,
-        &format!("ε-constraint sweep `{}`", plan.study.study.name),
-        &out.join("pareto_refined"),
-    )?;
+    write_outputs(plan, &report, &dirs.out)?;
     eprintln!(
-        "{} levels, {} evaluations ({} computed, {} from the cache), front of {} designs; outputs in {}",
+        "{} levels, {} evaluations ({} computed, {} from the cache, {} recomputed: cached by another engine), front of {} designs; outputs in {}",
         report.levels.len(),
         report.history.evaluations(),
         report.computed,
         report.from_cache,
+        report.stale,
         report.front.len(),
-        out.display()
+        dirs.out.display()
     );
-    Ok(())
+    Ok(report)
 }

@@ -1,8 +1,10 @@
 //! Progress display for long work: an indicatif bar with ETA on a terminal, plain lines otherwise (CI, logs),
 //! since indicatif hides its bar when stderr is not a terminal.
 
+use crate::study::ProgressState;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
+use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 /// A progress reporter over a fraction 0…1 (or a count), labelled by stage.
@@ -74,4 +76,37 @@ impl Progress {
             b.finish_and_clear();
         }
     }
+}
+
+/// Runs `label` work with a progress bar of `total` evaluations.
+pub fn with_progress<T>(
+    label: &str,
+    total: usize,
+    f: impl FnOnce(&(dyn Fn(&ProgressState) + Sync)) -> T,
+) -> T {
+    let mut first = Progress::new(label, total as u64);
+    // Show at once that work started: the first evaluation also prepares the shared bed (minutes).
+    first.set(
+        "evaluating the anchors (the first also settles the bed)",
+        0,
+        total as u64,
+    );
+    let bar = Mutex::new(first);
+    let cb = |s: &ProgressState| {
+        if let Ok(mut b) = bar.lock() {
+            let best = s.best.map_or("–".to_string(), |b| format!("{b:.4}"));
+            let stale = if s.stale > 0 {
+                format!(", {} recomputed: cached by another engine", s.stale)
+            } else {
+                String::new()
+            };
+            let msg = format!("eval {} ({} cached{stale}) best {best}", s.done, s.cached);
+            b.set(&msg, s.done.min(total) as u64, total as u64);
+        }
+    };
+    let r = f(&cb);
+    if let Ok(b) = bar.lock() {
+        b.finish();
+    }
+    r
 }

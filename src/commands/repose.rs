@@ -65,7 +65,7 @@ pub struct PaperCheck {
 /// Everything `surface.json` records.
 #[derive(Serialize)]
 pub struct ReposeSummary {
-    pub mbopt_version: String,
+    pub provenance: crate::pipeline::Provenance,
     pub input_file: String,
     pub input: ReposeFile,
     pub soil: SoilFile,
@@ -100,8 +100,21 @@ fn surface_point(rows: &[&RunRow], gamma: f64, v: f64) -> SurfacePoint {
     }
 }
 
+/// Angle-of-repose calibration (the paper's cylinder lift): sweep cohesion energy density × lift speed,
+/// write the angle-of-repose surface (CSV, JSON, plot) and compare the paper's soil with its 28.5°.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Sweep file (TOML); configs/repose-paper.toml is the paper's grid at R = 2 mm (hours).
+    #[arg(default_value = "configs/repose.toml")]
+    pub config: PathBuf,
+    /// Output directory [default: out/repose-<name>].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
 /// Run `mbopt repose`.
-pub fn run(config: &Path, out: Option<&Path>) -> Result<()> {
+pub fn run(args: &Args) -> Result<()> {
+    let (config, out) = (args.config.as_path(), args.out.as_deref());
     let t_all = Instant::now();
     let (file, soil) = ReposeFile::load(config)?;
     let out: PathBuf = out
@@ -264,7 +277,7 @@ pub fn run(config: &Path, out: Option<&Path>) -> Result<()> {
         ));
     }
     let summary = ReposeSummary {
-        mbopt_version: super::VERSION.into(),
+        provenance: crate::pipeline::Provenance::current(),
         input_file: config.display().to_string(),
         input: file.clone(),
         soil,

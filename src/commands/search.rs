@@ -1,103 +1,54 @@
-//! `mbopt search STUDY.toml`: the design search of a study (`study::search::run_search`) with its outputs
-//! in `study.output_dir`, every file written atomically: `evaluations.csv` / `evaluations.json`, `best.toml`,
-//! `convergence.svg/png`, `pareto.svg/png`, `summary.md` / `summary.json`. Evaluations are cached under
-//! `<output_dir>/cache/`, beds under `<output_dir>/beds/` (or `--bed-cache`), so a killed search resumes.
+//! `mbopt search STUDY.toml`: the design search of a study (`study::search::run_search`) through the
+//! evaluation cache, written by `outputs::search` into the study's output_dir. A killed search resumes.
 
-use crate::config::design::DesignFile;
-use crate::optimize::{history_front, History};
-use crate::plot::charts::{
-    line_chart, scatter_chart, LabelledPoint, LineChart, ScatterChart, Series,
-};
-use crate::study::search::{
-    run_search, Backend, DemBackend, EvaluationRow, ProgressState, SearchReport, StudyEvaluator,
-    StudyPlan, SyntheticBackend, Verification, DRAFT,
-};
-use anyhow::{Context, Result};
-use std::path::{Path, PathBuf};
-use std::sync::Mutex;
-use std::time::Duration;
+use super::progress::with_progress;
+use crate::outputs::search::{summary_text, write_outputs};
+use crate::pipeline::{Backend, DemBackend};
+use crate::study::plan::StudyDirs;
+use crate::study::search::{run_search, SearchReport};
+use crate::study::{StudyEvaluator, StudyPlan};
+use anyhow::Result;
+use std::path::PathBuf;
 
-use super::progress::Progress;
-
-/// Environment variable selecting the analytic test backend (`synthetic` or `synthetic:<delay ms>`); for
-/// the command-line tests only (kill/resume, outputs), never a physics result.
-pub const TEST_BACKEND_ENV: &str = "MBOPT_TEST_BACKEND";
-
-/// The evaluation backend: the DEM, or the analytic one when [`TEST_BACKEND_ENV`] asks for it.
-pub fn backend(bed_dir: PathBuf, eval_dir: Option<&Path>) -> Result<Box<dyn Backend>> {
-    match std::env::var(TEST_BACKEND_ENV) {
-        Ok(v) if v.starts_with("synthetic") => {
-            let ms = match v.split_once(':') {
-                Some((_, ms)) => ms
-                    .parse::<u64>()
-                    .with_context(|| format!("{TEST_BACKEND_ENV}={v}: delay must be whole ms"))?,
-                None => 0,
-            };
-            Ok(Box::new(SyntheticBackend {
-                delay: Duration::from_millis(ms),
-            }))
-        }
-        Ok(v) if !v.is_empty() => {
-            anyhow::bail!("{TEST_BACKEND_ENV}={v}: allowed \"synthetic\" or \"synthetic:<ms>\"")
-        }
-        _ => Ok(Box::new(DemBackend {
-            bed_dir,
-            eval_dir: eval_dir.map(Path::to_path_buf),
-        })),
-    }
-}
-
-/// Output directory, cache directory and bed directory of a plan.
-pub fn dirs(plan: &StudyPlan, bed_cache: Option<&Path>) -> (PathBuf, PathBuf, PathBuf) {
-    let out = plan.study.study.output_dir.clone();
-    let beds = bed_cache.map_or_else(|| out.join("beds"), Path::to_path_buf);
-    (out.clone(), out.join("cache"), beds)
-}
-
-/// Runs `label` work with a progress bar of `total` evaluations.
-pub fn with_progress<T>(
-    label: &str,
-    total: usize,
-    f: impl FnOnce(&(dyn Fn(&ProgressState) + Sync)) -> T,
-) -> T {
-    let mut first = Progress::new(label, total as u64);
-    // Show at once that work started: the first evaluation also prepares the shared bed (minutes).
-    first.set(
-        "evaluating the anchors (the first also settles the bed)",
-        0,
-        total as u64,
-    );
-    let bar = Mutex::new(first);
-    let cb = |s: &ProgressState| {
-        if let Ok(mut b) = bar.lock() {
-            let best = s.best.map_or("–".to_string(), |b| format!("{b:.4}"));
-            let msg = format!("eval {} ({} cached) best {best}", s.done, s.cached);
-            b.set(&msg, s.done.min(total) as u64, total as u64);
-        }
-    };
-    let r = f(&cb);
-    if let Ok(b) = bar.lock() {
-        b.finish();
-    }
-    r
+/// Search the design space of a study file (Nelder–Mead with clarabel trust-region sub-steps, common
+/// random numbers, seed spread at the anchors); outputs in the study's output_dir; a killed search
+/// resumes from its cache when rerun.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Study file (TOML), e.g. studies/search.toml.
+    pub study: PathBuf,
+    /// Directory of cached beds [default: <output_dir>/beds].
+    #[arg(long)]
+    pub bed_cache: Option<PathBuf>,
+    /// Evaluation cache, e.g. out/evals to share runs with `mbopt reproduce` and `mbopt fidelity`
+    /// [default: <output_dir>/cache].
+    #[arg(long)]
+    pub eval_cache: Option<PathBuf>,
 }
 
 /// Run `mbopt search`.
-pub fn run(study: &Path, bed_cache: Option<&Path>, eval_cache: Option<&Path>) -> Result<()> {
-    let plan = StudyPlan::load(study)?;
-    let (out, cache_dir, beds) = dirs(&plan, bed_cache);
-    let backend = backend(beds, eval_cache)?;
-    let st = &plan.study.study;
-    let verify = plan.study.verify.as_ref().map_or(0, |v| 3 * v.seeds.len());
-    let total = 2 * (1 + st.spread_seeds.len())
-        + st.max_evaluations as usize
-        + st.spread_seeds.len()
-        + verify;
-    let report = with_progress(&format!("search {}", st.name), total, |cb| {
-        let ev = StudyEvaluator::new(&plan, backend.as_ref(), &cache_dir, cb)?;
-        run_search(&ev)
-    })?;
-    write_outputs(&plan, &report, &out)?;
+pub fn run(args: &Args) -> Result<()> {
+    let plan = StudyPlan::load(&args.study)?;
+    let dirs = plan.dirs(args.bed_cache.as_deref(), args.eval_cache.as_deref());
+    let backend = DemBackend {
+        bed_dir: Some(dirs.beds.clone()),
+    };
+    execute(&plan, &dirs, &backend)?;
+    Ok(())
+}
+
+/// Searches `plan` with `backend` behind the cache in `dirs`, writes the outputs and prints the summary's
+/// head (tests inject an analytic backend here).
+pub fn execute(plan: &StudyPlan, dirs: &StudyDirs, backend: &dyn Backend) -> Result<SearchReport> {
+    let report = with_progress(
+        &format!("search {}", plan.study.study.name),
+        plan.search_evaluations(),
+        |cb| {
+            let ev = StudyEvaluator::new(plan, backend, &dirs.cache, cb)?;
+            run_search(&ev)
+        },
+    )?;
+    write_outputs(plan, &report, &dirs.out)?;
     eprintln!(
         "{}",
         summary_text(&report)
@@ -106,380 +57,6 @@ pub fn run(study: &Path, bed_cache: Option<&Path>, eval_cache: Option<&Path>) ->
             .collect::<Vec<_>>()
             .join("\n")
     );
-    eprintln!("outputs in {}", out.display());
-    Ok(())
-}
-
-fn opt(v: Option<f64>) -> String {
-    v.map_or(String::new(), |x| format!("{x}"))
-}
-
-/// `evaluations.csv`: one row per evaluation, the variables, the objective and each speed's metrics.
-pub fn evaluations_csv(names: &[String], speeds: &[f64], rows: &[EvaluationRow]) -> String {
-    let mut s = String::from("n,role,label,stage,seed,evaluated");
-    for n in names {
-        s += &format!(",{n}");
-    }
-    s += ",objective,feasible";
-    for v in speeds {
-        for m in [
-            "inversion_left",
-            "inversion_centre",
-            "draft_total_n",
-            "wear_total_mm",
-            "stress_max_mpa",
-        ] {
-            s += &format!(",{m}@{v}m_s");
-        }
-    }
-    s += ",failure\n";
-    for r in rows {
-        s += &format!(
-            "{},{},{},{},{},{}",
-            r.n, r.role, r.label, r.stage, r.seed, r.evaluated
-        );
-        for x in &r.x {
-            s += &format!(",{x}");
-        }
-        s += &format!(",{},{}", opt(r.objective), r.feasible);
-        for v in speeds {
-            let m = r
-                .summary
-                .as_ref()
-                .and_then(|s| s.speeds.iter().find(|m| m.speed_m_s == *v));
-            match m {
-                Some(m) => {
-                    s += &format!(
-                        ",{},{},{},{},{}",
-                        m.inversion_left,
-                        m.inversion_centre,
-                        m.draft_total_n,
-                        m.wear_total_mm,
-                        opt(m.stress_max_mpa)
-                    )
-                }
-                None => s += ",,,,,",
-            }
-        }
-        let f = r
-            .failure
-            .clone()
-            .unwrap_or_default()
-            .replace(['"', '\n', ','], " ");
-        s += &format!(",\"{f}\"\n");
-    }
-    s
-}
-
-/// The design file of vector `x`, as TOML with a provenance header.
-pub fn design_toml(plan: &StudyPlan, x: &[f64], name: &str, note: &str) -> Result<String> {
-    let d: DesignFile = plan.design_at(x, name);
-    let body = toml::to_string(&d).context("serialising the best design")?;
-    Ok(format!(
-        "# {note}\n# mbopt {} study {} (fidelity `{}`, bed seed {}); ready for `mbopt surface` and `mbopt simulate`.\n{body}",
-        env!("CARGO_PKG_VERSION"),
-        plan.file.display(),
-        plan.fidelity.name,
-        plan.study.study.seed
-    ))
-}
-
-/// Scatter of (draft, objective) of every evaluated search record with its non-dominated front, and the
-/// anchors marked.
-pub fn pareto_chart(
-    history: &History,
-    highlighted: Vec<LabelledPoint>,
-    title: &str,
-    stem: &Path,
-) -> Result<()> {
-    let pts: Vec<(f64, f64)> = history
-        .records
-        .iter()
-        .filter(|r| r.evaluated)
-        .filter_map(|r| Some((r.outcome.constraint(DRAFT)?.value, r.outcome.objective()?)))
-        .collect();
-    if pts.is_empty() {
-        return Ok(()); // nothing evaluated with a draft: no chart (summary says so)
-    }
-    let front: Vec<(f64, f64)> = history_front(history, DRAFT, true)
-        .into_iter()
-        .filter_map(|i| {
-            let o = &history.records[i].outcome;
-            Some((o.constraint(DRAFT)?.value, o.objective()?))
-        })
-        .collect();
-    scatter_chart(
-        &ScatterChart {
-            title: title.into(),
-            x_label: "total draft at the fastest speed [N]".into(),
-            y_label: "objective: inversion index [-]".into(),
-            points: Series {
-                name: "evaluations (study seed)".into(),
-                points: pts,
-            },
-            front: Some(Series {
-                name: "non-dominated, other limits met".into(),
-                points: front,
-            }),
-            highlighted,
-        },
-        stem,
-    )?;
-    Ok(())
-}
-
-fn fmt(v: f64) -> String {
-    if v.is_finite() {
-        format!("{v:.4}")
-    } else {
-        "–".into()
-    }
-}
-
-/// The `[verify]` section of `summary.md`: objective per seed of the three designs at the finer fidelity
-/// and the paired differences.
-pub fn verification_text(v: &Verification) -> String {
-    let mut s = format!(
-        "\n## Verification at fidelity `{}` (R = {} mm, bed {} × {} × {} m), seeds {:?}\n\n| design |",
-        v.fidelity.name,
-        v.fidelity.particle_radius_mm,
-        v.fidelity.bed_length_m,
-        v.fidelity.bed_width_m,
-        v.fidelity.bed_depth_m,
-        v.seeds
-    );
-    for seed in &v.seeds {
-        s += &format!(" objective seed {seed} | draft [N] seed {seed} |");
-    }
-    s += " feasible |\n|---|";
-    s += &"---|---|".repeat(v.seeds.len());
-    s += "---|\n";
-    for d in &v.designs {
-        s += &format!("| {} |", d.name);
-        for (o, f) in d.objective.iter().zip(&d.draft_total_n) {
-            s += &format!(
-                " {} | {} |",
-                o.map_or("failed".into(), fmt),
-                f.map_or("–".into(), fmt)
-            );
-        }
-        s += &format!(" {} |\n", d.feasible.iter().all(|f| *f));
-    }
-    s += "\nPaired by seed (the same bed under each design):\n\n";
-    for (name, st) in [
-        ("best − modified", &v.best_minus_modified),
-        ("best − literature", &v.best_minus_literature),
-        ("modified − literature", &v.modified_minus_literature),
-    ] {
-        if let Some(p) = st {
-            s += &format!(
-                "- {name}: {} ± {} over {} seed(s): {}\n",
-                fmt(p.mean),
-                fmt(p.std),
-                p.n,
-                p.verdict()
-            );
-        }
-    }
-    s
-}
-
-/// `summary.md`: best vs literature vs modified with the seed spread.
-pub fn summary_text(r: &SearchReport) -> String {
-    let mut s = format!(
-        "# Design search `{}`\n\nmbopt {} · backend {} · fidelity `{}` · bed seed {} · spread seeds {:?} · {} search evaluations ({} computed now, {} from the cache) · {:.0} s\n\n",
-        r.study.study.name,
-        r.mbopt_version,
-        r.backend,
-        r.fidelity.name,
-        r.study.study.seed,
-        r.study.study.spread_seeds,
-        r.result.evaluations,
-        r.computed,
-        r.from_cache,
-        r.wall_s
-    );
-    s += &format!(
-        "Seed spread σ of the objective (pooled sample std at both anchors over the study seed and the spread seeds): {}\n\n",
-        fmt(r.seed_spread)
-    );
-    s += "| design | objective (study seed) | fresh seeds mean ± std | draft [N] | wear [mm] | stress [MPa] | feasible |\n|---|---|---|---|---|---|---|\n";
-    // One fresh seed has no spread: say so instead of printing ± 0.
-    let one_seed = r.study.study.spread_seeds.len() < 2;
-    let spread = |sd: f64| {
-        if one_seed {
-            " (1 seed)".to_string()
-        } else {
-            format!(" ± {}", fmt(sd))
-        }
-    };
-    let c = |o: &crate::optimize::Outcome, n: &str| {
-        o.constraint(n).map_or("–".into(), |c| fmt(c.value))
-    };
-    if let Some(o) = &r.best_outcome {
-        s += &format!(
-            "| best | {} | {}{} | {} | {} | {} | {} |\n",
-            fmt(o.objective().unwrap_or(f64::NAN)),
-            fmt(r.best_fresh_mean),
-            spread(r.best_fresh_std),
-            c(o, DRAFT),
-            c(o, crate::study::search::WEAR),
-            c(o, crate::study::search::STRESS),
-            o.is_feasible()
-        );
-    }
-    for a in [&r.literature, &r.modified] {
-        let o = &a.outcome;
-        s += &format!(
-            "| {} | {} | {}{} | {} | {} | {} | {} |\n",
-            a.name,
-            fmt(o.objective().unwrap_or(f64::NAN)),
-            fmt(a.fresh_mean),
-            spread(a.fresh_std),
-            c(o, DRAFT),
-            c(o, crate::study::search::WEAR),
-            c(o, crate::study::search::STRESS),
-            o.is_feasible()
-        );
-    }
-    s += &format!(
-        "\nBest − modified on the fresh seeds: {} (σ = {}): {}.\n",
-        fmt(r.gain_fresh_over_modified),
-        fmt(r.seed_spread),
-        if r.beats_modified_by_more_than_spread {
-            "the best design beats the modified anchor by more than the seed spread and meets the limits"
-        } else {
-            "no design beats the modified anchor by more than the seed spread within the limits"
-        }
-    );
-    if let Some(p) = &r.paired_gain_fresh {
-        s += &format!(
-            "Paired by fresh seed (same beds, common random numbers): best − modified = {} ± {} over {} \
-             seed(s); {}.\n",
-            fmt(p.mean),
-            fmt(p.std),
-            p.n,
-            p.verdict()
-        );
-    }
-    if let Some(l) = &r.local_scatter {
-        s += &format!(
-            "Local scatter: the study-seed objective of the {} evaluated designs within {} (scaled) of the best has \
-             sample std {} ({}).\n",
-            l.n,
-            crate::study::search::LOCAL_RADIUS,
-            fmt(l.std),
-            if l.std > r.seed_spread {
-                "larger than the seed spread σ: on one bed, near-identical designs differ by this much, so a \
-                 study-seed gain below it is noise"
-            } else {
-                "within the seed spread σ"
-            }
-        );
-    }
-    if let Some(v) = &r.verification {
-        s += &verification_text(v);
-    }
-    if let Some(x) = &r.best_x {
-        s += "\nBest design variables: ";
-        s += &r
-            .variables
-            .iter()
-            .zip(x)
-            .map(|(n, v)| format!("{n} = {v:.3}"))
-            .collect::<Vec<_>>()
-            .join(", ");
-        s += "\n";
-    }
-    s += &format!(
-        "\nStop: {:?}; trust-region steps {} proposed, {} accepted; final radius {:.3e}.\n\n## Improvements (feasible, study seed)\n\n| evaluation | objective | gain over modified | seed spread σ |\n|---|---|---|---|\n",
-        r.result.stop, r.result.trust_steps, r.result.trust_accepted, r.result.trust_radius
-    );
-    for i in &r.improvements {
-        s += &format!(
-            "| {} | {} | {} | {} |\n",
-            i.evaluation,
-            fmt(i.objective),
-            fmt(i.gain_over_modified),
-            fmt(i.seed_spread)
-        );
-    }
-    s
-}
-
-/// Writes every output of a search report into `out`.
-pub fn write_outputs(plan: &StudyPlan, r: &SearchReport, out: &Path) -> Result<()> {
-    let w = |name: &str, text: &str| {
-        crate::io::write_text(&out.join(name), text)
-            .with_context(|| format!("writing {}", out.join(name).display()))
-    };
-    w(
-        "evaluations.csv",
-        &evaluations_csv(&r.variables, &plan.study.study.speeds_m_s, &r.rows),
-    )?;
-    let rows = serde_json::json!({
-        "mbopt_version": r.mbopt_version,
-        "study_file": r.study_file,
-        "study": r.study,
-        "fidelity": r.fidelity,
-        "variables": r.variables,
-        "backend": r.backend,
-        "evaluations": r.rows,
-    });
-    crate::io::write_json(&out.join("evaluations.json"), &rows)
-        .with_context(|| format!("writing {}", out.join("evaluations.json").display()))?;
-    crate::io::write_json(&out.join("summary.json"), r)
-        .with_context(|| format!("writing {}", out.join("summary.json").display()))?;
-    w("summary.md", &summary_text(r))?;
-    if let Some(x) = &r.best_x {
-        let name = format!("{}-best", plan.study.study.name);
-        w(
-            "best.toml",
-            &design_toml(plan, x, &name, "Best design of an mbopt design search.")?,
-        )?;
-    }
-    let conv: Vec<(f64, f64)> = r.convergence.iter().map(|&(k, f)| (k as f64, f)).collect();
-    if !conv.is_empty() {
-        line_chart(
-            &LineChart {
-                title: format!(
-                    "search `{}`: best feasible objective",
-                    plan.study.study.name
-                ),
-                x_label: "evaluation [-]".into(),
-                y_label: "best inversion index [-]".into(),
-                series: vec![Series {
-                    name: "best so far".into(),
-                    points: conv,
-                }],
-            },
-            &out.join("convergence"),
-        )?;
-    }
-    let mut hl = Vec::new();
-    for a in [&r.literature, &r.modified] {
-        if let (Some(d), Some(f)) = (a.outcome.constraint(DRAFT), a.outcome.objective()) {
-            hl.push(LabelledPoint {
-                x: d.value,
-                y: f,
-                label: a.name.clone(),
-            });
-        }
-    }
-    if let Some(o) = &r.best_outcome {
-        if let (Some(d), Some(f)) = (o.constraint(DRAFT), o.objective()) {
-            hl.push(LabelledPoint {
-                x: d.value,
-                y: f,
-                label: "best".into(),
-            });
-        }
-    }
-    pareto_chart(
-        &r.history,
-        hl,
-        &format!("search `{}`: draft vs inversion", plan.study.study.name),
-        &out.join("pareto"),
-    )?;
-    Ok(())
+    eprintln!("outputs in {}", dirs.out.display());
+    Ok(report)
 }

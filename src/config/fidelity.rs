@@ -1,4 +1,4 @@
-//! Fidelity presets: how much physics a run buys (DESIGN.md §7). The schema is final; the preset values in
+//! Fidelity presets: how much physics a run buys (docs/design.md §7). The schema is final; the preset values in
 //! `configs/fidelity/` are measured against the finest level by `mbopt fidelity`.
 
 use super::validate::Checker;

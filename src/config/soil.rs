@@ -47,7 +47,7 @@ pub struct PairSection {
     pub cohesion_energy_density_j_m3: f64,
 }
 
-/// Rolling-friction model (DESIGN.md §3).
+/// Rolling-friction model (docs/design.md §3).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum RollingModel {

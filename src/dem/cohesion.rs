@@ -1,4 +1,4 @@
-//! Linear cohesion (EDEM linear cohesion / LIGGGHTS `sjkr`, DESIGN.md §3): an attractive normal force
+//! Linear cohesion (EDEM linear cohesion / LIGGGHTS `sjkr`, docs/design.md §3): an attractive normal force
 //! F = Γ A while the bodies overlap, with A the area of the overlap circle.
 
 use std::f64::consts::PI;

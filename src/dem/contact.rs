@@ -51,7 +51,7 @@ pub(crate) struct ContactOut {
     pub slide: f64,
 }
 
-/// Resolves one contact (DESIGN.md §3). The Coulomb and rolling limits use |Fn| of Hertz + damping,
+/// Resolves one contact (docs/design.md §3). The Coulomb and rolling limits use |Fn| of Hertz + damping,
 /// without the cohesive pull (LIGGGHTS applies `sjkr` as a separate normal term).
 #[inline(always)]
 pub(crate) fn resolve(

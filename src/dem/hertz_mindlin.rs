@@ -1,5 +1,5 @@
 //! Hertz–Mindlin no-slip contact with restitution damping and LIGGGHTS `tangential history`
-//! (DESIGN.md §3; Di Renzo & Di Maio 2004; LIGGGHTS `normal_model_hertz.h`, `tangential_model_history.h`).
+//! (docs/design.md §3; Di Renzo & Di Maio 2004; LIGGGHTS `normal_model_hertz.h`, `tangential_model_history.h`).
 //!
 //! Fn = 4/3 E* sqrt(R*) δ^(3/2); Sn = 2E* sqrt(R* δ); St = 8G* sqrt(R* δ);
 //! Fn_d = −2 sqrt(5/6) β sqrt(Sn m*) vn; Ft = −St ξ, Ft_d = −2 sqrt(5/6) β sqrt(St m*) vt while sticking;

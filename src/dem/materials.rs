@@ -1,6 +1,6 @@
-//! Materials and material-pair interaction parameters (DESIGN.md §3, the paper's table as default).
+//! Materials and material-pair interaction parameters (docs/design.md §3, the paper's table as default).
 //!
-//! Effective values (DESIGN.md §3): 1/E* = (1−νi²)/Ei + (1−νj²)/Ej,
+//! Effective values (docs/design.md §3): 1/E* = (1−νi²)/Ei + (1−νj²)/Ej,
 //! G* = 1/((2−νi)/Gi + (2−νj)/Gj) with G = E/(2(1+ν)), β = ln e / sqrt(ln² e + π²).
 
 use super::error::{check_positive, check_range, DemError, DemResult};
@@ -199,13 +199,13 @@ impl Default for MaterialTable {
     }
 }
 
-/// Effective Young's modulus E* of two materials (DESIGN.md §3).
+/// Effective Young's modulus E* of two materials (docs/design.md §3).
 pub fn effective_youngs(a: &Material, b: &Material) -> f64 {
     1.0 / ((1.0 - a.poisson_ratio * a.poisson_ratio) / a.youngs_modulus
         + (1.0 - b.poisson_ratio * b.poisson_ratio) / b.youngs_modulus)
 }
 
-/// Effective shear modulus G* of two materials (DESIGN.md §3).
+/// Effective shear modulus G* of two materials (docs/design.md §3).
 pub fn effective_shear(a: &Material, b: &Material) -> f64 {
     1.0 / ((2.0 - a.poisson_ratio) / a.shear_modulus()
         + (2.0 - b.poisson_ratio) / b.shear_modulus())
@@ -255,7 +255,7 @@ mod tests {
 
     #[test]
     fn effective_values_of_identical_materials() {
-        // Two equal materials: E* = E / (2(1−ν²)) and G* = G / (2(2−ν)) exactly (algebra of DESIGN.md §3).
+        // Two equal materials: E* = E / (2(1−ν²)) and G* = G / (2(2−ν)) exactly (algebra of docs/design.md §3).
         let t = MaterialTable::paper();
         let s = t.materials[SOIL];
         let e = effective_youngs(&s, &s);

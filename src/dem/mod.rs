@@ -1,4 +1,4 @@
-//! Discrete-element engine (DESIGN.md §3): spheres with Hertz–Mindlin + tangential history, rolling
+//! Discrete-element engine (docs/design.md §3): spheres with Hertz–Mindlin + tangential history, rolling
 //! friction (`cdt` / `epsd2`) and linear (`sjkr`) cohesion; plane walls; rigid mesh tools with
 //! prescribed motion and per-triangle load/wear accumulators. No file I/O: checkpoints are bytes and
 //! frames are [`Snapshot`]s; the study layer writes them.

@@ -1,4 +1,4 @@
-//! Rolling friction models (DESIGN.md §3): constant directional torque (EDEM standard / LIGGGHTS `cdt`)
+//! Rolling friction models (docs/design.md §3): constant directional torque (EDEM standard / LIGGGHTS `cdt`)
 //! and the elastic–plastic spring (LIGGGHTS `epsd2`, Iwashita & Oda 1998; Ai et al. 2011).
 
 use super::hertz_mindlin::rotate_into_plane;

@@ -1,4 +1,4 @@
-//! Time-step estimates (DESIGN.md §3): Rayleigh time T_R = π R sqrt(ρ/G) / (0.1631 ν + 0.8766)
+//! Time-step estimates (docs/design.md §3): Rayleigh time T_R = π R sqrt(ρ/G) / (0.1631 ν + 0.8766)
 //! and Hertz contact duration T_h = 2.87 (m*² / (R* E*² v))^(1/5) (Johnson 1985 §11.4).
 
 use std::f64::consts::PI;

@@ -1,4 +1,4 @@
-//! Axis-aligned plane walls with the particle–wall contact law (R* = Ri, m* = mi; DESIGN.md §3).
+//! Axis-aligned plane walls with the particle–wall contact law (R* = Ri, m* = mi; docs/design.md §3).
 
 use super::error::{DemError, DemResult};
 

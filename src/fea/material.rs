@@ -22,7 +22,7 @@ pub struct ShellMaterial {
 }
 
 impl Default for ShellMaterial {
-    /// Structural steel as in the founding paper (E = 205.4 GPa, ν = 0.3, yield 240 MPa; DESIGN.md §3, §6).
+    /// Structural steel as in the founding paper (E = 205.4 GPa, ν = 0.3, yield 240 MPa; docs/design.md §3, §6).
     fn default() -> Self {
         ShellMaterial {
             youngs_pa: 205.4e9,
@@ -35,7 +35,7 @@ impl Default for ShellMaterial {
 /// Default plate thickness [m]: 2 mm.
 ///
 /// Real mouldboards are pressed from 6–8 mm steel plate; the paper's DEM runs at 1/4 scale
-/// (DESIGN.md §2), which gives 1.5–2 mm. We take the 8 mm end (2 mm) because the paper's own FE model
+/// (docs/design.md §2), which gives 1.5–2 mm. We take the 8 mm end (2 mm) because the paper's own FE model
 /// is a solid meshed with 0.5 mm second-order tetrahedra, i.e. about four elements through a plate of
 /// this thickness. A thinner plate raises bending stress roughly as 1/t², so this is a named field.
 pub const DEFAULT_THICKNESS_M: f64 = 2.0e-3;

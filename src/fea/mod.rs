@@ -1,4 +1,4 @@
-//! Shell finite-element stress model of a plough bottom under its DEM soil load (DESIGN.md §6).
+//! Shell finite-element stress model of a plough bottom under its DEM soil load (docs/design.md §6).
 //!
 //! Linear-elastic flat-shell triangles on the tool's own [`TriMesh`] (same vertex and triangle
 //! numbering, so per-triangle fields line up with the DEM accumulators): a membrane with vertex

@@ -89,7 +89,7 @@ mod tests {
 
     #[test]
     fn parabola_parameter() {
-        // p = 250 mm · tan 22.2077° = 102.062 mm (DESIGN.md §2).
+        // p = 250 mm · tan 22.2077° = 102.062 mm (docs/design.md §2).
         assert!((paper().p - 0.102062).abs() < 1e-6);
     }
 

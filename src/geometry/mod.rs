@@ -1,4 +1,4 @@
-//! Mouldboard surface generation (DESIGN.md §2): wedge angles → directrix surface → profile → trimmed mesh.
+//! Mouldboard surface generation (docs/design.md §2): wedge angles → directrix surface → profile → trimmed mesh.
 //!
 //! Everything here is SI (metres, radians); the config layer converts the full-scale millimetre and degree
 //! fields of a design file and applies the model scale.
@@ -245,7 +245,7 @@ mod tests {
 
     #[test]
     fn literal_reading_matches_design_notes() {
-        // DESIGN.md §2: literal reading (Δh = 0, O11 = R, tip at δ) gives 107.02 / 104.60 cm² at 1/4 scale.
+        // docs/design.md §2: literal reading (Δh = 0, O11 = R, tip at δ) gives 107.02 / 104.60 cm² at 1/4 scale.
         let mut lit = paper::literature(0.25, 0.004);
         lit.dh = 0.0;
         lit.profile = ProfileSpec::Literature {

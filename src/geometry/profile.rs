@@ -298,7 +298,7 @@ mod tests {
 
     #[test]
     fn landside_point_design_numbers() {
-        // DESIGN.md §2: modified, R1 = h = 291.548 mm about R = (250, 0), ε = 5° → A = (15.11, 172.70) mm.
+        // docs/design.md §2: modified, R1 = h = 291.548 mm about R = (250, 0), ε = 5° → A = (15.11, 172.70) mm.
         let h = 0.150f64.hypot(0.250);
         let a = landside_point([0.25, 0.0], h, 5f64.to_radians()).unwrap();
         assert!((a[0] - 0.01511).abs() < 1e-5 && (a[1] - 0.17270).abs() < 1e-5);

@@ -3,6 +3,7 @@
 //! Every file is written to a temporary file in its target directory and renamed into place, so an
 //! interrupted run leaves either the old file, the complete new one, or nothing.
 
+pub mod finite;
 pub mod mesh_files;
 pub mod vtk;
 

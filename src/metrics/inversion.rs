@@ -1,4 +1,4 @@
-//! The paper's inversion index (DESIGN.md §5; paper eq. "inversion index" and "mass_fraction_cal"):
+//! The paper's inversion index (docs/design.md §5; paper eq. "inversion index" and "mass_fraction_cal"):
 //! I = H_T + H_B + V_T + V_B, H_T = M_T2f/M_T2i, H_B = M_B3f/M_B2i, V_T = M_TAf/M_TBi, V_B = M_BCf/M_BBi,
 //! where M_XYf is the mass of traced layer X (T top, B bottom) in region Y after ploughing and i before.
 //!

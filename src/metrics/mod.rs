@@ -1,4 +1,4 @@
-//! Reductions of DEM probes to the quantities the paper reports (DESIGN.md §3–§5).
+//! Reductions of DEM probes to the quantities the paper reports (docs/design.md §3–§5).
 //!
 //! Everything here takes plain slices and structs, so it runs on synthetic data and on DEM output alike.
 //! Axes are the paper's: X lateral (+X toward where soil is thrown, to the right), Y travel (the tools move

@@ -1,4 +1,4 @@
-//! Archard wear of a tool surface (DESIGN.md §3; Archard 1953, J. Appl. Phys. 24, 981; EDEM's Archard model).
+//! Archard wear of a tool surface (docs/design.md §3; Archard 1953, J. Appl. Phys. 24, 981; EDEM's Archard model).
 //!
 //! Per tool triangle the DEM accumulates the wear work Σ F_n·|Δs_t| [N·m] over all contacts and steps
 //! (normal force times tangential slip of each contact in that step). The removed volume is Q = W·Σ F_n|Δs_t|

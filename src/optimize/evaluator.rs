@@ -133,10 +133,6 @@ pub enum EvalError {
 
 /// The expensive evaluation: physical design vectors (in [`super::DesignSpace`] order) → outcomes.
 pub trait Evaluator: Sync {
-    /// Every input of an evaluation other than the design vector (soil, fidelity, seed, speeds,
-    /// code version...): part of the cache key, so it must change whenever a result would.
-    fn fingerprint(&self) -> serde_json::Value;
-
     /// Evaluates one design.
     fn evaluate(&self, x: &[f64]) -> Result<Outcome, EvalError>;
 

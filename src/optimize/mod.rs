@@ -1,5 +1,5 @@
-//! Design search (DESIGN.md §8). The ploughing simulation is seen only through [`Evaluator`];
-//! this module never touches files (the evaluation cache is `crate::study::cache`).
+//! Design search (docs/design.md §8). The ploughing simulation is seen only through [`Evaluator`];
+//! this module never touches files (the evaluation cache is `crate::store`).
 //!
 //! **Space.** Named variables with physical bounds, any of them fixed, mapped affinely to the
 //! unit cube; linear feasibility constraints `A x ≤ b` (e.g. θ0 + Δθ ≤ 89°) in physical units.

@@ -1,4 +1,4 @@
-//! Reduce a ploughing run to the paper's metrics (DESIGN.md §3–§5): forces per bottom over the steady window,
+//! Reduce a ploughing run to the paper's metrics (docs/design.md §3–§5): forces per bottom over the steady window,
 //! Archard wear per bottom, mean furrow widths, and the inversion index of the left and centre furrows.
 //!
 //! Rules (each a named value here, documented where the paper is silent):

@@ -1,4 +1,4 @@
-//! DEM material table from a soil file: soil = material 0, steel = material 1 (DESIGN.md §3 table).
+//! DEM material table from a soil file: soil = material 0, steel = material 1 (docs/design.md §3 table).
 
 use super::SceneError;
 use crate::config::soil::{LeverArm as CfgLever, RollingModel as CfgRolling, SoilFile};

@@ -1,4 +1,4 @@
-//! The ploughing scene (DESIGN.md §4): a settled soil bed, three bottoms of one design in series moving at
+//! The ploughing scene (docs/design.md §4): a settled soil bed, three bottoms of one design in series moving at
 //! speed v, and the probes the metrics need. Physics only; the study layer (`commands`) does the file I/O
 //! (bed cache, results).
 

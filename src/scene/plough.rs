@@ -1,4 +1,4 @@
-//! Three bottoms in series ploughing a settled bed (DESIGN.md §4).
+//! Three bottoms in series ploughing a settled bed (docs/design.md §4).
 //!
 //! Placement (model scale, bed frame: x across, y along travel, z up, floor z = 0, top z = depth):
 //! the right bottom leads and throws its slice to +X; the centre and left bottoms follow, each one cut width

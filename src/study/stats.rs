@@ -12,6 +12,20 @@ pub fn sample_std(v: &[f64]) -> f64 {
     (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() - 1) as f64).sqrt()
 }
 
+/// Pooled standard deviation of several groups: √(Σ (nᵢ − 1) sᵢ² / Σ (nᵢ − 1)).
+pub fn pooled_std(groups: &[Vec<f64>]) -> f64 {
+    let (mut num, mut den) = (0.0, 0.0);
+    for g in groups.iter().filter(|g| g.len() >= 2) {
+        num += (g.len() - 1) as f64 * sample_std(g).powi(2);
+        den += (g.len() - 1) as f64;
+    }
+    if den > 0.0 {
+        (num / den).sqrt()
+    } else {
+        0.0
+    }
+}
+
 /// Mean, sample standard deviation and count.
 #[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Stat {

@@ -3,7 +3,7 @@
 //! The block's pairs are taken in chunks of [`CHUNK`]. Pass A scans a chunk in list order: distance
 //! test, history reset of pairs that separated, and the offsets of the touching pairs (written
 //! unconditionally, counted by the test, so there is no data-dependent branch). Pass B resolves the
-//! touching pairs with the full law of DESIGN.md §3, [`W`] contacts at a time in SIMD lanes
+//! touching pairs with the full law of docs/design.md §3, [`W`] contacts at a time in SIMD lanes
 //! (AVX-512, AVX2 or SSE2, picked at run time), and adds each contact's shares into the particle
 //! sums in list order.
 //!

@@ -5,7 +5,7 @@
 //! u64 preparation steps, then x, y, z, r per particle as raw f64 bits (exact), then the spec as JSON.
 //! Written to a temp file and renamed, so a kill leaves no partial bed.
 
-use super::cache::cache_key;
+use super::canonical::key_of;
 use crate::scene::bed::{prepare, Bed, BedSpec};
 use crate::scene::SceneError;
 use std::io::Read;
@@ -16,7 +16,7 @@ const FORMAT: u32 = 1;
 
 /// Path of the cached bed of `spec` in `dir`.
 pub fn bed_path(dir: &Path, spec: &BedSpec) -> anyhow::Result<PathBuf> {
-    let key = cache_key(spec).map_err(|e| anyhow::anyhow!("bed cache key: {e}"))?;
+    let key = key_of(spec).map_err(|e| anyhow::anyhow!("bed cache key: {e}"))?;
     Ok(dir.join(format!("bed-{}.bin", &key.0[..24])))
 }
 

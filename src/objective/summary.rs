@@ -1,0 +1,97 @@
+//! An evaluation reduced to the catalogue's metrics: what studies keep per evaluation and write as rows.
+
+use super::catalogue::{metric, CATALOGUE};
+use crate::pipeline::{EvalResult, Provenance};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// The catalogue's metrics at one speed (metrics not computed are absent).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SpeedValues {
+    pub speed_m_s: f64,
+    pub values: BTreeMap<String, f64>,
+}
+
+/// One evaluation as a study keeps it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EvalSummary {
+    pub provenance: Provenance,
+    pub backend: String,
+    /// SHA-256 of the canonical request.
+    pub request_key: String,
+    pub fidelity: String,
+    pub seed: u64,
+    pub particles: usize,
+    pub speeds: Vec<SpeedValues>,
+    /// Why the evaluation failed (then `speeds` is empty); failures are penalized, not retried.
+    pub failure: Option<String>,
+    pub wall_s: f64,
+}
+
+impl EvalSummary {
+    /// The catalogue's metrics of a result.
+    pub fn of(r: &EvalResult) -> EvalSummary {
+        EvalSummary {
+            provenance: r.provenance.clone(),
+            backend: r.backend.clone(),
+            request_key: r.request_key.clone(),
+            fidelity: r.fidelity.clone(),
+            seed: r.seed,
+            particles: r.particles,
+            speeds: r
+                .speeds
+                .iter()
+                .map(|s| SpeedValues {
+                    speed_m_s: s.speed_m_s,
+                    values: CATALOGUE
+                        .iter()
+                        .filter_map(|m| Some((m.key.to_string(), (m.per_speed)(s)?)))
+                        .collect(),
+                })
+                .collect(),
+            failure: None,
+            wall_s: r.wall_s,
+        }
+    }
+
+    /// A failed evaluation.
+    pub fn failed(
+        backend: &str,
+        request_key: String,
+        fidelity: &str,
+        seed: u64,
+        reason: String,
+    ) -> EvalSummary {
+        EvalSummary {
+            provenance: Provenance::current(),
+            backend: backend.into(),
+            request_key,
+            fidelity: fidelity.into(),
+            seed,
+            particles: 0,
+            speeds: vec![],
+            failure: Some(reason),
+            wall_s: 0.0,
+        }
+    }
+
+    /// Metric `key` at the speed `v` [its unit].
+    pub fn at_speed(&self, key: &str, v: f64) -> Option<f64> {
+        self.speeds
+            .iter()
+            .find(|s| s.speed_m_s == v)
+            .and_then(|s| s.values.get(key).copied())
+    }
+
+    /// Metric `key` combined over the speeds as the catalogue says (`None`: unknown key, failed
+    /// evaluation, or not computed at some speed).
+    pub fn value(&self, key: &str) -> Option<f64> {
+        let m = metric(key)?;
+        let v: Vec<Option<f64>> = self
+            .speeds
+            .iter()
+            .map(|s| s.values.get(key).copied())
+            .collect();
+        m.combine(&v)
+    }
+}

@@ -1,0 +1,241 @@
+//! The fidelity study's outputs: `fidelity.md` (cost table and one table per catalogue metric),
+//! `fidelity.csv` (every evaluation, one column per catalogue metric), `fidelity.json` and the plots of every
+//! metric and its error against the wall time of one evaluation.
+
+use crate::config::design::DesignFile;
+use crate::config::fidelity_study::FidelityStudyFile;
+use crate::config::soil::SoilFile;
+use crate::objective::CATALOGUE;
+use crate::pipeline::Provenance;
+use crate::plot::charts::{line_chart, LineChart, Series};
+use crate::plot::panels::{panel_chart, ErrPoint, ErrSeries, Panel, PanelChart};
+use crate::study::fidelity::{LevelSummary, Row};
+use crate::study::stats::Stat;
+use anyhow::Result;
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// What `fidelity.json` holds.
+#[derive(Serialize)]
+pub struct Saved<'a> {
+    pub provenance: Provenance,
+    pub machine: String,
+    pub load_average_start: String,
+    pub load_average_end: String,
+    pub study_file: String,
+    pub study: &'a FidelityStudyFile,
+    /// The inputs every evaluation shared (each row's `request_key` is the hash of its full request).
+    pub literature_design: DesignFile,
+    pub modified_design: DesignFile,
+    pub soil: SoilFile,
+    pub reference_level: &'a str,
+    pub wall_s: f64,
+    pub levels: &'a [LevelSummary],
+    pub rows: &'a [Row],
+}
+
+/// The machine's load average (1, 5, 15 min) for reports.
+pub fn loadavg() -> String {
+    std::fs::read_to_string("/proc/loadavg")
+        .map(|s| s.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
+        .unwrap_or_else(|_| "unknown".into())
+}
+
+fn pm(s: Option<Stat>) -> String {
+    match s {
+        Some(s) if s.n > 1 => format!("{:.4} ± {:.4}", s.mean, s.std),
+        Some(s) => format!("{:.4}", s.mean),
+        None => "–".into(),
+    }
+}
+
+fn pct(x: Option<f64>) -> String {
+    x.map_or("–".into(), |x| format!("{x:+.1}"))
+}
+
+/// The report (markdown).
+pub fn report(levels: &[LevelSummary]) -> String {
+    let mut s = String::new();
+    let Some(reference) = levels.last() else {
+        return s;
+    };
+    let _ = writeln!(
+        s,
+        "Reference (finest level run): `{}`. Cost = moving particle-steps of one evaluation (active particles × \
+         steps, every speed: independent of what else the machine ran) and its ploughing wall time (metrics and \
+         stress included; bed preparation, once per seed, listed apart). \
+         Spread = sample standard deviation over seeds (each seed its own bed). Δ = modified − literature, \
+         paired by seed; \"resolved\" = Δ differs from zero at 95 % confidence (Student's t over the paired \
+         seeds; a level with one seed cannot resolve).\n",
+        reference.level
+    );
+    let _ = writeln!(
+        s,
+        "| level | R [mm] | bed L×W×D [m] | dt [T_R] | active margin [m] | particles | seeds | moving particle-steps / evaluation | × fewer than reference | wall s / evaluation | × faster than reference | bed preparation [s] |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for l in levels {
+        let f = &l.fidelity;
+        let _ = writeln!(
+            s,
+            "| {} | {} | {}×{}×{} | {} | {} | {} | {:?} | {:.3e} | {:.1} | {:.1} | {:.1} | {} |",
+            l.level,
+            f.particle_radius_mm,
+            f.bed_length_m,
+            f.bed_width_m,
+            f.bed_depth_m,
+            f.dt_factor,
+            f.active_margin_m,
+            l.particles,
+            l.seeds,
+            l.particle_steps_per_evaluation,
+            l.particle_steps_ratio_vs_reference,
+            l.wall_s_per_evaluation,
+            l.speedup_vs_reference,
+            l.bed_prepare_s
+                .map_or("cached".into(), |b| format!("{b:.0}"))
+        );
+    }
+    for m in &CATALOGUE {
+        let _ = writeln!(s, "\n### {}\n", m.label_with_unit());
+        let _ = writeln!(
+            s,
+            "| level | literature | modified | Δ mod − lit | error lit [%] | error mod [%] | ranks as reference | Δ resolved |"
+        );
+        let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
+        for l in levels {
+            let Some(x) = l.metrics.get(m.key) else {
+                continue;
+            };
+            let yn = |b: Option<bool>| b.map_or("–", |b| if b { "yes" } else { "no" });
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} | {} | {} | {} | {} |",
+                l.level,
+                pm(x.literature),
+                pm(x.modified),
+                pm(x.delta),
+                pct(x.error_literature_pct),
+                pct(x.error_modified_pct),
+                yn(x.ranks_as_reference),
+                yn(x.delta_resolved)
+            );
+        }
+    }
+    s
+}
+
+pub fn csv(rows: &[Row]) -> String {
+    let mut s =
+        String::from("level,seed,design,particles,particle_steps,wall_s,bed_prepare_s,request_key");
+    for m in &CATALOGUE {
+        s.push(',');
+        s.push_str(m.key);
+    }
+    s.push('\n');
+    for r in rows {
+        let _ = write!(
+            s,
+            "{},{},{},{},{},{:.3},{},{}",
+            r.level,
+            r.seed,
+            r.design,
+            r.particles,
+            r.particle_steps,
+            r.wall_s,
+            r.bed_prepare_s.map_or(String::new(), |b| format!("{b:.3}")),
+            r.request_key
+        );
+        for m in &CATALOGUE {
+            s.push(',');
+            if let Some(v) = r.values.get(m.key) {
+                let _ = write!(s, "{v:.6e}");
+            }
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// Plots: every metric against wall time (both designs, ± seed spread), and each level's error against the
+/// reference.
+pub fn plots(levels: &[LevelSummary], out: &Path) -> Result<()> {
+    let mut panels = Vec::new();
+    for m in &CATALOGUE {
+        let mut series = Vec::new();
+        for design in ["literature", "modified"] {
+            let points: Vec<ErrPoint> = levels
+                .iter()
+                .filter_map(|l| {
+                    let x = l.metrics.get(m.key)?;
+                    let s = if design == "literature" {
+                        x.literature
+                    } else {
+                        x.modified
+                    }?;
+                    Some(ErrPoint {
+                        x: l.wall_s_per_evaluation,
+                        y: s.mean,
+                        err: s.std,
+                        label: l.level.clone(),
+                    })
+                })
+                .collect();
+            series.push(ErrSeries {
+                name: design.into(),
+                points,
+            });
+        }
+        if series.iter().any(|s| !s.points.is_empty()) {
+            panels.push(Panel {
+                title: m.label.to_string(),
+                x_label: "wall time per evaluation [s]".into(),
+                y_label: m.label_with_unit(),
+                log_x: true,
+                series,
+            });
+        }
+    }
+    panel_chart(
+        &PanelChart {
+            title: "metrics vs cost per fidelity level (mean ± seed spread)".into(),
+            panels,
+        },
+        &out.join("metrics_vs_wall_time"),
+    )
+    .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+    let mut series = Vec::new();
+    for m in &CATALOGUE {
+        let points: Vec<(f64, f64)> = levels
+            .iter()
+            .filter_map(|l| {
+                let x = l.metrics.get(m.key)?;
+                let e = match (x.error_literature_pct, x.error_modified_pct) {
+                    (Some(a), Some(b)) => 0.5 * (a.abs() + b.abs()),
+                    _ => return None,
+                };
+                Some((l.wall_s_per_evaluation, e))
+            })
+            .collect();
+        if !points.is_empty() {
+            series.push(Series {
+                name: m.key.into(),
+                points,
+            });
+        }
+    }
+    if !series.is_empty() {
+        line_chart(
+            &LineChart {
+                title: "error against the reference level (mean |error| of both designs)".into(),
+                x_label: "wall time per evaluation [s]".into(),
+                y_label: "|error| [%]".into(),
+                series,
+            },
+            &out.join("error_vs_wall_time"),
+        )
+        .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+    }
+    Ok(())
+}

@@ -1,0 +1,384 @@
+//! `mbopt search`'s outputs, every file written atomically into the study's output_dir:
+//! `evaluations.csv` / `evaluations.json`, `best.toml`, `convergence.svg/png`, `pareto.svg/png`,
+//! `summary.md` / `summary.json`.
+
+use crate::config::design::DesignFile;
+use crate::objective::catalogue::{DRAFT_TOTAL, STRESS_MAX, WEAR_TOTAL};
+use crate::objective::CATALOGUE;
+use crate::optimize::{history_front, History};
+use crate::pipeline::Provenance;
+use crate::plot::charts::{
+    line_chart, scatter_chart, LabelledPoint, LineChart, ScatterChart, Series,
+};
+use crate::study::search::{SearchReport, LOCAL_RADIUS};
+use crate::study::verify::Verification;
+use crate::study::{EvaluationRow, StudyPlan};
+use anyhow::{Context, Result};
+use std::path::Path;
+
+fn opt(v: Option<f64>) -> String {
+    v.map_or(String::new(), |x| format!("{x}"))
+}
+
+/// `evaluations.csv`: one row per evaluation — the variables, the objective and every catalogue metric at
+/// each speed (`<key>@<speed>m_s`).
+pub fn evaluations_csv(names: &[String], speeds: &[f64], rows: &[EvaluationRow]) -> String {
+    let mut s = String::from("n,role,label,stage,seed,evaluated");
+    for n in names {
+        s += &format!(",{n}");
+    }
+    s += ",objective,feasible";
+    for v in speeds {
+        for m in &CATALOGUE {
+            s += &format!(",{}@{v}m_s", m.key);
+        }
+    }
+    s += ",failure\n";
+    for r in rows {
+        s += &format!(
+            "{},{},{},{},{},{}",
+            r.n, r.role, r.label, r.stage, r.seed, r.evaluated
+        );
+        for x in &r.x {
+            s += &format!(",{x}");
+        }
+        s += &format!(",{},{}", opt(r.objective), r.feasible);
+        for v in speeds {
+            for m in &CATALOGUE {
+                let x = r.summary.as_ref().and_then(|s| s.at_speed(m.key, *v));
+                s += &format!(",{}", opt(x));
+            }
+        }
+        let f = r
+            .failure
+            .clone()
+            .unwrap_or_default()
+            .replace(['"', '\n', ','], " ");
+        s += &format!(",\"{f}\"\n");
+    }
+    s
+}
+
+/// The design file of vector `x`, as TOML with a provenance header.
+pub fn design_toml(plan: &StudyPlan, x: &[f64], name: &str, note: &str) -> Result<String> {
+    let d: DesignFile = plan.design_at(x, name);
+    let body = toml::to_string(&d).context("serialising the best design")?;
+    Ok(format!(
+        "# {note}\n# {} study {} (fidelity `{}`, bed seed {}); ready for `mbopt surface` and `mbopt simulate`.\n{body}",
+        Provenance::current().line(),
+        plan.file.display(),
+        plan.fidelity.name,
+        plan.study.study.seed
+    ))
+}
+
+/// Scatter of (draft, objective) of every evaluated search record with its non-dominated front, and the
+/// anchors marked.
+pub fn pareto_chart(
+    history: &History,
+    highlighted: Vec<LabelledPoint>,
+    title: &str,
+    stem: &Path,
+) -> Result<()> {
+    let pts: Vec<(f64, f64)> = history
+        .records
+        .iter()
+        .filter(|r| r.evaluated)
+        .filter_map(|r| {
+            Some((
+                r.outcome.constraint(DRAFT_TOTAL)?.value,
+                r.outcome.objective()?,
+            ))
+        })
+        .collect();
+    if pts.is_empty() {
+        return Ok(()); // nothing evaluated with a draft: no chart (summary says so)
+    }
+    let front: Vec<(f64, f64)> = history_front(history, DRAFT_TOTAL, true)
+        .into_iter()
+        .filter_map(|i| {
+            let o = &history.records[i].outcome;
+            Some((o.constraint(DRAFT_TOTAL)?.value, o.objective()?))
+        })
+        .collect();
+    scatter_chart(
+        &ScatterChart {
+            title: title.into(),
+            x_label: "total draft at the fastest speed [N]".into(),
+            y_label: "objective: inversion index [-]".into(),
+            points: Series {
+                name: "evaluations (study seed)".into(),
+                points: pts,
+            },
+            front: Some(Series {
+                name: "non-dominated, other limits met".into(),
+                points: front,
+            }),
+            highlighted,
+        },
+        stem,
+    )?;
+    Ok(())
+}
+
+fn fmt(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v:.4}")
+    } else {
+        "–".into()
+    }
+}
+
+/// The `[verify]` section of `summary.md`: objective per seed of the three designs at the finer fidelity
+/// and the paired differences.
+pub fn verification_text(v: &Verification) -> String {
+    let mut s = format!(
+        "\n## Verification at fidelity `{}` (R = {} mm, bed {} × {} × {} m), seeds {:?}\n\n| design |",
+        v.fidelity.name,
+        v.fidelity.particle_radius_mm,
+        v.fidelity.bed_length_m,
+        v.fidelity.bed_width_m,
+        v.fidelity.bed_depth_m,
+        v.seeds
+    );
+    for seed in &v.seeds {
+        s += &format!(" objective seed {seed} | draft [N] seed {seed} |");
+    }
+    s += " feasible |\n|---|";
+    s += &"---|---|".repeat(v.seeds.len());
+    s += "---|\n";
+    for d in &v.designs {
+        s += &format!("| {} |", d.name);
+        for (o, f) in d.objective.iter().zip(&d.draft_total_n) {
+            s += &format!(
+                " {} | {} |",
+                o.map_or("failed".into(), fmt),
+                f.map_or("–".into(), fmt)
+            );
+        }
+        s += &format!(" {} |\n", d.feasible.iter().all(|f| *f));
+    }
+    s += "\nPaired by seed (the same bed under each design):\n\n";
+    for (name, st) in [
+        ("best − modified", &v.best_minus_modified),
+        ("best − literature", &v.best_minus_literature),
+        ("modified − literature", &v.modified_minus_literature),
+    ] {
+        if let Some(p) = st {
+            s += &format!(
+                "- {name}: {} ± {} over {} seed(s): {}\n",
+                fmt(p.mean),
+                fmt(p.std),
+                p.n,
+                p.verdict()
+            );
+        }
+    }
+    s
+}
+
+/// `summary.md`: best vs literature vs modified with the seed spread.
+pub fn summary_text(r: &SearchReport) -> String {
+    let mut s = format!(
+        "# Design search `{}`\n\n{} · backend {} · fidelity `{}` · bed seed {} · spread seeds {:?} · {} search evaluations ({} computed now, {} from the cache) · {:.0} s\n\n",
+        r.study.study.name,
+        r.provenance.line(),
+        r.backend,
+        r.fidelity.name,
+        r.study.study.seed,
+        r.study.study.spread_seeds,
+        r.result.evaluations,
+        r.computed,
+        r.from_cache,
+        r.wall_s
+    );
+    if r.stale > 0 {
+        s += &format!(
+            "{} evaluations were recomputed: the cache held them only from another engine version or backend.\n\n",
+            r.stale
+        );
+    }
+    s += &format!(
+        "Seed spread σ of the objective (pooled sample std at both anchors over the study seed and the spread seeds): {}\n\n",
+        fmt(r.seed_spread)
+    );
+    s += "| design | objective (study seed) | fresh seeds mean ± std | draft [N] | wear [mm] | stress [MPa] | feasible |\n|---|---|---|---|---|---|---|\n";
+    // One fresh seed has no spread: say so instead of printing ± 0.
+    let one_seed = r.study.study.spread_seeds.len() < 2;
+    let spread = |sd: f64| {
+        if one_seed {
+            " (1 seed)".to_string()
+        } else {
+            format!(" ± {}", fmt(sd))
+        }
+    };
+    let c = |o: &crate::optimize::Outcome, n: &str| {
+        o.constraint(n).map_or("–".into(), |c| fmt(c.value))
+    };
+    if let Some(o) = &r.best_outcome {
+        s += &format!(
+            "| best | {} | {}{} | {} | {} | {} | {} |\n",
+            fmt(o.objective().unwrap_or(f64::NAN)),
+            fmt(r.best_fresh_mean),
+            spread(r.best_fresh_std),
+            c(o, DRAFT_TOTAL),
+            c(o, WEAR_TOTAL),
+            c(o, STRESS_MAX),
+            o.is_feasible()
+        );
+    }
+    for a in [&r.literature, &r.modified] {
+        let o = &a.outcome;
+        s += &format!(
+            "| {} | {} | {}{} | {} | {} | {} | {} |\n",
+            a.name,
+            fmt(o.objective().unwrap_or(f64::NAN)),
+            fmt(a.fresh_mean),
+            spread(a.fresh_std),
+            c(o, DRAFT_TOTAL),
+            c(o, WEAR_TOTAL),
+            c(o, STRESS_MAX),
+            o.is_feasible()
+        );
+    }
+    s += &format!(
+        "\nBest − modified on the fresh seeds: {} (σ = {}): {}.\n",
+        fmt(r.gain_fresh_over_modified),
+        fmt(r.seed_spread),
+        if r.beats_modified_by_more_than_spread {
+            "the best design beats the modified anchor by more than the seed spread and meets the limits"
+        } else {
+            "no design beats the modified anchor by more than the seed spread within the limits"
+        }
+    );
+    if let Some(p) = &r.paired_gain_fresh {
+        s += &format!(
+            "Paired by fresh seed (same beds, common random numbers): best − modified = {} ± {} over {} \
+             seed(s); {}.\n",
+            fmt(p.mean),
+            fmt(p.std),
+            p.n,
+            p.verdict()
+        );
+    }
+    if let Some(l) = &r.local_scatter {
+        s += &format!(
+            "Local scatter: the study-seed objective of the {} evaluated designs within {} (scaled) of the best has \
+             sample std {} ({}).\n",
+            l.n,
+            LOCAL_RADIUS,
+            fmt(l.std),
+            if l.std > r.seed_spread {
+                "larger than the seed spread σ: on one bed, near-identical designs differ by this much, so a \
+                 study-seed gain below it is noise"
+            } else {
+                "within the seed spread σ"
+            }
+        );
+    }
+    if let Some(v) = &r.verification {
+        s += &verification_text(v);
+    }
+    if let Some(x) = &r.best_x {
+        s += "\nBest design variables: ";
+        s += &r
+            .variables
+            .iter()
+            .zip(x)
+            .map(|(n, v)| format!("{n} = {v:.3}"))
+            .collect::<Vec<_>>()
+            .join(", ");
+        s += "\n";
+    }
+    s += &format!(
+        "\nStop: {:?}; trust-region steps {} proposed, {} accepted; final radius {:.3e}.\n\n## Improvements (feasible, study seed)\n\n| evaluation | objective | gain over modified | seed spread σ |\n|---|---|---|---|\n",
+        r.result.stop, r.result.trust_steps, r.result.trust_accepted, r.result.trust_radius
+    );
+    for i in &r.improvements {
+        s += &format!(
+            "| {} | {} | {} | {} |\n",
+            i.evaluation,
+            fmt(i.objective),
+            fmt(i.gain_over_modified),
+            fmt(i.seed_spread)
+        );
+    }
+    s
+}
+
+/// Writes every output of a search report into `out`.
+pub fn write_outputs(plan: &StudyPlan, r: &SearchReport, out: &Path) -> Result<()> {
+    let w = |name: &str, text: &str| {
+        crate::io::write_text(&out.join(name), text)
+            .with_context(|| format!("writing {}", out.join(name).display()))
+    };
+    w(
+        "evaluations.csv",
+        &evaluations_csv(&r.variables, &plan.study.study.speeds_m_s, &r.rows),
+    )?;
+    let rows = serde_json::json!({
+        "provenance": r.provenance,
+        "study_file": r.study_file,
+        "study": r.study,
+        "fidelity": r.fidelity,
+        "variables": r.variables,
+        "backend": r.backend,
+        "evaluations": r.rows,
+    });
+    crate::io::write_json(&out.join("evaluations.json"), &rows)
+        .with_context(|| format!("writing {}", out.join("evaluations.json").display()))?;
+    crate::io::write_json(&out.join("summary.json"), r)
+        .with_context(|| format!("writing {}", out.join("summary.json").display()))?;
+    w("summary.md", &summary_text(r))?;
+    if let Some(x) = &r.best_x {
+        let name = format!("{}-best", plan.study.study.name);
+        w(
+            "best.toml",
+            &design_toml(plan, x, &name, "Best design of an mbopt design search.")?,
+        )?;
+    }
+    let conv: Vec<(f64, f64)> = r.convergence.iter().map(|&(k, f)| (k as f64, f)).collect();
+    if !conv.is_empty() {
+        line_chart(
+            &LineChart {
+                title: format!(
+                    "search `{}`: best feasible objective",
+                    plan.study.study.name
+                ),
+                x_label: "evaluation [-]".into(),
+                y_label: "best inversion index [-]".into(),
+                series: vec![Series {
+                    name: "best so far".into(),
+                    points: conv,
+                }],
+            },
+            &out.join("convergence"),
+        )?;
+    }
+    let mut hl = Vec::new();
+    for a in [&r.literature, &r.modified] {
+        if let (Some(d), Some(f)) = (a.outcome.constraint(DRAFT_TOTAL), a.outcome.objective()) {
+            hl.push(LabelledPoint {
+                x: d.value,
+                y: f,
+                label: a.name.clone(),
+            });
+        }
+    }
+    if let Some(o) = &r.best_outcome {
+        if let (Some(d), Some(f)) = (o.constraint(DRAFT_TOTAL), o.objective()) {
+            hl.push(LabelledPoint {
+                x: d.value,
+                y: f,
+                label: "best".into(),
+            });
+        }
+    }
+    pareto_chart(
+        &r.history,
+        hl,
+        &format!("search `{}`: draft vs inversion", plan.study.study.name),
+        &out.join("pareto"),
+    )?;
+    Ok(())
+}

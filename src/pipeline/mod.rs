@@ -1,0 +1,14 @@
+//! The evaluation pipeline: the one place a request becomes a result (request → bed → plough → metrics →
+//! stress → result), and the engine version and provenance every output records.
+
+pub mod engine;
+pub mod request;
+pub mod result;
+pub mod run;
+
+pub use engine::{EngineVersion, Provenance};
+pub use request::EvalRequest;
+pub use result::{BottomStress, EvalResult, SpeedResult};
+pub use run::{
+    run_evaluation, run_evaluation_with_frames, Backend, DemBackend, EvalDetail, Frames,
+};

@@ -1,0 +1,142 @@
+//! An evaluation request: everything that determines an evaluation's result (the evaluation contract's
+//! input; `mbopt eval` reads it as JSON, the studies build it from their files).
+
+use crate::config::design::DesignFile;
+use crate::config::fidelity::{self, FidelityFile, FidelitySection};
+use crate::config::soil::{load_or_paper, SoilFile};
+use crate::config::validate::Checker;
+use crate::fea::FeaOptions;
+use crate::scene::bed::{BedSpec, BED_ALGORITHM};
+use crate::scene::plough::Layout;
+use anyhow::{Context, Result};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Everything that determines an evaluation's result.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EvalRequest {
+    pub design: DesignFile,
+    pub soil: SoilFile,
+    pub fidelity: FidelitySection,
+    pub speeds_m_s: Vec<f64>,
+    /// Seed of the bed (common random numbers: every design of a study shares it).
+    pub seed: u64,
+    /// Scene layout at model scale; `None` = `default_layout(design scale, fidelity)`.
+    #[serde(default)]
+    pub layout: Option<Layout>,
+    /// Stress model options; `None` = defaults (structural steel, 2 mm plate, frog mount).
+    #[serde(default)]
+    pub stress: Option<FeaOptions>,
+}
+
+/// Allowed travel speeds [m/s] (as in study files).
+pub const SPEED_RANGE_M_S: (f64, f64) = (0.1, 3.0);
+
+impl EvalRequest {
+    /// The request of a design file ploughed at `speeds` with a fidelity preset name or file and a soil file
+    /// (`None`: the paper's table) on the bed of `seed`.
+    pub fn from_files(
+        design: &Path,
+        speeds: &[f64],
+        fidelity_name: &str,
+        soil: Option<&Path>,
+        seed: u64,
+    ) -> Result<EvalRequest> {
+        let (lo, hi) = SPEED_RANGE_M_S;
+        for v in speeds {
+            if !(lo..=hi).contains(v) {
+                anyhow::bail!("--speed {v} m/s is out of range; allowed: {lo} … {hi} m/s");
+            }
+        }
+        Ok(EvalRequest {
+            design: DesignFile::load(design)?,
+            soil: load_or_paper(soil)?,
+            fidelity: fidelity::resolve(fidelity_name)?.fidelity,
+            speeds_m_s: speeds.to_vec(),
+            seed,
+            layout: None,
+            stress: None,
+        })
+    }
+
+    /// Reads and validates a request file (JSON); errors name the file and the field.
+    pub fn load(path: &Path) -> Result<EvalRequest> {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("{}: cannot read", path.display()))?;
+        let req: EvalRequest = serde_json::from_str(&text).map_err(|e| {
+            anyhow::anyhow!(
+                "{}: line {}, column {}: {e}",
+                path.display(),
+                e.line(),
+                e.column()
+            )
+        })?;
+        req.validate(path)?;
+        Ok(req)
+    }
+
+    /// The checks of the design, soil and fidelity files, and the speeds; `path` names the file in errors.
+    pub fn validate(&self, path: &Path) -> Result<()> {
+        DesignFile::validate(&self.design, path)?;
+        self.soil.validate(path)?;
+        FidelityFile {
+            fidelity: self.fidelity.clone(),
+        }
+        .validate(path)?;
+        let mut c = Checker::new(path);
+        c.rule(
+            !self.speeds_m_s.is_empty(),
+            "speeds_m_s",
+            "[]".into(),
+            "list at least one speed",
+        );
+        let (lo, hi) = SPEED_RANGE_M_S;
+        for (i, v) in self.speeds_m_s.iter().enumerate() {
+            c.range(&format!("speeds_m_s[{i}]"), *v, lo, hi, "m/s");
+        }
+        c.finish()?;
+        Ok(())
+    }
+
+    /// The same request at one speed (the unit the evaluation cache stores).
+    pub fn at_speed(&self, v: f64) -> EvalRequest {
+        EvalRequest {
+            speeds_m_s: vec![v],
+            ..self.clone()
+        }
+    }
+
+    /// The bed this request ploughs.
+    pub fn bed_spec(&self) -> BedSpec {
+        let f = &self.fidelity;
+        BedSpec {
+            length_m: f.bed_length_m,
+            width_m: f.bed_width_m,
+            depth_m: f.bed_depth_m,
+            radius_m: f.particle_radius_mm * 1e-3,
+            radius_spread: self.soil.particles.radius_spread,
+            seed: self.seed,
+            dt_factor: f.dt_factor,
+            soil: self.soil.clone(),
+            algorithm: BED_ALGORITHM,
+        }
+    }
+
+    /// The scene layout: the request's, else [`default_layout`].
+    pub fn layout(&self) -> Layout {
+        self.layout
+            .clone()
+            .unwrap_or_else(|| default_layout(self.design.design.scale, &self.fidelity))
+    }
+}
+
+/// The layout defaults for a design at model `scale` (setback 0.64 × scale: 0.16 m at 1/4 scale) with the
+/// fidelity's active margin.
+pub fn default_layout(scale: f64, fidelity: &FidelitySection) -> Layout {
+    Layout {
+        setback_m: 0.64 * scale,
+        active_margin_m: fidelity.active_margin_m,
+        ..Layout::default()
+    }
+}
