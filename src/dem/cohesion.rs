@@ -11,6 +11,7 @@ pub fn sphere_sphere_area(d: f64, ri: f64, rj: f64) -> f64 {
 }
 
 /// [`sphere_sphere_area`] with the reciprocal distance supplied (the pair kernel already has it).
+/// Repeated lane by lane in `dem/simulation/pair_kernel.rs` (`lane_law`; see `dem::contact`).
 #[inline(always)]
 pub fn sphere_sphere_area_inv(d: f64, inv_d: f64, ri: f64, rj: f64) -> f64 {
     let p = (d - ri - rj) * (d + ri - rj) * (d - ri + rj) * (d + ri + rj);

@@ -1,6 +1,12 @@
 //! One contact resolved with the full model: Hertz–Mindlin + tangential history + rolling + cohesion.
 //! Used unchanged for particle–particle, particle–wall and particle–triangle contacts, so the three
 //! agree by construction (tested by the wall/face/edge/vertex rebound test).
+//!
+//! The particle–particle case is written a second time, 8 contacts at a time in SIMD lanes, in
+//! `dem/simulation/pair_kernel.rs` (`lane_law`; `pair_contact` there builds this law's input): the
+//! same operations in the same order, so a change to `resolve` or to the functions it calls
+//! (`hertz_mindlin`, `rolling::cdt_torque`, `cohesion::sphere_sphere_area_inv`) is made there too.
+//! `every_pair_kernel_gives_the_same_bits` in `tests/dem_state.rs` checks the two agree bit for bit.
 
 use super::cohesion;
 use super::hertz_mindlin::{normal_force, tangential_force};

@@ -5,6 +5,10 @@
 //! Fn_d = −2 sqrt(5/6) β sqrt(Sn m*) vn; Ft = −St ξ, Ft_d = −2 sqrt(5/6) β sqrt(St m*) vt while sticking;
 //! |Ft,elastic| ≤ μ|Fn|, and on sliding ξ is rescaled so that St|ξ| = μ|Fn| (no damping while sliding).
 //! The spring is kept in the current tangent plane as LIGGGHTS does: ξ += vt dt, then ξ −= (ξ·n) n.
+//!
+//! Called through `dem::contact::resolve`; `dem/simulation/pair_kernel.rs` (`lane_law`) repeats
+//! [`normal_force`] and [`tangential_force`] lane by lane, checked bit for bit by
+//! `every_pair_kernel_gives_the_same_bits` (`tests/dem_state.rs`).
 
 use super::vec3::{axpy, dot, norm2, scale, V3};
 

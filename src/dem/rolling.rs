@@ -31,7 +31,8 @@ impl Default for RollingModel {
     }
 }
 
-/// `cdt` torque on self: −μr |Fn| L ω̂rel (zero when ω_rel = 0).
+/// `cdt` torque on self: −μr |Fn| L ω̂rel (zero when ω_rel = 0). Repeated lane by lane in
+/// `dem/simulation/pair_kernel.rs` (`lane_law`; see `dem::contact`).
 #[inline(always)]
 pub fn cdt_torque(mu_r: f64, fn_abs: f64, lever: f64, w_rel: V3) -> V3 {
     let w2 = norm2(w_rel);

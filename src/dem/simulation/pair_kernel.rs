@@ -9,15 +9,22 @@
 //!
 //! Lanes are different contacts, each doing exactly the floating-point operations of the scalar law
 //! ([`resolve`], with [`pair_contact`]) in the same order (IEEE `+ − × ÷ √` only; Rust never contracts
-//! to FMA), so the lane kernel is bit-identical to the scalar one on every instruction set (tested).
+//! to FMA), so the lane kernel is bit-identical to the scalar one on every instruction set.
 //! The scalar kernel is kept for the `epsd2` rolling spring and as the reference.
+//!
+//! The contact law therefore lives in two places: the scalar law in `dem/contact.rs` ([`resolve`])
+//! with its parts in `dem/hertz_mindlin.rs` (normal force, tangential spring), `dem/rolling.rs`
+//! (`cdt_torque`) and `dem/cohesion.rs` (`sphere_sphere_area_inv`), and its lane copy here
+//! ([`lane_law`], whose comments name the scalar function each part repeats). A change to one is
+//! made in the other; `every_pair_kernel_gives_the_same_bits` in `tests/dem_state.rs` runs every
+//! [`PairKernel`] on a mixed scene and compares the whole state bit for bit.
 //!
 //! Hand-written rather than a crate: this is the hot path, and what makes it fast is the data flow
 //! (a small touching list in L1, particle data gathered straight into lanes, results summed from
 //! registers), which a generic SIMD crate does not give.
 
 use super::f64x8::{self as l8, F8, M8, V8, W};
-use super::{PairOut, SlotWriter};
+use super::pair_contacts::{PairOut, SlotWriter};
 use crate::dem::contact::{pair_area, resolve, ContactIn};
 use crate::dem::materials::PairParams;
 use crate::dem::rolling::{LeverArm, RollingModel};

@@ -1,8 +1,13 @@
 //! Checkpoint encode/decode of the full engine state (`dem::checkpoint` holds the
 //! byte format): f64 as raw little-endian bits so a restored run continues bit-identically.
 
+use super::rebuild::near_walls;
 use super::*;
 use crate::dem::checkpoint::{Reader, Writer};
+use crate::dem::materials::{Interaction, Material, MaterialTable};
+use crate::dem::rolling::{LeverArm, RollingModel};
+use crate::dem::timestep::StabilityLimits;
+use crate::dem::walls::AxisWall;
 
 const MAGIC: u64 = u64::from_le_bytes(*b"MBDEMv01");
 
