@@ -35,6 +35,7 @@ fn search_evaluations_csv_has_one_column_per_catalogue_metric_and_speed() {
     for v in speeds {
         for k in keys_in_order() {
             want.push(format!("{k}@{v}m_s"));
+            want.push(format!("{k}_se@{v}m_s"));
         }
     }
     assert_eq!(cols, want);
@@ -151,6 +152,7 @@ fn the_fidelity_report_has_one_table_per_catalogue_metric() {
             bed_prepare_s: None,
             request_key: String::new(),
             values: CATALOGUE.iter().map(|m| (m.key.to_string(), 1.0)).collect(),
+            std_errors: Default::default(),
         })
         .collect();
     let levels = summarise(&study, &rows).unwrap();

@@ -199,6 +199,7 @@ fn summary(speeds: &[(f64, f64, f64, f64, f64, f64)]) -> EvalSummary {
                 .into_iter()
                 .map(|(k, v)| (k.to_string(), v))
                 .collect(),
+                std_errors: Default::default(),
             })
             .collect(),
         failure: None,

@@ -134,7 +134,7 @@ pub struct Tracers {
 
 /// Absolute boundaries derived from a slice and its regions.
 #[derive(Clone, Copy, Debug)]
-struct Bounds {
+pub struct Bounds {
     x_left: f64,
     x_right: f64,
     z_interface: f64,
@@ -203,7 +203,7 @@ impl Bounds {
     }
 
     /// Horizontal region 0, 1, 2 (paper's 1, 2, 3).
-    fn horizontal(&self, x: f64) -> usize {
+    pub fn horizontal(&self, x: f64) -> usize {
         if x < self.x_left {
             0
         } else if x < self.x_right {
@@ -214,7 +214,7 @@ impl Bounds {
     }
 
     /// Vertical region 0, 1, 2 (paper's A, B, C) relative to `layer`'s traced band.
-    fn vertical(&self, layer: Layer, z: f64) -> usize {
+    pub fn vertical(&self, layer: Layer, z: f64) -> usize {
         let (lo, hi) = match layer {
             Layer::Top => (self.z_interface, self.top_band_hi),
             Layer::Bottom => (self.bottom_band_lo, self.z_interface),
@@ -284,6 +284,11 @@ pub fn assign_tracers(
 }
 
 impl Tracers {
+    /// The absolute region boundaries of the tracers' slice.
+    pub fn bounds(&self) -> Result<Bounds, MetricsError> {
+        Bounds::new(&self.slice, &self.regions)
+    }
+
     /// Coordinate `axis` (0 = x, 1 = y, 2 = z) [m] and mass [kg] of every tracer of `layer` at `positions`
     /// (settled or final, same particle order): the data of the paper's before/after layer histograms.
     pub fn layer_coordinates(
@@ -324,6 +329,11 @@ pub struct LayerFate {
     pub horizontal_kg: [f64; 3],
     /// Mass in vertical regions A, B, C after ploughing.
     pub vertical_kg: [f64; 3],
+    /// Traced particles (all start in region 2 and B).
+    pub initial_count: usize,
+    /// Particles in horizontal regions 1, 2, 3 and vertical regions A, B, C after ploughing.
+    pub horizontal_count: [usize; 3],
+    pub vertical_count: [usize; 3],
 }
 
 /// The inversion index of one furrow and the mass fractions it sums.
@@ -363,9 +373,11 @@ pub fn inversion_index(
         initial_kg: 0.0,
         horizontal_kg: [0.0; 3],
         vertical_kg: [0.0; 3],
+        initial_count: 0,
+        horizontal_count: [0; 3],
+        vertical_count: [0; 3],
     };
     let (mut top, mut bottom) = (empty(), empty());
-    let (mut n_top, mut n_bottom) = (0usize, 0usize);
     for t in &tracers.particles {
         let p = final_positions
             .get(t.index)
@@ -375,27 +387,25 @@ pub fn inversion_index(
                 allowed: "below the particle count",
             })?;
         let fate = match t.layer {
-            Layer::Top => {
-                n_top += 1;
-                &mut top
-            }
-            Layer::Bottom => {
-                n_bottom += 1;
-                &mut bottom
-            }
+            Layer::Top => &mut top,
+            Layer::Bottom => &mut bottom,
         };
+        let (h, v) = (b.horizontal(p[0]), b.vertical(t.layer, p[2]));
         fate.initial_kg += t.mass_kg;
-        fate.horizontal_kg[b.horizontal(p[0])] += t.mass_kg;
-        fate.vertical_kg[b.vertical(t.layer, p[2])] += t.mass_kg;
+        fate.horizontal_kg[h] += t.mass_kg;
+        fate.vertical_kg[v] += t.mass_kg;
+        fate.initial_count += 1;
+        fate.horizontal_count[h] += 1;
+        fate.vertical_count[v] += 1;
     }
-    if n_top == 0 {
+    if top.initial_count == 0 {
         return Err(MetricsError::TooFew {
             what: "traced particles in the top layer (slice empty or misplaced)",
             got: 0,
             need: 1,
         });
     }
-    if n_bottom == 0 {
+    if bottom.initial_count == 0 {
         return Err(MetricsError::TooFew {
             what: "traced particles in the bottom layer (slice empty or misplaced)",
             got: 0,

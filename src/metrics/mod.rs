@@ -10,6 +10,7 @@ pub mod error;
 pub mod forces;
 pub mod furrow;
 pub mod inversion;
+pub mod inversion_error;
 pub mod steady;
 pub mod wear;
 

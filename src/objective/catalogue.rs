@@ -33,6 +33,8 @@ pub struct MetricDef {
     pub computed_by: Metric,
     /// The value at one speed (`None`: not computed).
     pub per_speed: fn(&SpeedResult) -> Option<f64>,
+    /// Its standard error at one speed (`None`: the metric has none, e.g. a deterministic post-process).
+    pub std_error: fn(&SpeedResult) -> Option<f64>,
 }
 
 impl MetricDef {
@@ -56,11 +58,45 @@ impl MetricDef {
         let v: Vec<Option<f64>> = speeds.iter().map(self.per_speed).collect();
         self.combine(&v)
     }
+
+    /// Standard error of the combined value from the per-speed values and errors (speeds measured
+    /// independently): the mean's √(Σ se²)/n; the maximum's, the error of the speed that gave it.
+    pub fn combine_std_error(&self, values: &[Option<f64>], errors: &[Option<f64>]) -> Option<f64> {
+        let e: Option<Vec<f64>> = errors.iter().copied().collect();
+        let e = e.filter(|e| !e.is_empty() && e.len() == values.len())?;
+        match self.over_speeds {
+            OverSpeeds::Mean => Some(e.iter().map(|x| x * x).sum::<f64>().sqrt() / e.len() as f64),
+            OverSpeeds::Max => {
+                let v: Option<Vec<f64>> = values.iter().copied().collect();
+                let v = v?;
+                let k = (0..v.len()).max_by(|&a, &b| v[a].total_cmp(&v[b]))?;
+                Some(e[k])
+            }
+        }
+    }
+
+    /// The standard error of [`Self::of`].
+    pub fn std_error_of(&self, speeds: &[SpeedResult]) -> Option<f64> {
+        let v: Vec<Option<f64>> = speeds.iter().map(self.per_speed).collect();
+        let e: Vec<Option<f64>> = speeds.iter().map(self.std_error).collect();
+        self.combine_std_error(&v, &e)
+    }
 }
 
 /// |mean draft| of bottom `k` (right 0, centre 1, left 2) [N].
 fn draft(s: &SpeedResult, k: usize) -> Option<f64> {
     s.metrics.bottoms.get(k).map(|b| b.force.draft.mean.abs())
+}
+
+/// Standard error of bottom `k`'s mean draft (batch means over its steady window) [N].
+fn draft_se(s: &SpeedResult, k: usize) -> Option<f64> {
+    s.metrics.bottoms.get(k).map(|b| b.force.draft.std_error)
+}
+
+/// No standard error: the metric is a deterministic function of the run (wear integrates the whole run,
+/// the stress is one solve under the steady load).
+fn none(_: &SpeedResult) -> Option<f64> {
+    None
 }
 
 /// Largest design-peak von Mises stress (outside the mount margin) of the bottoms [MPa]; `None` when no
@@ -93,6 +129,7 @@ pub const CATALOGUE: [MetricDef; 9] = [
         better: Better::Lower,
         computed_by: Metric::Forces,
         per_speed: |s| draft(s, 0),
+        std_error: |s| draft_se(s, 0),
     },
     MetricDef {
         key: "draft_centre_n",
@@ -102,6 +139,7 @@ pub const CATALOGUE: [MetricDef; 9] = [
         better: Better::Lower,
         computed_by: Metric::Forces,
         per_speed: |s| draft(s, 1),
+        std_error: |s| draft_se(s, 1),
     },
     MetricDef {
         key: "draft_left_n",
@@ -111,6 +149,7 @@ pub const CATALOGUE: [MetricDef; 9] = [
         better: Better::Lower,
         computed_by: Metric::Forces,
         per_speed: |s| draft(s, 2),
+        std_error: |s| draft_se(s, 2),
     },
     MetricDef {
         key: DRAFT_TOTAL,
@@ -120,6 +159,10 @@ pub const CATALOGUE: [MetricDef; 9] = [
         better: Better::Lower,
         computed_by: Metric::Forces,
         per_speed: |s| Some(s.metrics.draft_total_n),
+        std_error: |s| {
+            let v: Option<Vec<f64>> = (0..3).map(|k| draft_se(s, k)).collect();
+            v.map(|v| v.iter().map(|x| x * x).sum::<f64>().sqrt())
+        },
     },
     MetricDef {
         key: INVERSION_LEFT,
@@ -129,6 +172,7 @@ pub const CATALOGUE: [MetricDef; 9] = [
         better: Better::Higher,
         computed_by: Metric::Inversion,
         per_speed: |s| Some(s.metrics.inversion.left.index),
+        std_error: |s| Some(s.metrics.inversion_error.left.std_error),
     },
     MetricDef {
         key: INVERSION_CENTRE,
@@ -138,6 +182,7 @@ pub const CATALOGUE: [MetricDef; 9] = [
         better: Better::Higher,
         computed_by: Metric::Inversion,
         per_speed: |s| Some(s.metrics.inversion.centre.index),
+        std_error: |s| Some(s.metrics.inversion_error.centre.std_error),
     },
     MetricDef {
         key: "inversion_mean",
@@ -149,6 +194,10 @@ pub const CATALOGUE: [MetricDef; 9] = [
         per_speed: |s| {
             Some(0.5 * (s.metrics.inversion.left.index + s.metrics.inversion.centre.index))
         },
+        std_error: |s| {
+            let e = &s.metrics.inversion_error;
+            Some(0.5 * (e.left.std_error.powi(2) + e.centre.std_error.powi(2)).sqrt())
+        },
     },
     MetricDef {
         key: WEAR_TOTAL,
@@ -158,6 +207,7 @@ pub const CATALOGUE: [MetricDef; 9] = [
         better: Better::Lower,
         computed_by: Metric::Wear,
         per_speed: |s| Some(s.metrics.wear_total_mm),
+        std_error: none,
     },
     MetricDef {
         key: STRESS_MAX,
@@ -167,6 +217,7 @@ pub const CATALOGUE: [MetricDef; 9] = [
         better: Better::Lower,
         computed_by: Metric::Stress,
         per_speed: stress_max,
+        std_error: none,
     },
 ];
 

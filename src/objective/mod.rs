@@ -58,6 +58,41 @@ pub fn objective(o: &Objective, s: &EvalSummary) -> Option<f64> {
     (!per_speed.is_empty()).then(|| combine(o.combine_speeds, &per_speed))
 }
 
+/// Standard error of [`objective`]: furrows and speeds measured independently, so the mean's error is
+/// √(Σ se²)/n and the minimum's the error of the term that is the minimum.
+pub fn objective_std_error(o: &Objective, s: &EvalSummary) -> Option<f64> {
+    let pick = |c: Combine, v: &[(f64, f64)]| -> Option<f64> {
+        match c {
+            Combine::Mean => {
+                Some(v.iter().map(|(_, e)| e * e).sum::<f64>().sqrt() / v.len() as f64)
+            }
+            Combine::Min => v
+                .iter()
+                .min_by(|a, b| a.0.total_cmp(&b.0))
+                .map(|&(_, e)| e),
+        }
+    };
+    let per_speed: Option<Vec<(f64, f64)>> = s
+        .speeds
+        .iter()
+        .map(|m| {
+            let v: Option<Vec<(f64, f64)>> = o
+                .furrows
+                .iter()
+                .map(|f| {
+                    let k = furrow_key(*f);
+                    Some((*m.values.get(k)?, *m.std_errors.get(k)?))
+                })
+                .collect();
+            let v = v?;
+            let value = combine(o.combine_furrows, &v.iter().map(|x| x.0).collect::<Vec<_>>());
+            Some((value, pick(o.combine_furrows, &v)?))
+        })
+        .collect();
+    let per_speed = per_speed.filter(|p| !p.is_empty())?;
+    pick(o.combine_speeds, &per_speed)
+}
+
 /// The optimizer's outcome: the objective and each set limit's metric (combined over speeds as the
 /// catalogue says) against its maximum. A limit whose metric was not computed fails the evaluation.
 pub fn outcome(o: &Objective, l: &Limits, s: &EvalSummary) -> Outcome {

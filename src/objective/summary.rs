@@ -10,6 +10,9 @@ use std::collections::BTreeMap;
 pub struct SpeedValues {
     pub speed_m_s: f64,
     pub values: BTreeMap<String, f64>,
+    /// Standard errors of the metrics that have one.
+    #[serde(default)]
+    pub std_errors: BTreeMap<String, f64>,
 }
 
 /// One evaluation as a study keeps it.
@@ -47,6 +50,10 @@ impl EvalSummary {
                         .iter()
                         .filter_map(|m| Some((m.key.to_string(), (m.per_speed)(s)?)))
                         .collect(),
+                    std_errors: CATALOGUE
+                        .iter()
+                        .filter_map(|m| Some((m.key.to_string(), (m.std_error)(s)?)))
+                        .collect(),
                 })
                 .collect(),
             failure: None,
@@ -81,6 +88,26 @@ impl EvalSummary {
             .iter()
             .find(|s| s.speed_m_s == v)
             .and_then(|s| s.values.get(key).copied())
+    }
+
+    /// Standard error of metric `key` at the speed `v`.
+    pub fn std_error_at_speed(&self, key: &str, v: f64) -> Option<f64> {
+        self.speeds
+            .iter()
+            .find(|s| s.speed_m_s == v)
+            .and_then(|s| s.std_errors.get(key).copied())
+    }
+
+    /// Standard error of [`Self::value`].
+    pub fn std_error(&self, key: &str) -> Option<f64> {
+        let m = metric(key)?;
+        let v: Vec<Option<f64>> = self.speeds.iter().map(|s| s.values.get(key).copied()).collect();
+        let e: Vec<Option<f64>> = self
+            .speeds
+            .iter()
+            .map(|s| s.std_errors.get(key).copied())
+            .collect();
+        m.combine_std_error(&v, &e)
     }
 
     /// Metric `key` combined over the speeds as the catalogue says (`None`: unknown key, failed

@@ -50,6 +50,10 @@ fn pm(s: Option<Stat>) -> String {
     }
 }
 
+fn se(x: Option<f64>) -> String {
+    x.map_or("–".into(), |x| format!("{x:.4}"))
+}
+
 fn pct(x: Option<f64>) -> String {
     x.map_or("–".into(), |x| format!("{x:+.1}"))
 }
@@ -65,7 +69,7 @@ pub fn report(levels: &[LevelSummary]) -> String {
         "Reference (finest level run): `{}`. Cost = moving particle-steps of one evaluation (active particles × \
          steps, every speed: independent of what else the machine ran) and its ploughing wall time (metrics and \
          stress included; bed preparation, once per seed, listed apart). \
-         Spread = sample standard deviation over seeds (each seed its own bed). Δ = modified − literature, \
+         Spread = sample standard deviation over seeds (each seed its own bed); SE of one evaluation = the root-mean-square standard error within one evaluation (tracer counting and slabs for inversion, batch means for forces; – where a metric has none), to set beside the spread. Δ = modified − literature, \
          paired by seed; \"resolved\" = Δ differs from zero at 95 % confidence (Student's t over the paired \
          seeds; a level with one seed cannot resolve).\n",
         reference.level
@@ -101,9 +105,9 @@ pub fn report(levels: &[LevelSummary]) -> String {
         let _ = writeln!(s, "\n### {}\n", m.label_with_unit());
         let _ = writeln!(
             s,
-            "| level | literature | modified | Δ mod − lit | error lit [%] | error mod [%] | ranks as reference | Δ resolved |"
+            "| level | literature | modified | SE of one evaluation lit / mod | Δ mod − lit | error lit [%] | error mod [%] | ranks as reference | Δ resolved |"
         );
-        let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
+        let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|");
         for l in levels {
             let Some(x) = l.metrics.get(m.key) else {
                 continue;
@@ -111,10 +115,12 @@ pub fn report(levels: &[LevelSummary]) -> String {
             let yn = |b: Option<bool>| b.map_or("–", |b| if b { "yes" } else { "no" });
             let _ = writeln!(
                 s,
-                "| {} | {} | {} | {} | {} | {} | {} | {} |",
+                "| {} | {} | {} | {} / {} | {} | {} | {} | {} | {} |",
                 l.level,
                 pm(x.literature),
                 pm(x.modified),
+                se(x.eval_std_error_literature),
+                se(x.eval_std_error_modified),
                 pm(x.delta),
                 pct(x.error_literature_pct),
                 pct(x.error_modified_pct),

@@ -99,23 +99,41 @@ pub fn tables(lit: &EvalResult, md: &EvalResult) -> String {
     let _ = writeln!(s, "\n## Mass fractions and inversion index\n");
     let _ = writeln!(
         s,
-        "| v [m/s] | design | furrow | H_T | H_B | V_T | V_B | I | I paper |"
+        "| v [m/s] | design | furrow | H_T | H_B | V_T | V_B | I ± SE | tracers top + bottom | I paper |"
     );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
     for (sl, sm) in lit.speeds.iter().zip(&md.speeds) {
         let pi = paper_speed(sl.speed_m_s);
         for (dname, sp, modified) in [("literature", sl, false), ("modified", sm, true)] {
-            for (f, fname, inv) in [
-                (0, "left", &sp.metrics.inversion.left),
-                (1, "centre", &sp.metrics.inversion.centre),
+            for (f, fname, inv, err) in [
+                (
+                    0,
+                    "left",
+                    &sp.metrics.inversion.left,
+                    &sp.metrics.inversion_error.left,
+                ),
+                (
+                    1,
+                    "centre",
+                    &sp.metrics.inversion.centre,
+                    &sp.metrics.inversion_error.centre,
+                ),
             ] {
                 let p = pi
                     .map(|i| paper::inversion(i, modified, f)[4])
                     .unwrap_or(f64::NAN);
                 let _ = writeln!(
                     s,
-                    "| {} | {dname} | {fname} | {:.2} | {:.2} | {:.2} | {:.2} | {:.3} | {p:.2} |",
-                    sl.speed_m_s, inv.h_t, inv.h_b, inv.v_t, inv.v_b, inv.index
+                    "| {} | {dname} | {fname} | {:.2} | {:.2} | {:.2} | {:.2} | {:.3} ± {:.3} | {} + {} | {p:.2} |",
+                    sl.speed_m_s,
+                    inv.h_t,
+                    inv.h_b,
+                    inv.v_t,
+                    inv.v_b,
+                    inv.index,
+                    err.std_error,
+                    err.top_count,
+                    err.bottom_count
                 );
             }
         }
@@ -137,7 +155,7 @@ pub fn tables(lit: &EvalResult, md: &EvalResult) -> String {
                 .unwrap_or(f64::NAN);
             let _ = writeln!(
                 s,
-                "| {} | Δ | {fname} | | | | | {:+.1} % | {pd:+.1} % |",
+                "| {} | Δ | {fname} | | | | | {:+.1} % | | {pd:+.1} % |",
                 sl.speed_m_s,
                 rel(get(sl), get(sm))
             );

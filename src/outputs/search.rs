@@ -21,7 +21,8 @@ fn opt(v: Option<f64>) -> String {
 }
 
 /// `evaluations.csv`: one row per evaluation — the variables, the objective and every catalogue metric at
-/// each speed (`<key>@<speed>m_s`).
+/// each speed with its standard error (`<key>@<speed>m_s`, `<key>_se@<speed>m_s`; empty where a metric has
+/// none).
 pub fn evaluations_csv(names: &[String], speeds: &[f64], rows: &[EvaluationRow]) -> String {
     let mut s = String::from("n,role,label,stage,seed,evaluated");
     for n in names {
@@ -30,7 +31,7 @@ pub fn evaluations_csv(names: &[String], speeds: &[f64], rows: &[EvaluationRow])
     s += ",objective,feasible";
     for v in speeds {
         for m in &CATALOGUE {
-            s += &format!(",{}@{v}m_s", m.key);
+            s += &format!(",{k}@{v}m_s,{k}_se@{v}m_s", k = m.key);
         }
     }
     s += ",failure\n";
@@ -46,7 +47,8 @@ pub fn evaluations_csv(names: &[String], speeds: &[f64], rows: &[EvaluationRow])
         for v in speeds {
             for m in &CATALOGUE {
                 let x = r.summary.as_ref().and_then(|s| s.at_speed(m.key, *v));
-                s += &format!(",{}", opt(x));
+                let e = r.summary.as_ref().and_then(|s| s.std_error_at_speed(m.key, *v));
+                s += &format!(",{},{}", opt(x), opt(e));
             }
         }
         let f = r
@@ -202,7 +204,12 @@ pub fn summary_text(r: &SearchReport) -> String {
         "Seed spread σ of the objective (pooled sample std at both anchors over the study seed and the spread seeds): {}\n\n",
         fmt(r.seed_spread)
     );
-    s += "| design | objective (study seed) | fresh seeds mean ± std | draft [N] | wear [mm] | stress [MPa] | feasible |\n|---|---|---|---|---|---|---|\n";
+    s += "| design | objective (study seed) ± SE | fresh seeds mean ± std | draft [N] | wear [mm] | stress [MPa] | feasible |\n|---|---|---|---|---|---|---|\n";
+    let pm = |f: Option<f64>, e: Option<f64>| match (f, e) {
+        (Some(f), Some(e)) => format!("{} ± {}", fmt(f), fmt(e)),
+        (Some(f), None) => fmt(f),
+        _ => "–".into(),
+    };
     // One fresh seed has no spread: say so instead of printing ± 0.
     let one_seed = r.study.study.spread_seeds.len() < 2;
     let spread = |sd: f64| {
@@ -218,7 +225,7 @@ pub fn summary_text(r: &SearchReport) -> String {
     if let Some(o) = &r.best_outcome {
         s += &format!(
             "| best | {} | {}{} | {} | {} | {} | {} |\n",
-            fmt(o.objective().unwrap_or(f64::NAN)),
+            pm(o.objective(), r.best_std_error),
             fmt(r.best_fresh_mean),
             spread(r.best_fresh_std),
             c(o, DRAFT_TOTAL),
@@ -232,7 +239,7 @@ pub fn summary_text(r: &SearchReport) -> String {
         s += &format!(
             "| {} | {} | {}{} | {} | {} | {} | {} |\n",
             a.name,
-            fmt(o.objective().unwrap_or(f64::NAN)),
+            pm(o.objective(), a.std_error),
             fmt(a.fresh_mean),
             spread(a.fresh_std),
             c(o, DRAFT_TOTAL),

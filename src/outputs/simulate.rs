@@ -51,13 +51,24 @@ pub fn text_summary(req: &EvalRequest, r: &EvalResult) -> String {
                 b.wear_total_depth_mm
             ));
         }
-        for (n, i) in [
-            ("left", &sp.metrics.inversion.left),
-            ("centre", &sp.metrics.inversion.centre),
+        let e = &sp.metrics.inversion_error;
+        for (n, i, e) in [
+            ("left", &sp.metrics.inversion.left, &e.left),
+            ("centre", &sp.metrics.inversion.centre, &e.centre),
         ] {
             s.push_str(&format!(
-                "  {n:6} furrow: H_T {:.2}  H_B {:.2}  V_T {:.2}  V_B {:.2}  inversion index {:.3}\n",
-                i.h_t, i.h_b, i.v_t, i.v_b, i.index
+                "  {n:6} furrow: H_T {:.2}  H_B {:.2}  V_T {:.2}  V_B {:.2}  inversion index {:.3} ± {:.3} \
+                 ({} + {} tracers, {} slabs; counting error {:.3})\n",
+                i.h_t,
+                i.h_b,
+                i.v_t,
+                i.v_b,
+                i.index,
+                e.std_error,
+                e.top_count,
+                e.bottom_count,
+                e.slabs.len(),
+                e.index_counting_se
             ));
         }
     }

@@ -19,11 +19,24 @@ use crate::metrics::furrow::{mean_furrow_width, FurrowRule, ProfileGrid};
 use crate::metrics::inversion::{
     assign_tracers, plough_inversion, InversionRegions, PloughInversion, TargetSlice,
 };
+use crate::metrics::inversion_error::{inversion_error, InversionError};
 use crate::metrics::wear::{archard_wear, ArchardParams};
 use serde::{Deserialize, Serialize};
 
 /// Fraction of the left bottom's steady window traced for furrows and inversion.
 pub const TRACED_FRACTION: f64 = 0.75;
+
+/// Slab length of the inversion index's batch-means error, in particle diameters (`metrics::inversion_error`):
+/// long enough that neighbouring slabs share few contacts (the result reports the residuals' lag-1
+/// correlation to check it).
+pub const SLAB_DIAMETERS: f64 = 4.0;
+
+/// The standard errors of the two furrows' inversion indices.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct PloughInversionError {
+    pub left: InversionError,
+    pub centre: InversionError,
+}
 
 /// One bottom's metrics.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -46,6 +59,8 @@ pub struct PloughMetrics {
     /// Right, centre, left.
     pub bottoms: Vec<BottomMetrics>,
     pub inversion: PloughInversion,
+    /// Standard errors, tracer counts and slabs of the inversion indices.
+    pub inversion_error: PloughInversionError,
     /// Σ |mean draft| of the three bottoms [N].
     pub draft_total_n: f64,
     /// Σ wear depth of the three bottoms [mm].
@@ -131,7 +146,14 @@ pub fn evaluate(
     let tl = assign_tracers(&bed.positions, &masses, &sl, &regions)?;
     let tc = assign_tracers(&bed.positions, &masses, &sc, &regions)?;
     let inversion = plough_inversion(&tl, &tc, &run.final_positions)?;
+    let slab = SLAB_DIAMETERS * 2.0 * bs.radius_m;
+    let error = |t, i| inversion_error(t, &bed.positions, &run.final_positions, i, slab);
+    let inversion_error = PloughInversionError {
+        left: error(&tl, &inversion.left)?,
+        centre: error(&tc, &inversion.centre)?,
+    };
     Ok(PloughMetrics {
+        inversion_error,
         draft_total_n: bottoms.iter().map(|m| m.force.draft.mean.abs()).sum(),
         wear_total_mm: bottoms.iter().map(|m| m.wear_total_depth_mm).sum(),
         bottoms,

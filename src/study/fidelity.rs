@@ -31,6 +31,8 @@ pub struct Row {
     pub bed_prepare_s: Option<f64>,
     pub request_key: String,
     pub values: BTreeMap<String, f64>,
+    /// Standard errors within the evaluation of the metrics that have one.
+    pub std_errors: BTreeMap<String, f64>,
 }
 
 /// One metric at one level.
@@ -47,6 +49,10 @@ pub struct MetricAtLevel {
     pub ranks_as_reference: Option<bool>,
     /// Δ differs from zero at 95 % confidence (paired seeds, Student's t).
     pub delta_resolved: Option<bool>,
+    /// Root-mean-square standard error of one evaluation of each design (within-evaluation noise: tracer
+    /// counting and slabs for inversion, batch means for forces), beside the seed spread.
+    pub eval_std_error_literature: Option<f64>,
+    pub eval_std_error_modified: Option<f64>,
 }
 
 /// One level's cost and metrics.
@@ -103,6 +109,14 @@ pub fn summarise(study: &FidelityStudyFile, rows: &[Row]) -> Result<Vec<LevelSum
             .collect();
         Stat::of(&v)
     };
+    let rms_se = |level: &str, design: &str, key: &str| {
+        let v: Vec<f64> = rows
+            .iter()
+            .filter(|r| r.level == level && r.design == design)
+            .filter_map(|r| r.std_errors.get(key).copied())
+            .collect();
+        (!v.is_empty()).then(|| (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt())
+    };
     let reference = &sections
         .last()
         .context("a fidelity study needs at least one level")?
@@ -144,6 +158,8 @@ pub fn summarise(study: &FidelityStudyFile, rows: &[Row]) -> Result<Vec<LevelSum
                         _ => None,
                     },
                     delta_resolved: delta.and_then(|d| d.resolved()),
+                    eval_std_error_literature: rms_se(name, "literature", m.key),
+                    eval_std_error_modified: rms_se(name, "modified", m.key),
                 },
             );
         }
@@ -205,6 +221,10 @@ pub fn run_fidelity(
             .iter()
             .filter_map(|m| m.of(&r.speeds).map(|v| (m.key.to_string(), v)))
             .collect();
+        let std_errors = CATALOGUE
+            .iter()
+            .filter_map(|m| m.std_error_of(&r.speeds).map(|v| (m.key.to_string(), v)))
+            .collect();
         rows.push(Row {
             level,
             seed,
@@ -215,6 +235,7 @@ pub fn run_fidelity(
             bed_prepare_s: (!r.bed_from_cache).then_some(r.bed_wall_s),
             request_key: r.request_key.clone(),
             values,
+            std_errors,
         });
     }
     Ok((rows, cached))
@@ -270,6 +291,7 @@ mod tests {
             bed_prepare_s: None,
             request_key: String::new(),
             values: [("draft_total_n".to_string(), draft)].into_iter().collect(),
+            std_errors: Default::default(),
         }
     }
 

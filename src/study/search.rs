@@ -19,6 +19,7 @@ use super::verify::{verify, Verification};
 use crate::config::design::DesignFile;
 use crate::config::fidelity::FidelitySection;
 use crate::config::study::StudyFile;
+use crate::objective::objective_std_error;
 use crate::optimize::{EvalError, History, Outcome};
 use crate::pipeline::{EvalRequest, Provenance};
 use serde::{Deserialize, Serialize};
@@ -32,6 +33,8 @@ pub struct AnchorStats {
     pub objective: Vec<Option<f64>>,
     /// Outcome on the study seed.
     pub outcome: Outcome,
+    /// Standard error of the study-seed objective within its one evaluation (tracer counting and slabs).
+    pub std_error: Option<f64>,
     /// Mean and sample std of the objective over the fresh (spread) seeds.
     pub fresh_mean: f64,
     pub fresh_std: f64,
@@ -94,6 +97,8 @@ pub struct SearchReport {
     pub result: crate::optimize::SearchResult,
     pub best_x: Option<Vec<f64>>,
     pub best_outcome: Option<Outcome>,
+    /// Standard error of the best design's study-seed objective within its one evaluation.
+    pub best_std_error: Option<f64>,
     /// Best design on the spread seeds: objective per seed, mean, sample std.
     pub best_fresh: Vec<Option<f64>>,
     pub best_fresh_mean: f64,
@@ -176,11 +181,13 @@ pub fn anchor_stats(ev: &StudyEvaluator) -> anyhow::Result<(Vec<AnchorStats>, Ve
     for (name, _, x) in an {
         let mut obj = Vec::new();
         let mut outcome = None;
+        let mut std_error = None;
         for &seed in &seeds {
             let s = it.next().expect("one result per request").map_err(stop)?;
             let o = plan.outcome(&s);
             if seed == st.seed && outcome.is_none() {
                 outcome = Some(o.clone());
+                std_error = objective_std_error(&plan.study.objective, &s);
             }
             obj.push(o.objective());
             rows.push(EvaluationRow {
@@ -204,6 +211,7 @@ pub fn anchor_stats(ev: &StudyEvaluator) -> anyhow::Result<(Vec<AnchorStats>, Ve
             seeds: seeds.clone(),
             objective: obj,
             outcome: outcome.expect("study seed evaluated"),
+            std_error,
             fresh_mean: mean(&fresh),
             fresh_std: sample_std(&fresh),
         });
@@ -275,6 +283,10 @@ pub fn run_search(ev: &StudyEvaluator) -> anyhow::Result<SearchReport> {
     rows.extend(history_rows(ev, &history, "search")?);
     let best_x = result.best.map(|i| history.records[i].x.clone());
     let best_outcome = result.best.map(|i| history.records[i].outcome.clone());
+    let best_std_error = best_x.as_ref().and_then(|x| {
+        let s = ev.cached_summary(&plan.request_at(x, ev.seed))?;
+        objective_std_error(&plan.study.objective, &s)
+    });
     let local_scatter = result.best.and_then(|i| local_scatter(&history, i));
     let mut best_fresh = Vec::new();
     if let Some(x) = &best_x {
@@ -338,6 +350,7 @@ pub fn run_search(ev: &StudyEvaluator) -> anyhow::Result<SearchReport> {
         best_fresh,
         best_x,
         best_outcome,
+        best_std_error,
         result,
         improvements,
         convergence,
