@@ -37,7 +37,8 @@ fn main() -> anyhow::Result<()> {
         _ => {
             let (sim, secs) = settle(&cfg)?;
             if let Some(path) = &bed {
-                std::fs::write(path, sim.checkpoint())?;
+                let bytes = sim.checkpoint();
+                mbopt::io::write_atomic(std::path::Path::new(path), |w| w.write_all(&bytes))?;
             }
             (sim, secs)
         }

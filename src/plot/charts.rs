@@ -172,16 +172,18 @@ fn write_both<C: Drawable>(chart: &C, stem: &Path) -> Result<ChartFiles, ChartEr
         let path = path.to_path_buf();
         move |message: String| ChartError::Draw { path, message }
     };
-    {
-        let root = SVGBackend::new(&svg, SIZE).into_drawing_area();
-        chart.draw(&root).map_err(wrap(&svg))?;
-        root.present().map_err(err).map_err(wrap(&svg))?;
-    }
-    {
-        let root = BitMapBackend::new(&png, SIZE).into_drawing_area();
-        chart.draw(&root).map_err(wrap(&png))?;
-        root.present().map_err(err).map_err(wrap(&png))?;
-    }
+    super::draw_atomic(&svg, |tmp| {
+        let root = SVGBackend::new(tmp, SIZE).into_drawing_area();
+        chart.draw(&root)?;
+        root.present().map_err(err)
+    })
+    .map_err(wrap(&svg))?;
+    super::draw_atomic(&png, |tmp| {
+        let root = BitMapBackend::new(tmp, SIZE).into_drawing_area();
+        chart.draw(&root)?;
+        root.present().map_err(err)
+    })
+    .map_err(wrap(&png))?;
     Ok(ChartFiles { svg, png })
 }
 
@@ -624,7 +626,10 @@ mod tests {
             line_chart(&c, &dir.path().join("b")),
             Err(ChartError::NoData { .. })
         ));
-        let missing = dir.path().join("no/such/dir/c");
+        // Missing folders are created; a folder that cannot be (its parent is a file) is a draw error.
+        let blocker = dir.path().join("file");
+        std::fs::write(&blocker, "").unwrap();
+        let missing = blocker.join("c");
         c.series = vec![Series {
             name: "s".into(),
             points: vec![(0.0, 1.0), (1.0, 2.0)],

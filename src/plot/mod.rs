@@ -5,6 +5,7 @@
 
 pub mod profile;
 
+use std::path::Path;
 use std::sync::Once;
 
 pub mod charts;
@@ -25,4 +26,20 @@ pub fn register_font() {
             .map_err(|_| "embedded font")
             .expect("embedded DejaVu Sans is a valid TTF");
     });
+}
+
+/// Draw one plot file atomically through `crate::io::write_atomic_via_path` (temp file with the same
+/// extension, mode 0644, renamed onto `path`); `draw` renders to the path it is given.
+pub(crate) fn draw_atomic(
+    path: &Path,
+    draw: impl FnOnce(&Path) -> Result<(), String>,
+) -> Result<(), String> {
+    let mut failure = None;
+    crate::io::write_atomic_via_path(path, |tmp| {
+        draw(tmp).map_err(|m| {
+            failure = Some(m);
+            std::io::Error::other("drawing failed")
+        })
+    })
+    .map_err(|e| failure.take().unwrap_or_else(|| e.to_string()))
 }

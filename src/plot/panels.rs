@@ -184,17 +184,17 @@ pub fn panel_chart(c: &PanelChart, stem: &Path) -> Result<(PathBuf, PathBuf), St
     let size = (420 * cols, 320 * rows + 40);
     let svg = stem.with_extension("svg");
     let png = stem.with_extension("png");
-    {
-        let root = SVGBackend::new(&svg, size).into_drawing_area();
-        draw(c, &root).map_err(|e| format!("{}: {e}", svg.display()))?;
-        root.present()
-            .map_err(|e| format!("{}: {e}", svg.display()))?;
-    }
-    {
-        let root = BitMapBackend::new(&png, size).into_drawing_area();
-        draw(c, &root).map_err(|e| format!("{}: {e}", png.display()))?;
-        root.present()
-            .map_err(|e| format!("{}: {e}", png.display()))?;
-    }
+    super::draw_atomic(&svg, |tmp| {
+        let root = SVGBackend::new(tmp, size).into_drawing_area();
+        draw(c, &root)?;
+        root.present().map_err(err)
+    })
+    .map_err(|e| format!("{}: {e}", svg.display()))?;
+    super::draw_atomic(&png, |tmp| {
+        let root = BitMapBackend::new(tmp, size).into_drawing_area();
+        draw(c, &root)?;
+        root.present().map_err(err)
+    })
+    .map_err(|e| format!("{}: {e}", png.display()))?;
     Ok((svg, png))
 }

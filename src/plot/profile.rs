@@ -118,22 +118,21 @@ pub fn write_profile_plot(stem: &Path, p: &Profile, title: &str) -> Result<(), S
     super::register_font();
     let svg = stem.with_extension("svg");
     let png = stem.with_extension("png");
-    // Draw into temporary names and rename, so an interrupted run leaves no half-written plot.
-    let (tsvg, tpng) = (
-        stem.with_extension("tmp.svg"),
-        stem.with_extension("tmp.png"),
-    );
-    draw(
-        SVGBackend::new(&tsvg, (800, 600)).into_drawing_area(),
-        p,
-        title,
-    )?;
-    draw(
-        BitMapBackend::new(&tpng, (800, 600)).into_drawing_area(),
-        p,
-        title,
-    )?;
-    std::fs::rename(&tsvg, &svg).map_err(|e| e.to_string())?;
-    std::fs::rename(&tpng, &png).map_err(|e| e.to_string())?;
+    super::draw_atomic(&svg, |tmp| {
+        draw(
+            SVGBackend::new(tmp, (800, 600)).into_drawing_area(),
+            p,
+            title,
+        )
+    })
+    .map_err(|e| format!("{}: {e}", svg.display()))?;
+    super::draw_atomic(&png, |tmp| {
+        draw(
+            BitMapBackend::new(tmp, (800, 600)).into_drawing_area(),
+            p,
+            title,
+        )
+    })
+    .map_err(|e| format!("{}: {e}", png.display()))?;
     Ok(())
 }
