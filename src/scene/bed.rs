@@ -220,15 +220,18 @@ pub fn prepare(spec: &BedSpec, progress: &mut dyn FnMut(f64)) -> Result<Bed, Sce
 /// Solid fraction of the bed interior, two mean diameters away from the walls, the floor and the top: the
 /// volume of every sphere centred there over the interior volume (unbiased for a homogeneous packing).
 pub fn interior_packing(spec: &BedSpec, positions: &[[f64; 3]], radii: &[f64]) -> f64 {
-    // Two mean diameters, or a quarter of the depth for beds shallower than five diameters (so the interior
-    // is never empty).
-    let m = if spec.depth_m > 10.0 * spec.radius_m {
+    // One margin for every side: two mean diameters, or a quarter of the depth for beds shallower than five
+    // diameters. An axis shorter than five diameters takes a quarter of its own extent instead, so the
+    // interior is never empty: every extent is more than six radii (`BedSpec::check`).
+    let five_diameters = 10.0 * spec.radius_m;
+    let m = if spec.depth_m > five_diameters {
         4.0 * spec.radius_m
     } else {
         0.25 * spec.depth_m
     };
-    let lo = [m, m, m];
-    let hi = [spec.width_m - m, spec.length_m - m, spec.depth_m - m];
+    let extent = [spec.width_m, spec.length_m, spec.depth_m];
+    let lo = extent.map(|e| if e > five_diameters { m } else { 0.25 * e });
+    let hi = [0, 1, 2].map(|k| extent[k] - lo[k]);
     let vol: f64 = positions
         .iter()
         .zip(radii)
@@ -281,5 +284,49 @@ mod tests {
         // Same seed, same bed, bit for bit.
         let again = prepare(&spec, &mut |_| {}).unwrap();
         assert_eq!(again.positions, bed.positions);
+    }
+
+    /// A simple-cubic lattice of pitch 2R filling the bed: solid fraction π/6.
+    fn cubic(spec: &BedSpec) -> (Vec<[f64; 3]>, Vec<f64>) {
+        let r = spec.radius_m;
+        let n = |e: f64| (e / (2.0 * r)).round() as usize;
+        let mut x = Vec::new();
+        for k in 0..n(spec.depth_m) {
+            for j in 0..n(spec.length_m) {
+                for i in 0..n(spec.width_m) {
+                    x.push([i, j, k].map(|c| r + 2.0 * r * c as f64));
+                }
+            }
+        }
+        let radii = vec![r; x.len()];
+        (x, radii)
+    }
+
+    #[test]
+    fn interior_packing_exists_for_every_allowed_bed() {
+        let spec = |width_m: f64, depth_m: f64, radius_m: f64| BedSpec {
+            length_m: 0.2,
+            width_m,
+            depth_m,
+            radius_m,
+            radius_spread: 0.0,
+            seed: 1,
+            dt_factor: 0.2,
+            soil: SoilFile::paper(),
+            algorithm: BED_ALGORITHM,
+        };
+        let sc = std::f64::consts::PI / 6.0;
+        // A wide bed, a shallow one, and the narrowest allowed width (0.1 m) with R = 12.5 mm in a deep bed:
+        // a margin of two diameters on both sides left no interior across the width (0/0 = NaN).
+        for s in [
+            spec(0.1, 0.1, 0.005),
+            spec(0.1, 0.04, 0.005),
+            spec(0.1, 0.2, 0.0125),
+        ] {
+            assert!(s.check().is_ok(), "{s:?}");
+            let (x, r) = cubic(&s);
+            let phi = interior_packing(&s, &x, &r);
+            assert!((phi - sc).abs() < 1e-9, "{phi} for {s:?}");
+        }
     }
 }
