@@ -4,6 +4,7 @@
 
 use super::materials::material_table;
 use super::SceneError;
+use crate::config::fidelity::{check_bed_memory, MemoryLimit, BED_FILL_FRACTION};
 use crate::config::soil::SoilFile;
 use crate::dem::{rayleigh_time, AxisWall, ParticleInit, SimConfig, Simulation, SOIL};
 use rand::{Rng, SeedableRng};
@@ -90,6 +91,14 @@ impl BedSpec {
                 return bad(n, v, "more than 6 particle radii");
             }
         }
+        check_bed_memory(
+            self.length_m,
+            self.width_m,
+            self.depth_m,
+            self.radius_m,
+            &MemoryLimit::machine(),
+        )
+        .map_err(|e| SceneError::Invalid(format!("bed preparation refused: {e}")))?;
         Ok(())
     }
 
@@ -113,8 +122,8 @@ impl BedSpec {
     }
 }
 
-/// Lattice layers and fill height [m] so that the particles' solid volume is 0.68 × the bed volume: more than
-/// a random close packing (0.64) holds, so the trimmed bed reaches its full depth.
+/// Lattice layers and fill height [m] so that the particles' solid volume is [`BED_FILL_FRACTION`] × the bed
+/// volume.
 fn fill_layers(spec: &BedSpec) -> (usize, usize, usize, f64) {
     let rmax = spec.radius_m * (1.0 + spec.radius_spread);
     let a = 2.2 * rmax;
@@ -125,9 +134,15 @@ fn fill_layers(spec: &BedSpec) -> (usize, usize, usize, f64) {
         * std::f64::consts::PI
         * spec.radius_m.powi(3)
         * (1.0 + spec.radius_spread.powi(2));
-    let needed = 0.68 * spec.width_m * spec.length_m * spec.depth_m / v_mean;
+    let needed = BED_FILL_FRACTION * spec.width_m * spec.length_m * spec.depth_m / v_mean;
     let nz = (needed / (nx * ny) as f64).ceil().max(1.0) as usize;
     (nx, ny, nz, 2.4 * rmax + nz as f64 * a)
+}
+
+/// Particles of the lattice fill of `spec` (the most a preparation holds at once).
+pub fn lattice_particles(spec: &BedSpec) -> usize {
+    let (nx, ny, nz, _) = fill_layers(spec);
+    nx * ny * nz
 }
 
 /// Lattice fill of the box with jitter and radii drawn from the seed.
@@ -284,6 +299,39 @@ mod tests {
         // Same seed, same bed, bit for bit.
         let again = prepare(&spec, &mut |_| {}).unwrap();
         assert_eq!(again.positions, bed.positions);
+    }
+
+    #[test]
+    fn memory_estimate_covers_the_lattice_of_every_preset() {
+        for (name, _) in crate::config::fidelity::EMBEDDED {
+            let f = crate::config::fidelity::resolve(name).unwrap().fidelity;
+            for spread in [0.0, 0.1, 0.5] {
+                let spec = BedSpec {
+                    length_m: f.bed_length_m,
+                    width_m: f.bed_width_m,
+                    depth_m: f.bed_depth_m,
+                    radius_m: f.particle_radius_mm * 1e-3,
+                    radius_spread: spread,
+                    seed: 1,
+                    dt_factor: f.dt_factor,
+                    soil: SoilFile::paper(),
+                    algorithm: BED_ALGORITHM,
+                };
+                let n = lattice_particles(&spec) as f64;
+                let est = crate::config::fidelity::bed_memory(
+                    spec.length_m,
+                    spec.width_m,
+                    spec.depth_m,
+                    spec.radius_m,
+                )
+                .particles;
+                // An upper bound, tight for a monodisperse bed.
+                assert!(est >= n, "{name}, spread {spread}: {est} < {n}");
+                if spread == 0.0 {
+                    assert!(est < 1.1 * n, "{name}: {est} vs {n}");
+                }
+            }
+        }
     }
 
     /// A simple-cubic lattice of pitch 2R filling the bed: solid fraction π/6.
