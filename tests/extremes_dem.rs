@@ -1,7 +1,7 @@
 //! Stability at the extremes (issue 7, item 4, engine part): each physical and numerical parameter pushed to the
-//! ends of its allowed range on a small cohesive bed ploughed by a moving share. Every in-range value must stay
-//! bounded (no NaN, kinetic energy below the work the share can do, overlaps below the engine's guard); a time
-//! step above the stable limit is refused before the first step with the limit in the message. A rigid tool
+//! ends of its allowed range on a small cohesive bed ploughed by a moving share. Every in-range value must run
+//! and stay bounded (no NaN, kinetic energy below the work the share can do, overlaps below the engine's
+//! guard); a time step above the stable limit is refused before the first step with the limit in the message. A rigid tool
 //! that crushes soil against the rigid floor (an overhanging plate whose edge runs 1.25 diameters above the
 //! floor, μ = 1) is stopped by the overlap guard with a typed error naming the step and both particles — never a
 //! panic, a NaN or a silent continuation.
@@ -143,20 +143,31 @@ fn run_with(c: Case, tool: Plate) -> Result<f64, DemError> {
 }
 
 /// Bounded: the soil cannot gain more specific kinetic energy than a few times what the share imposes
-/// (½ (2v)² for a particle thrown at twice the share speed) plus free fall from the top of the bed. The only
-/// accepted refusal is a time step above the stable limit, refused before the first step with the limit named.
+/// (½ (2v)² for a particle thrown at twice the share speed) plus free fall from the top of the bed. An
+/// in-range case must run: a refusal is a failure like a blow-up.
 fn check(c: Case) {
     match run(c) {
         Ok(ke) => {
             let bound = 4.0 * 0.5 * (2.0 * c.speed).powi(2) + 9.81 * 0.5;
             assert!(ke < bound, "{c:?}: specific KE {ke} J/kg above {bound}");
         }
-        Err(e @ DemError::TimeStepTooLarge { .. }) => {
+        Err(e) => panic!("{c:?}: in-range parameters refused or blew up: {e}"),
+    }
+}
+
+/// Above the stable limit: refused before the first step with `TimeStepTooLarge`, the limit and its
+/// criterion (`reason`) named.
+fn refused(c: Case, reason: &str) {
+    match run(c) {
+        Err(e @ DemError::TimeStepTooLarge { dt, limit, .. }) => {
+            assert!(dt > limit, "{c:?}: dt {dt} ≤ limit {limit}");
             let msg = e.to_string();
-            assert!(msg.contains("limit"), "{c:?}: unclear refusal: {msg}");
-            eprintln!("{c:?} refused: {msg}");
+            assert!(
+                msg.contains("stable limit") && msg.contains(reason),
+                "{c:?}: unclear refusal: {msg}"
+            );
         }
-        Err(e) => panic!("{c:?}: in-range parameters blew up: {e}"),
+        other => panic!("{c:?}: dt above the stable limit accepted: {other:?}"),
     }
 }
 
@@ -188,36 +199,55 @@ fn contact_parameters_at_the_ends_of_their_ranges() {
 
 #[test]
 fn stiffness_speed_size_and_time_step_at_the_ends_of_their_ranges() {
-    for e in [1e6, 1e9] {
-        check(Case { e_soil: e, ..BASE });
-    }
-    // At E = 1e6 Pa, 0.2 T_R is above the Hertz limit (refused above); below it the soft soil runs bounded.
-    let soft = Case {
+    // The stable step is min(0.4 T_R, T_h(5 m/s) / 8) (README "Allowed ranges"); the Hertz term binds for
+    // soft soil: against the steel share it is 0.147 T_R at E = 1e6 Pa, 0.233 T_R at 1e8 and 0.294 T_R at
+    // 1e9, whatever R (T_h and T_R both scale with R). So each stiffness runs at a step it allows.
+    check(Case {
         e_soil: 1e6,
         dt_factor: 0.12,
         ..BASE
-    };
-    assert!(run(soft).is_ok(), "{soft:?}: {:?}", run(soft));
+    });
+    check(Case {
+        e_soil: 1e9,
+        ..BASE
+    });
     for v in [0.1, 3.0] {
         check(Case { speed: v, ..BASE });
     }
     for r in [0.003, 0.01] {
         check(Case { radius: r, ..BASE });
     }
-    for f in [0.05, 0.4] {
+    // dt from 0.05 T_R to just below the limit at E = 1e8 Pa.
+    for f in [0.05, 0.23] {
         check(Case {
             dt_factor: f,
             ..BASE
         });
     }
-    // Above the stable limit the engine refuses, naming the limit.
-    match run(Case {
-        dt_factor: 0.9,
-        ..BASE
-    }) {
-        Err(DemError::TimeStepTooLarge { dt, limit, .. }) => assert!(dt > limit),
-        other => panic!("dt = 0.9 T_R accepted: {other:?}"),
-    }
+    // Above the limit the engine refuses, naming it: the Hertz criterion for soft soil and for 0.4 T_R at
+    // E = 1e8, the Rayleigh fraction for 0.9 T_R.
+    refused(
+        Case {
+            e_soil: 1e6,
+            ..BASE
+        },
+        "Hertz contact time",
+    );
+    refused(
+        Case {
+            dt_factor: 0.4,
+            ..BASE
+        },
+        "Hertz contact time",
+    );
+    refused(
+        Case {
+            e_soil: 1e11,
+            dt_factor: 0.9,
+            ..BASE
+        },
+        "Rayleigh time",
+    );
 }
 
 /// A crushing jam (rigid overhanging plate, rigid floor, μ = 1: nothing can slide out of the wedge) is what the
