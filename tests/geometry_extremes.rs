@@ -87,7 +87,8 @@ const HI: [f64; 7] = [
 
 #[test]
 fn every_corner_is_valid_or_refused_clearly() {
-    let mut valid = 0;
+    // Meshes per design: [literature (5 variables, 32 corners), modified (7 variables, 128 corners)].
+    let mut valid = [0; 2];
     for modified in [false, true] {
         let dims = if modified { 7 } else { 5 };
         for mask in 0..(1u32 << dims) {
@@ -100,14 +101,17 @@ fn every_corner_is_valid_or_refused_clearly() {
                 };
             }
             match check(&spec(v, modified)) {
-                Ok(true) => valid += 1,
+                Ok(true) => valid[modified as usize] += 1,
                 Ok(false) => {}
                 Err(e) => panic!("corner {v:?} (modified: {modified}): {e}"),
             }
         }
     }
-    // Half the corners have θ0 + Δθ = 105° and must be refused; the rest must mostly mesh.
-    assert!(valid >= 40, "only {valid} corners produced a mesh");
+    // A quarter of the corners have θ0 + Δθ = 65° + 40° = 105° and are refused (8 of 32, 32 of 128). Of the
+    // other 96 modified corners, the quarter with Δh = −25 mm and the vertical semi-axis at 300 mm (75 mm at
+    // 1/4 scale, above R1 = 66.6 mm) are refused as not constructible (24). The remaining 24 + 72 = 96 of the
+    // 160 corners mesh.
+    assert_eq!(valid, [24, 72], "corners that produced a mesh");
 }
 
 #[test]
