@@ -1,10 +1,11 @@
-//! A tiny real cylinder lift: the heap angle is finite and physical, and cohesion does not lower it.
+//! Tiny real cylinder lifts: the heap angle is the one this scene is measured to give, and cohesion does not
+//! lower it.
 
 use mbopt::config::soil::SoilFile;
 use mbopt::repose::{fill, lift, HeapFit, LiftSpec};
 use std::time::Instant;
 
-fn spec(gamma: f64, v: f64) -> LiftSpec {
+fn spec(gamma: f64, v: f64, seed: u64) -> LiftSpec {
     let mut soil = SoilFile::paper();
     soil.soil_soil.cohesion_energy_density_j_m3 = gamma;
     LiftSpec {
@@ -17,68 +18,80 @@ fn spec(gamma: f64, v: f64) -> LiftSpec {
         dt_factor: 0.25,
         rest_speed_m_s: 0.01,
         max_rest_time_s: 0.4,
-        seed: 11,
+        seed,
     }
 }
 
+/// Seeds per cohesion: a heap of ~135 particles varies a lot from bed to bed, their mean much less.
+const SEEDS: [u64; 4] = [11, 12, 13, 14];
+
 #[test]
-fn tiny_lift_gives_a_physical_heap_and_cohesion_does_not_flatten_it() {
-    let mut angles = Vec::new();
+fn tiny_lifts_give_the_measured_heap_angle_and_cohesion_does_not_flatten_it() {
+    // Mean and standard error over the seeds, per cohesion.
+    let mut stats = Vec::new();
     for gamma in [0.0, 50_000.0] {
-        let s = spec(gamma, 0.5);
-        let t = Instant::now();
-        let filled = fill(&s, &mut |_| {}).unwrap();
-        let t_fill = t.elapsed().as_secs_f64();
-        if gamma == 0.0 {
-            // Determinism: the same fill, bit for bit, on one thread.
-            let one = rayon::ThreadPoolBuilder::new()
-                .num_threads(1)
-                .build()
-                .unwrap()
-                .install(|| fill(&s, &mut |_| {}).unwrap());
-            assert_eq!(one, filled);
+        let mut angles = Vec::new();
+        for seed in SEEDS {
+            let s = spec(gamma, 0.5, seed);
+            let t = Instant::now();
+            let filled = fill(&s, &mut |_| {}).unwrap();
+            let t_fill = t.elapsed().as_secs_f64();
+            if gamma == 0.0 && seed == SEEDS[0] {
+                // Determinism: the same fill, bit for bit, on one thread.
+                let one = rayon::ThreadPoolBuilder::new()
+                    .num_threads(1)
+                    .build()
+                    .unwrap()
+                    .install(|| fill(&s, &mut |_| {}).unwrap());
+                assert_eq!(one, filled);
+            }
+            let fit = HeapFit::for_radius(s.radius_m, 3.0 * s.cylinder_diameter_m);
+            let r = lift(&s, &filled, &fit, &mut |_| {}).unwrap();
+            eprintln!(
+                "Γ = {gamma}, seed {seed}: {} particles, fill {} steps {t_fill:.1} s, lift {} steps {:.1} s \
+                 wall, rest {} ({:.4} m/s), angle {:.2}° ± {:.2}° over {} sectors, height {:.1} mm",
+                filled.positions.len(),
+                filled.steps,
+                r.steps,
+                t.elapsed().as_secs_f64() - t_fill,
+                r.at_rest,
+                r.rms_speed_m_s,
+                r.heap.mean_deg,
+                r.heap.std_deg,
+                r.heap.sectors.len(),
+                r.heap.height_m * 1e3
+            );
+            assert!(r.heap.mean_deg.is_finite(), "{:?}", r.heap);
+            assert!(r.at_rest, "heap still moving at {} m/s", r.rms_speed_m_s);
+            assert!(
+                r.heap.sectors.len() >= 6,
+                "only {} sectors fitted",
+                r.heap.sectors.len()
+            );
+            angles.push(r.heap.mean_deg);
         }
-        let fit = HeapFit::for_radius(s.radius_m, 3.0 * s.cylinder_diameter_m);
-        let r = lift(&s, &filled, &fit, &mut |_| {}).unwrap();
-        eprintln!(
-            "Γ = {gamma}: {} particles, fill {} steps {t_fill:.1} s, lift {} steps {:.1} s wall, \
-             rest {} ({:.4} m/s), angle {:.2}° ± {:.2}° over {} sectors, height {:.1} mm",
-            filled.positions.len(),
-            filled.steps,
-            r.steps,
-            t.elapsed().as_secs_f64() - t_fill,
-            r.at_rest,
-            r.rms_speed_m_s,
-            r.heap.mean_deg,
-            r.heap.std_deg,
-            r.heap.sectors.len(),
-            r.heap.height_m * 1e3
-        );
-        let a = &r.heap;
-        // A heap, not a column or a flat spill: the angle of a slumped granular pile lies between the
-        // 5° of a near-frictionless flow and the 60° a strongly cohesive plug can stand at.
+        let n = angles.len() as f64;
+        let mean = angles.iter().sum::<f64>() / n;
+        let sd = (angles.iter().map(|a| (a - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+        eprintln!("Γ = {gamma}: {mean:.2}° ± {sd:.2}° over seeds {SEEDS:?}");
+        // The angle of this scene at 0.5 m/s, measured over seeds 1–20: 19.4° (seed spread 4.6°) at Γ = 0 and
+        // 19.2° (5.0°) at Γ = 50 000 J/m³, as the README's sweep gives at this speed (18.8–19.3° ± 0.6° at
+        // R = 4 mm, D = 80 mm; Γ moves it less than the seed spread). The mean of four seeds has a standard
+        // error of 5° / √4 = 2.5°: three of them around 19.3° is 12–27°.
         assert!(
-            a.mean_deg.is_finite() && (5.0..60.0).contains(&a.mean_deg),
-            "{a:?}"
+            (12.0..27.0).contains(&mean),
+            "Γ = {gamma}: mean angle {mean:.2}° over seeds {SEEDS:?} ({angles:?}) outside 12–27°"
         );
-        assert!(r.at_rest, "heap still moving at {} m/s", r.rms_speed_m_s);
-        assert!(
-            a.sectors.len() >= 6,
-            "only {} sectors fitted",
-            a.sectors.len()
-        );
-        angles.push(a.clone());
+        stats.push((mean, sd / n.sqrt()));
     }
     // Cohesion adds a tensile bond to friction, so the heap stands at least as steep (paper's surface plot:
     // the angle rises with Γ). The comparison allows the measured noise: two standard errors of the
-    // difference of the two sector means (std / √sectors each). Measured here: 18.1° ± 4.9° (Γ = 0) and
-    // 25.3° ± 7.0° (Γ = 50 000 J/m³) over 8 sectors.
-    let se = |a: &mbopt::repose::HeapAngle| a.std_deg / (a.sectors.len() as f64).sqrt();
-    let noise = 2.0 * (se(&angles[0]).powi(2) + se(&angles[1]).powi(2)).sqrt();
+    // difference of the two seed means.
+    let noise = 2.0 * (stats[0].1.powi(2) + stats[1].1.powi(2)).sqrt();
     assert!(
-        angles[1].mean_deg >= angles[0].mean_deg - noise,
+        stats[1].0 >= stats[0].0 - noise,
         "Γ = 50 000: {:.2}° < Γ = 0: {:.2}° − noise {noise:.2}°",
-        angles[1].mean_deg,
-        angles[0].mean_deg
+        stats[1].0,
+        stats[0].0
     );
 }
