@@ -41,8 +41,7 @@ fn eval_runs_one_real_evaluation_and_records_its_inputs() {
     assert_eq!(back, req);
     assert_eq!(doc["request_key"], cache_key(&req).unwrap().0);
     assert_eq!(doc["mbopt_version"], env!("CARGO_PKG_VERSION"));
-    // Read as JSON values: a non-finite field (bed_packing_fraction is NaN on main) is written as null,
-    // which `EvalResult` cannot read back.
+    // Read as JSON values: the fields checked below, whatever else the result holds.
     let r = &doc["result"];
     assert_eq!(r["seed"], 1);
     assert_eq!(r["fidelity"], "micro");
@@ -70,14 +69,23 @@ fn eval_runs_one_real_evaluation_and_records_its_inputs() {
         3,
         "one stress result per bottom"
     );
-    // The inversion index is a sum of four mass fractions (DESIGN.md §5): within [0, 4].
+    // The inversion index (DESIGN.md §5) is 1 for an unmoved bed and about 3 for a slice thrown aside and
+    // turned over completely; every committed run at 1/4 scale (results/fidelity: all levels, seeds and both
+    // designs at 1 m/s; results/reproduce-*: 0.5–1 m/s) lies within 1.48–2.38. An index of a mass fraction
+    // does not scale with the model: 1.3–2.6 at 0.12 scale.
     for i in [m.inversion_left, m.inversion_centre] {
-        assert!((0.0..=4.0).contains(&i), "inversion {i}");
+        assert!((1.3..=2.6).contains(&i), "inversion {i}");
     }
-    // Cutting soil takes a positive draft; stress is computed for every bottom and below yield (240 MPa)
-    // for a 2 mm steel plate under a few newtons.
-    assert!(m.draft_total_n > 0.0, "draft {}", m.draft_total_n);
+    // Loads scale from the committed 1/4-scale runs of the modified design at 1 m/s by s² (inertial pressure
+    // ρv² on an area ∝ s²) to s³ (weight of the furrow slice), s = 0.12 / 0.25: × 0.11–0.23. Total draft
+    // 43–53 N (results/fidelity, reproduce-*) → 5–12 N; the design-peak stress of the 2 mm plate, σ ∝ p L²/t²
+    // with the same s² … s³, 4.6–10 MPa → 0.5–2.3 MPa. Bands ×/÷ 1.5 for the micro bed's noise.
+    assert!(
+        (3.0..=18.0).contains(&m.draft_total_n),
+        "draft {} N",
+        m.draft_total_n
+    );
     assert!(m.wear_total_mm >= 0.0);
     let st = m.stress_max_mpa.expect("micro fidelity computes stress");
-    assert!(st > 0.0 && st < 240.0, "stress {st} MPa");
+    assert!((0.3..=3.5).contains(&st), "stress {st} MPa");
 }
