@@ -1,34 +1,77 @@
-//! Finds non-finite floats in any serialisable value, with the path of the field. serde_json writes NaN
-//! and ±∞ as `null`, which cannot be read back into an `f64`, so writers and cache keys check first.
-//!
-//! Hand-written: a serde `Serializer` that only walks the value (no crate does this).
+//! Finds the first non-finite number in a value before it is written as JSON. serde_json writes NaN and ±∞
+//! as `null` (which then cannot be read back into an `f64`), and does so before any formatter sees the
+//! number, so the check walks the value with its own serializer that only visits fields and records paths.
 
 use serde::ser::{self, Serialize};
 use std::fmt;
 
-/// The path (`speeds[0].metrics.draft_total_n`) and value of the first non-finite float in `value`.
-pub fn first_non_finite<T: Serialize + ?Sized>(value: &T) -> Option<(String, f64)> {
-    let mut w = Walker {
-        path: Vec::new(),
-        found: None,
-    };
-    // Serialisation errors (a map key that is not printable, a failing custom impl) are not ours to
-    // report here: the writer that follows reports them.
-    let _ = value.serialize(&mut w);
-    w.found
+/// The path and value of the first NaN or infinite float in `value`, as `speeds[0].metrics.draft_total_n is
+/// NaN`; `None` when every float is finite (or `value` cannot be serialized at all, which the writer reports).
+pub fn non_finite_field<T: Serialize + ?Sized>(value: &T) -> Option<String> {
+    let mut w = Walker { path: Vec::new() };
+    match value.serialize(&mut w) {
+        Err(Stop::Found(s)) => Some(s),
+        Ok(()) | Err(Stop::Other) => None,
+    }
+}
+
+enum Seg {
+    Field(String),
+    Index(usize),
 }
 
 struct Walker {
-    path: Vec<String>,
-    found: Option<(String, f64)>,
+    path: Vec<Seg>,
 }
 
+impl Walker {
+    fn path(&self) -> String {
+        let mut s = String::new();
+        for seg in &self.path {
+            match seg {
+                Seg::Field(f) if s.is_empty() => s.push_str(f),
+                Seg::Field(f) => {
+                    s.push('.');
+                    s.push_str(f);
+                }
+                Seg::Index(i) => s.push_str(&format!("[{i}]")),
+            }
+        }
+        if s.is_empty() {
+            s.push_str("the value");
+        }
+        s
+    }
+
+    fn within<T: Serialize + ?Sized>(&mut self, seg: Seg, v: &T) -> Result<(), Stop> {
+        self.path.push(seg);
+        let r = v.serialize(&mut *self);
+        self.path.pop();
+        r
+    }
+
+    fn float(&self, v: f64) -> Result<(), Stop> {
+        if v.is_finite() {
+            Ok(())
+        } else {
+            Err(Stop::Found(format!("{} is {v}", self.path())))
+        }
+    }
+}
+
+/// Why the walk stopped: a non-finite float was found, or the value's own serialization failed.
 #[derive(Debug)]
-struct Stop;
+enum Stop {
+    Found(String),
+    Other,
+}
 
 impl fmt::Display for Stop {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str("stop")
+        match self {
+            Stop::Found(s) => f.write_str(s),
+            Stop::Other => f.write_str("not serializable"),
+        }
     }
 }
 
@@ -36,43 +79,47 @@ impl std::error::Error for Stop {}
 
 impl ser::Error for Stop {
     fn custom<T: fmt::Display>(_: T) -> Self {
-        Stop
+        Stop::Other
     }
 }
 
-impl Walker {
-    fn joined(&self) -> String {
-        let mut s = String::new();
-        for p in &self.path {
-            if !p.starts_with('[') && !s.is_empty() {
-                s.push('.');
-            }
-            s.push_str(p);
-        }
-        s
+/// A map key as the text serde_json writes for it.
+fn key_text<T: Serialize + ?Sized>(key: &T) -> String {
+    match serde_json::to_value(key) {
+        Ok(serde_json::Value::String(s)) => s,
+        Ok(v) => v.to_string(),
+        Err(_) => "?".into(),
+    }
+}
+
+/// Sequences, tuples, maps and structs: the walker plus the position inside the compound.
+struct Compound<'a> {
+    w: &'a mut Walker,
+    next: usize,
+    key: Option<String>,
+    /// Segments pushed by an enum variant, popped at the end.
+    variant: bool,
+}
+
+impl Compound<'_> {
+    fn element<T: Serialize + ?Sized>(&mut self, v: &T) -> Result<(), Stop> {
+        let i = self.next;
+        self.next += 1;
+        self.w.within(Seg::Index(i), v)
     }
 
-    fn float(&mut self, v: f64) -> Result<(), Stop> {
-        if !v.is_finite() && self.found.is_none() {
-            self.found = Some((self.joined(), v));
-            return Err(Stop);
+    fn end(self) -> Result<(), Stop> {
+        if self.variant {
+            self.w.path.pop();
         }
         Ok(())
     }
-
-    fn nested<T: Serialize + ?Sized>(&mut self, name: String, v: &T) -> Result<(), Stop> {
-        self.path.push(name);
-        let r = v.serialize(&mut *self);
-        self.path.pop();
-        r
-    }
 }
 
-/// Sequences and maps: counts elements for `[i]` paths and remembers the last map key.
-struct Compound<'a> {
-    w: &'a mut Walker,
-    index: usize,
-    key: String,
+macro_rules! ignore {
+    ($($f:ident: $t:ty),*) => {
+        $(fn $f(self, _: $t) -> Result<(), Stop> { Ok(()) })*
+    };
 }
 
 impl<'a> ser::Serializer for &'a mut Walker {
@@ -86,47 +133,16 @@ impl<'a> ser::Serializer for &'a mut Walker {
     type SerializeStruct = Compound<'a>;
     type SerializeStructVariant = Compound<'a>;
 
-    fn serialize_bool(self, _: bool) -> Result<(), Stop> {
-        Ok(())
-    }
-    fn serialize_i8(self, _: i8) -> Result<(), Stop> {
-        Ok(())
-    }
-    fn serialize_i16(self, _: i16) -> Result<(), Stop> {
-        Ok(())
-    }
-    fn serialize_i32(self, _: i32) -> Result<(), Stop> {
-        Ok(())
-    }
-    fn serialize_i64(self, _: i64) -> Result<(), Stop> {
-        Ok(())
-    }
-    fn serialize_u8(self, _: u8) -> Result<(), Stop> {
-        Ok(())
-    }
-    fn serialize_u16(self, _: u16) -> Result<(), Stop> {
-        Ok(())
-    }
-    fn serialize_u32(self, _: u32) -> Result<(), Stop> {
-        Ok(())
-    }
-    fn serialize_u64(self, _: u64) -> Result<(), Stop> {
-        Ok(())
-    }
+    ignore!(serialize_bool: bool, serialize_i8: i8, serialize_i16: i16, serialize_i32: i32,
+        serialize_i64: i64, serialize_i128: i128, serialize_u8: u8, serialize_u16: u16,
+        serialize_u32: u32, serialize_u64: u64, serialize_u128: u128, serialize_char: char,
+        serialize_str: &str, serialize_bytes: &[u8], serialize_unit_struct: &'static str);
+
     fn serialize_f32(self, v: f32) -> Result<(), Stop> {
-        self.float(v as f64)
+        self.float(v.into())
     }
     fn serialize_f64(self, v: f64) -> Result<(), Stop> {
         self.float(v)
-    }
-    fn serialize_char(self, _: char) -> Result<(), Stop> {
-        Ok(())
-    }
-    fn serialize_str(self, _: &str) -> Result<(), Stop> {
-        Ok(())
-    }
-    fn serialize_bytes(self, _: &[u8]) -> Result<(), Stop> {
-        Ok(())
     }
     fn serialize_none(self) -> Result<(), Stop> {
         Ok(())
@@ -135,9 +151,6 @@ impl<'a> ser::Serializer for &'a mut Walker {
         v.serialize(self)
     }
     fn serialize_unit(self) -> Result<(), Stop> {
-        Ok(())
-    }
-    fn serialize_unit_struct(self, _: &'static str) -> Result<(), Stop> {
         Ok(())
     }
     fn serialize_unit_variant(self, _: &'static str, _: u32, _: &'static str) -> Result<(), Stop> {
@@ -157,73 +170,73 @@ impl<'a> ser::Serializer for &'a mut Walker {
         variant: &'static str,
         v: &T,
     ) -> Result<(), Stop> {
-        self.nested(variant.to_string(), v)
+        self.within(Seg::Field(variant.into()), v)
     }
     fn serialize_seq(self, _: Option<usize>) -> Result<Compound<'a>, Stop> {
-        Ok(Compound {
-            w: self,
-            index: 0,
-            key: String::new(),
-        })
+        Ok(self.compound(None))
     }
-    fn serialize_tuple(self, len: usize) -> Result<Compound<'a>, Stop> {
-        self.serialize_seq(Some(len))
+    fn serialize_tuple(self, _: usize) -> Result<Compound<'a>, Stop> {
+        Ok(self.compound(None))
     }
-    fn serialize_tuple_struct(self, _: &'static str, len: usize) -> Result<Compound<'a>, Stop> {
-        self.serialize_seq(Some(len))
+    fn serialize_tuple_struct(self, _: &'static str, _: usize) -> Result<Compound<'a>, Stop> {
+        Ok(self.compound(None))
     }
     fn serialize_tuple_variant(
         self,
         _: &'static str,
         _: u32,
-        _: &'static str,
-        len: usize,
+        variant: &'static str,
+        _: usize,
     ) -> Result<Compound<'a>, Stop> {
-        self.serialize_seq(Some(len))
+        Ok(self.compound(Some(variant)))
     }
     fn serialize_map(self, _: Option<usize>) -> Result<Compound<'a>, Stop> {
-        self.serialize_seq(None)
+        Ok(self.compound(None))
     }
     fn serialize_struct(self, _: &'static str, _: usize) -> Result<Compound<'a>, Stop> {
-        self.serialize_seq(None)
+        Ok(self.compound(None))
     }
     fn serialize_struct_variant(
         self,
         _: &'static str,
         _: u32,
-        _: &'static str,
+        variant: &'static str,
         _: usize,
     ) -> Result<Compound<'a>, Stop> {
-        self.serialize_seq(None)
+        Ok(self.compound(Some(variant)))
     }
 }
 
-impl Compound<'_> {
-    fn element<T: Serialize + ?Sized>(&mut self, v: &T) -> Result<(), Stop> {
-        let name = format!("[{}]", self.index);
-        self.index += 1;
-        self.w.nested(name, v)
-    }
-    fn field<T: Serialize + ?Sized>(&mut self, name: &str, v: &T) -> Result<(), Stop> {
-        self.w.nested(name.to_string(), v)
+impl Walker {
+    fn compound(&mut self, variant: Option<&'static str>) -> Compound<'_> {
+        if let Some(v) = variant {
+            self.path.push(Seg::Field(v.into()));
+        }
+        Compound {
+            w: self,
+            next: 0,
+            key: None,
+            variant: variant.is_some(),
+        }
     }
 }
 
-macro_rules! seq_like {
-    ($($t:ident :: $m:ident),*) => {$(
-        impl ser::$t for Compound<'_> {
+macro_rules! elements {
+    ($($tr:ident :: $f:ident),*) => {
+        $(impl ser::$tr for Compound<'_> {
             type Ok = ();
             type Error = Stop;
-            fn $m<T: Serialize + ?Sized>(&mut self, v: &T) -> Result<(), Stop> {
+            fn $f<T: Serialize + ?Sized>(&mut self, v: &T) -> Result<(), Stop> {
                 self.element(v)
             }
             fn end(self) -> Result<(), Stop> {
-                Ok(())
+                Compound::end(self)
             }
-        }
-    )*};
+        })*
+    };
 }
-seq_like!(
+
+elements!(
     SerializeSeq::serialize_element,
     SerializeTuple::serialize_element,
     SerializeTupleStruct::serialize_field,
@@ -234,25 +247,21 @@ impl ser::SerializeMap for Compound<'_> {
     type Ok = ();
     type Error = Stop;
     fn serialize_key<T: Serialize + ?Sized>(&mut self, k: &T) -> Result<(), Stop> {
-        self.key = match serde_json::to_value(k) {
-            Ok(serde_json::Value::String(s)) => s,
-            Ok(v) => v.to_string(),
-            Err(_) => "?".into(),
-        };
+        self.key = Some(key_text(k));
         Ok(())
     }
     fn serialize_value<T: Serialize + ?Sized>(&mut self, v: &T) -> Result<(), Stop> {
-        let k = std::mem::take(&mut self.key);
-        self.field(&k, v)
+        let k = self.key.take().unwrap_or_default();
+        self.w.within(Seg::Field(k), v)
     }
     fn end(self) -> Result<(), Stop> {
-        Ok(())
+        Compound::end(self)
     }
 }
 
-macro_rules! struct_like {
-    ($($t:ident),*) => {$(
-        impl ser::$t for Compound<'_> {
+macro_rules! fields {
+    ($($tr:ident),*) => {
+        $(impl ser::$tr for Compound<'_> {
             type Ok = ();
             type Error = Stop;
             fn serialize_field<T: Serialize + ?Sized>(
@@ -260,73 +269,100 @@ macro_rules! struct_like {
                 name: &'static str,
                 v: &T,
             ) -> Result<(), Stop> {
-                self.field(name, v)
+                self.w.within(Seg::Field(name.into()), v)
             }
             fn end(self) -> Result<(), Stop> {
-                Ok(())
+                Compound::end(self)
             }
-        }
-    )*};
+        })*
+    };
 }
-struct_like!(SerializeStruct, SerializeStructVariant);
+
+fields!(SerializeStruct, SerializeStructVariant);
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use super::non_finite_field;
     use serde::Serialize;
     use std::collections::BTreeMap;
 
     #[derive(Serialize)]
-    struct Inner {
-        draft_n: f64,
-        tag: Option<f64>,
+    enum Shape {
+        Point,
+        Circle { r: f64 },
+        Pair(f64, f64),
+        Wrapped(f64),
     }
 
     #[derive(Serialize)]
-    struct Outer {
+    struct Doc {
         name: String,
-        speeds: Vec<Inner>,
-        pair: (f64, f64),
-        by_key: BTreeMap<String, f64>,
+        peak: Option<f64>,
+        shapes: Vec<Shape>,
+        table: BTreeMap<String, [f32; 2]>,
+        #[serde(flatten)]
+        extra: BTreeMap<String, f64>,
     }
 
-    fn outer() -> Outer {
-        Outer {
+    fn doc() -> Doc {
+        Doc {
             name: "x".into(),
-            speeds: vec![
-                Inner {
-                    draft_n: 1.0,
-                    tag: None,
-                },
-                Inner {
-                    draft_n: 2.0,
-                    tag: Some(3.0),
-                },
+            peak: None,
+            shapes: vec![
+                Shape::Point,
+                Shape::Circle { r: 1.0 },
+                Shape::Pair(1.0, 2.0),
+                Shape::Wrapped(3.0),
             ],
-            pair: (0.5, -0.0),
-            by_key: [("a".to_string(), 1.0)].into_iter().collect(),
+            table: BTreeMap::from([("a".to_string(), [1.0, 2.0])]),
+            extra: BTreeMap::from([("z".to_string(), 0.0)]),
         }
     }
 
     #[test]
-    fn finite_values_pass_and_each_non_finite_is_named_by_its_path() {
-        assert_eq!(first_non_finite(&outer()), None);
-        let mut o = outer();
-        o.speeds[1].draft_n = f64::NAN;
-        let (p, v) = first_non_finite(&o).unwrap();
-        assert_eq!(p, "speeds[1].draft_n");
-        assert!(v.is_nan());
-        let mut o = outer();
-        o.speeds[1].tag = Some(f64::INFINITY);
+    fn finite_values_pass_and_each_non_finite_float_is_named_by_its_path() {
+        assert_eq!(non_finite_field(&doc()), None);
+        assert_eq!(non_finite_field(&1.0), None);
+        type Spoil = fn(&mut Doc);
+        let cases: [(Spoil, &str); 7] = [
+            (|d| d.peak = Some(f64::NAN), "peak is NaN"),
+            (
+                |d| d.shapes[1] = Shape::Circle { r: f64::INFINITY },
+                "shapes[1].Circle.r is inf",
+            ),
+            (
+                |d| d.shapes[2] = Shape::Pair(0.0, f64::NEG_INFINITY),
+                "shapes[2].Pair[1] is -inf",
+            ),
+            (
+                |d| d.shapes[3] = Shape::Wrapped(f64::NAN),
+                "shapes[3].Wrapped is NaN",
+            ),
+            (
+                |d| {
+                    d.table.insert("b".into(), [0.0, f32::NAN]);
+                },
+                "table.b[1] is NaN",
+            ),
+            (
+                |d| {
+                    d.extra.insert("w".into(), f64::NAN);
+                },
+                "w is NaN",
+            ),
+            (
+                |d| d.shapes.push(Shape::Pair(f64::NAN, f64::NAN)),
+                "shapes[4].Pair[0] is NaN",
+            ),
+        ];
+        for (spoil, want) in cases {
+            let mut d = doc();
+            spoil(&mut d);
+            assert_eq!(non_finite_field(&d).as_deref(), Some(want));
+        }
         assert_eq!(
-            first_non_finite(&o),
-            Some(("speeds[1].tag".into(), f64::INFINITY))
+            non_finite_field(&f64::NAN).as_deref(),
+            Some("the value is NaN")
         );
-        let mut o = outer();
-        o.pair.1 = f64::NEG_INFINITY;
-        assert_eq!(first_non_finite(&o).unwrap().0, "pair[1]");
-        let mut o = outer();
-        o.by_key.insert("b".into(), f64::NAN);
-        assert_eq!(first_non_finite(&o).unwrap().0, "by_key.b");
     }
 }

@@ -162,7 +162,10 @@ pub fn inversion_error(
     index: &InversionIndex,
     slab_length_m: f64,
 ) -> Result<InversionError, MetricsError> {
-    for (name, len) in [("settled", settled.len()), ("final_positions", final_positions.len())] {
+    for (name, len) in [
+        ("settled", settled.len()),
+        ("final_positions", final_positions.len()),
+    ] {
         same_len(
             "inversion_error",
             "tracers.particle_count",
@@ -246,7 +249,8 @@ pub fn paired_difference(a: &InversionError, b: &InversionError) -> Option<(f64,
     let index = |s: &[Slab]| {
         let sum = |f: fn(&Slab) -> f64| s.iter().map(f).sum::<f64>();
         let (top, bot) = (sum(|x| x.top_kg), sum(|x| x.bottom_kg));
-        (sum(|x| x.h_t_kg) + sum(|x| x.v_t_kg)) / top + (sum(|x| x.h_b_kg) + sum(|x| x.v_b_kg)) / bot
+        (sum(|x| x.h_t_kg) + sum(|x| x.v_t_kg)) / top
+            + (sum(|x| x.h_b_kg) + sum(|x| x.v_b_kg)) / bot
     };
     let d: Vec<f64> = residuals(&sa)
         .iter()
@@ -332,20 +336,33 @@ mod tests {
             idx.push(i.index);
             batch.push(e.index_batch_se.unwrap());
             counting.push(e.index_counting_se);
-            assert_eq!(e.std_error, e.index_batch_se.unwrap().max(e.index_counting_se));
+            assert_eq!(
+                e.std_error,
+                e.index_batch_se.unwrap().max(e.index_counting_se)
+            );
         }
         let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
         let m = mean(&idx);
         let sd = (idx.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (reps - 1) as f64).sqrt();
         // Expected index 1 + 2p; the spread over 300 replicates is within ±12 % of theory (its own
         // sampling error is ≈ 1/√(2·299) = 4 %).
-        assert!((m - (1.0 + 2.0 * p)).abs() < 3.0 * theory / (reps as f64).sqrt() * 1.5, "{m}");
+        assert!(
+            (m - (1.0 + 2.0 * p)).abs() < 3.0 * theory / (reps as f64).sqrt() * 1.5,
+            "{m}"
+        );
         assert!((sd / theory - 1.0).abs() < 0.12, "sd {sd} theory {theory}");
         // Counting error: p̂(1 − p̂)/n per layer, so its mean is within 2 % of theory.
-        assert!((mean(&counting) / theory - 1.0).abs() < 0.02, "{}", mean(&counting));
+        assert!(
+            (mean(&counting) / theory - 1.0).abs() < 0.02,
+            "{}",
+            mean(&counting)
+        );
         // Batch means over 20 slabs: unbiased for the variance up to the ratio estimator's O(1/K) bias.
         let rms_batch = (batch.iter().map(|b| b * b).sum::<f64>() / reps as f64).sqrt();
-        assert!((rms_batch / theory - 1.0).abs() < 0.1, "{rms_batch} vs {theory}");
+        assert!(
+            (rms_batch / theory - 1.0).abs() < 0.1,
+            "{rms_batch} vs {theory}"
+        );
     }
 
     /// Correlated tracers (whole slabs moving together) are what the batch-means error sees and the
@@ -381,7 +398,10 @@ mod tests {
         assert!((sd / 0.1118 - 1.0).abs() < 0.15, "{sd}");
         let rms_batch = (batch.iter().map(|b| b * b).sum::<f64>() / reps as f64).sqrt();
         assert!((rms_batch / sd - 1.0).abs() < 0.15, "{rms_batch} vs {sd}");
-        assert!(mean(&counting) < 0.5 * sd, "the counting floor misses slab correlation");
+        assert!(
+            mean(&counting) < 0.5 * sd,
+            "the counting floor misses slab correlation"
+        );
     }
 
     /// Paired differences on one bed: a design that moves the same tracers as another plus a few more

@@ -66,10 +66,7 @@ pub fn objective_std_error(o: &Objective, s: &EvalSummary) -> Option<f64> {
             Combine::Mean => {
                 Some(v.iter().map(|(_, e)| e * e).sum::<f64>().sqrt() / v.len() as f64)
             }
-            Combine::Min => v
-                .iter()
-                .min_by(|a, b| a.0.total_cmp(&b.0))
-                .map(|&(_, e)| e),
+            Combine::Min => v.iter().min_by(|a, b| a.0.total_cmp(&b.0)).map(|&(_, e)| e),
         }
     };
     let per_speed: Option<Vec<(f64, f64)>> = s
@@ -85,7 +82,10 @@ pub fn objective_std_error(o: &Objective, s: &EvalSummary) -> Option<f64> {
                 })
                 .collect();
             let v = v?;
-            let value = combine(o.combine_furrows, &v.iter().map(|x| x.0).collect::<Vec<_>>());
+            let value = combine(
+                o.combine_furrows,
+                &v.iter().map(|x| x.0).collect::<Vec<_>>(),
+            );
             Some((value, pick(o.combine_furrows, &v)?))
         })
         .collect();

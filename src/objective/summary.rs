@@ -101,7 +101,11 @@ impl EvalSummary {
     /// Standard error of [`Self::value`].
     pub fn std_error(&self, key: &str) -> Option<f64> {
         let m = metric(key)?;
-        let v: Vec<Option<f64>> = self.speeds.iter().map(|s| s.values.get(key).copied()).collect();
+        let v: Vec<Option<f64>> = self
+            .speeds
+            .iter()
+            .map(|s| s.values.get(key).copied())
+            .collect();
         let e: Vec<Option<f64>> = self
             .speeds
             .iter()

@@ -47,7 +47,10 @@ pub fn evaluations_csv(names: &[String], speeds: &[f64], rows: &[EvaluationRow])
         for v in speeds {
             for m in &CATALOGUE {
                 let x = r.summary.as_ref().and_then(|s| s.at_speed(m.key, *v));
-                let e = r.summary.as_ref().and_then(|s| s.std_error_at_speed(m.key, *v));
+                let e = r
+                    .summary
+                    .as_ref()
+                    .and_then(|s| s.std_error_at_speed(m.key, *v));
                 s += &format!(",{},{}", opt(x), opt(e));
             }
         }
@@ -226,7 +229,7 @@ pub fn summary_text(r: &SearchReport) -> String {
         s += &format!(
             "| best | {} | {}{} | {} | {} | {} | {} |\n",
             pm(o.objective(), r.best_std_error),
-            fmt(r.best_fresh_mean),
+            fmt(r.best_fresh_mean.unwrap_or(f64::NAN)),
             spread(r.best_fresh_std),
             c(o, DRAFT_TOTAL),
             c(o, WEAR_TOTAL),
@@ -240,7 +243,7 @@ pub fn summary_text(r: &SearchReport) -> String {
             "| {} | {} | {}{} | {} | {} | {} | {} |\n",
             a.name,
             pm(o.objective(), a.std_error),
-            fmt(a.fresh_mean),
+            fmt(a.fresh_mean.unwrap_or(f64::NAN)),
             spread(a.fresh_std),
             c(o, DRAFT_TOTAL),
             c(o, WEAR_TOTAL),
@@ -250,7 +253,7 @@ pub fn summary_text(r: &SearchReport) -> String {
     }
     s += &format!(
         "\nBest − modified on the fresh seeds: {} (σ = {}): {}.\n",
-        fmt(r.gain_fresh_over_modified),
+        fmt(r.gain_fresh_over_modified.unwrap_or(f64::NAN)),
         fmt(r.seed_spread),
         if r.beats_modified_by_more_than_spread {
             "the best design beats the modified anchor by more than the seed spread and meets the limits"

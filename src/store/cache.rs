@@ -172,14 +172,9 @@ impl Cache {
         result: &R,
     ) -> Result<Key, CacheError> {
         let (request_key, key, path) = self.paths(request, origin)?;
-        if let Some((field, value)) = crate::io::finite::first_non_finite(result) {
+        if let Some(field) = crate::io::finite::non_finite_field(result) {
             return Err(CacheError::Canonical(CanonicalError::NonFinite {
-                path: if field.starts_with('[') {
-                    format!("result{field}")
-                } else {
-                    format!("result.{field}")
-                },
-                value,
+                field: format!("result: {field}"),
             }));
         }
         let ser =
@@ -295,6 +290,6 @@ mod tests {
         let e = cache
             .put(&req(), &origin("dem"), &vec![1.0, f64::NAN])
             .unwrap_err();
-        assert!(e.to_string().contains("result[1]"), "{e}");
+        assert!(e.to_string().contains("result: [1] is NaN"), "{e}");
     }
 }

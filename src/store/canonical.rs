@@ -15,8 +15,8 @@ use thiserror::Error;
 pub enum CanonicalError {
     #[error("cannot be serialised: {0}")]
     Serialise(String),
-    #[error("field `{path}` is {value}: only finite numbers have a canonical form")]
-    NonFinite { path: String, value: f64 },
+    #[error("{field}: only finite numbers have a canonical form")]
+    NonFinite { field: String },
 }
 
 /// A SHA-256 key as 64 lowercase hex digits.
@@ -55,8 +55,8 @@ fn write_canonical(v: &Value, out: &mut String) {
 
 /// Canonical JSON text of `input` (sorted keys, no whitespace, exact floats).
 pub fn canonical_json<T: Serialize>(input: &T) -> Result<String, CanonicalError> {
-    if let Some((path, value)) = crate::io::finite::first_non_finite(input) {
-        return Err(CanonicalError::NonFinite { path, value });
+    if let Some(field) = crate::io::finite::non_finite_field(input) {
+        return Err(CanonicalError::NonFinite { field });
     }
     let v = serde_json::to_value(input).map_err(|e| CanonicalError::Serialise(e.to_string()))?;
     let mut s = String::new();
@@ -149,7 +149,7 @@ mod tests {
         r.design[1] = f64::NAN;
         assert!(matches!(
             key_of(&r),
-            Err(CanonicalError::NonFinite { ref path, .. }) if path == "design[1]"
+            Err(CanonicalError::NonFinite { ref field }) if field == "design[1] is NaN"
         ));
     }
 }

@@ -111,10 +111,10 @@ impl<'a> Evaluations<'a> {
                         .backend
                         .run(&sub, &mut |stage, f| progress(stage, (i as f64 + f) / n));
                     let s = match run {
-                        Ok(r) => match crate::io::finite::first_non_finite(&r) {
+                        Ok(r) => match crate::io::finite::non_finite_field(&r) {
                             None => Stored::Done(Box::new(r)),
-                            Some((field, value)) => Stored::Failed {
-                                reason: format!("{field} is {value} at {v} m/s"),
+                            Some(field) => Stored::Failed {
+                                reason: format!("{field} at {v} m/s"),
                             },
                         },
                         Err(e) => Stored::Failed {

@@ -36,7 +36,8 @@ pub struct AnchorStats {
     /// Standard error of the study-seed objective within its one evaluation (tracer counting and slabs).
     pub std_error: Option<f64>,
     /// Mean and sample std of the objective over the fresh (spread) seeds.
-    pub fresh_mean: f64,
+    /// (`None` when no fresh seed gave an objective).
+    pub fresh_mean: Option<f64>,
     pub fresh_std: f64,
 }
 
@@ -101,10 +102,10 @@ pub struct SearchReport {
     pub best_std_error: Option<f64>,
     /// Best design on the spread seeds: objective per seed, mean, sample std.
     pub best_fresh: Vec<Option<f64>>,
-    pub best_fresh_mean: f64,
+    pub best_fresh_mean: Option<f64>,
     pub best_fresh_std: f64,
     /// Best − modified on fresh seeds, and whether that exceeds the seed spread while feasible.
-    pub gain_fresh_over_modified: f64,
+    pub gain_fresh_over_modified: Option<f64>,
     pub beats_modified_by_more_than_spread: bool,
     /// Best − modified paired by fresh seed (the same bed under both designs: common random numbers), with
     /// whether it differs from zero at 95 % confidence (Student's t; needs two fresh seeds or more).
@@ -129,12 +130,8 @@ pub struct SearchReport {
     pub wall_s: f64,
 }
 
-pub(crate) fn mean(v: &[f64]) -> f64 {
-    if v.is_empty() {
-        f64::NAN
-    } else {
-        v.iter().sum::<f64>() / v.len() as f64
-    }
+pub(crate) fn mean(v: &[f64]) -> Option<f64> {
+    (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
 }
 
 pub(crate) fn stop(e: EvalError) -> anyhow::Error {
@@ -316,7 +313,7 @@ pub fn run_search(ev: &StudyEvaluator) -> anyhow::Result<SearchReport> {
     }
     let fresh: Vec<f64> = best_fresh.iter().flatten().copied().collect();
     let best_fresh_mean = mean(&fresh);
-    let gain = best_fresh_mean - stats[1].fresh_mean;
+    let gain = best_fresh_mean.zip(stats[1].fresh_mean).map(|(b, m)| b - m);
     // stats[1].objective: study seed first, then the spread seeds, aligned with `best_fresh`.
     let paired_gain_fresh = Stat::paired(&best_fresh, stats[1].objective.get(1..).unwrap_or(&[]));
     let verification = match (&plan.verify_fidelity, &plan.study.verify, &best_x) {
@@ -340,7 +337,8 @@ pub fn run_search(ev: &StudyEvaluator) -> anyhow::Result<SearchReport> {
         seed_spread: spread,
         literature,
         modified,
-        beats_modified_by_more_than_spread: result.best_feasible && gain > spread,
+        beats_modified_by_more_than_spread: result.best_feasible
+            && gain.is_some_and(|g| g > spread),
         gain_fresh_over_modified: gain,
         paired_gain_fresh,
         verification,
