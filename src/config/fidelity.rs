@@ -36,6 +36,12 @@ pub struct FidelitySection {
     pub active_margin_m: f64,
     /// Metrics computed at this fidelity.
     pub metrics: Vec<Metric>,
+    /// The inversion index's region boundaries (`[fidelity.inversion]`: `layer_interface`,
+    /// `traced_fraction`); omitted = the paper's reading (halves of the slice, the inner half of each layer
+    /// traced). `traced_fraction = 1` traces the whole of each layer: about twice the tracers, not the paper's
+    /// choice (docs/design.md §5).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inversion: Option<crate::metrics::inversion::InversionRegions>,
 }
 
 /// A fidelity file.
@@ -72,6 +78,22 @@ impl FidelityFile {
             0.0,
             10.0,
             "m",
+        )
+        .rule(
+            f.inversion
+                .as_ref()
+                .is_none_or(|r| r.layer_interface > 0.0 && r.layer_interface < 1.0),
+            "fidelity.inversion.layer_interface",
+            format!("{:?}", f.inversion.as_ref().map(|r| r.layer_interface)),
+            "allowed: greater than 0 and less than 1 (fraction of the working depth)",
+        )
+        .rule(
+            f.inversion
+                .as_ref()
+                .is_none_or(|r| r.traced_fraction > 0.0 && r.traced_fraction <= 1.0),
+            "fidelity.inversion.traced_fraction",
+            format!("{:?}", f.inversion.as_ref().map(|r| r.traced_fraction)),
+            "allowed: greater than 0, at most 1 (fraction of each layer traced)",
         )
         .rule(
             !f.metrics.is_empty(),
@@ -271,6 +293,40 @@ mod tests {
             "24.0 GB of a 24 GB test machine",
         ] {
             assert!(e.contains(part), "`{part}` missing: {e}");
+        }
+    }
+
+    /// The inversion regions are optional (omitted: the paper's reading, and the request key of a preset
+    /// does not change); out-of-range boundaries are refused with the field.
+    #[test]
+    fn inversion_regions_are_optional_and_checked() {
+        let tiny = resolve("tiny").unwrap();
+        assert_eq!(tiny.fidelity.inversion, None);
+        assert!(!serde_json::to_string(&tiny.fidelity)
+            .unwrap()
+            .contains("\"inversion\":"));
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("f.toml");
+        let text = toml::to_string(&tiny).unwrap();
+        for (frac, ok) in [(1.0, true), (0.5, true), (0.0, false), (1.5, false)] {
+            std::fs::write(
+                &p,
+                format!("{text}\n[fidelity.inversion]\ntraced_fraction = {frac}\n"),
+            )
+            .unwrap();
+            match FidelityFile::load(&p) {
+                Ok(f) => {
+                    assert!(ok, "{frac} accepted");
+                    assert_eq!(f.fidelity.inversion.unwrap().traced_fraction, frac);
+                }
+                Err(e) => {
+                    assert!(!ok, "{frac} refused: {e}");
+                    assert!(
+                        e.to_string().contains("fidelity.inversion.traced_fraction"),
+                        "{e}"
+                    );
+                }
+            }
         }
     }
 

@@ -179,12 +179,8 @@ pub fn write_outputs(out: &Path, req: &EvalRequest, r: &EvalResult, d: &EvalDeta
             y_max_m: m.traced_y_m.1,
         };
         let masses = d.bed.masses();
-        let tracers = assign_tracers(
-            &d.bed.positions,
-            &masses,
-            &slice,
-            &InversionRegions::default(),
-        )?;
+        let regions: InversionRegions = req.fidelity.inversion.clone().unwrap_or_default();
+        let tracers = assign_tracers(&d.bed.positions, &masses, &slice, &regions)?;
         for (layer, lname) in [(Layer::Top, "top"), (Layer::Bottom, "bottom")] {
             for (axis, aname) in [(0usize, "x, lateral"), (2, "z, height")] {
                 let (b0, w0) = tracers.layer_coordinates(&d.bed.positions, layer, axis)?;

@@ -9,7 +9,7 @@ use crate::config::fidelity::Metric;
 use crate::fea::{analyse, StressResult, TriangleLoads};
 use crate::metrics::wear::ArchardParams;
 use crate::scene::bed::Bed;
-use crate::scene::evaluate::evaluate;
+use crate::scene::evaluate::evaluate_with;
 use crate::scene::plough::{run, run_observed, FrameSink, PloughRun, PloughSpec};
 use crate::store::canonical::request_key;
 use anyhow::{Context, Result};
@@ -118,7 +118,8 @@ pub fn run_evaluation_with_frames(
             }
             None => run(&bed, &spec, &mut |f| progress(&label, f))?,
         };
-        let metrics = evaluate(&bed, &spec, &r, &archard)?;
+        let regions = req.fidelity.inversion.clone().unwrap_or_default();
+        let metrics = evaluate_with(&bed, &spec, &r, &archard, &regions)?;
         let mut bottom_stress = Vec::new();
         let mut full = Vec::new();
         if want_stress {

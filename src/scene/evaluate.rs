@@ -79,6 +79,17 @@ pub fn evaluate(
     run: &PloughRun,
     archard: &ArchardParams,
 ) -> Result<PloughMetrics, SceneError> {
+    evaluate_with(bed, spec, run, archard, &InversionRegions::default())
+}
+
+/// As [`evaluate`] with the inversion index's region boundaries `regions`.
+pub fn evaluate_with(
+    bed: &Bed,
+    spec: &PloughSpec,
+    run: &PloughRun,
+    archard: &ArchardParams,
+    regions: &InversionRegions,
+) -> Result<PloughMetrics, SceneError> {
     let bs = &bed.spec;
     let a = spec.working_depth_m;
     let b = spec.cut_width_m;
@@ -126,7 +137,6 @@ pub fn evaluate(
         });
     }
     let masses = bed.masses();
-    let regions = InversionRegions::default();
     let slice = |k: usize| -> (TargetSlice, f64) {
         let w = bottoms[k].furrow_width_m.unwrap_or(b);
         (
@@ -143,8 +153,8 @@ pub fn evaluate(
     };
     let (sl, wl) = slice(2);
     let (sc, wc) = slice(1);
-    let tl = assign_tracers(&bed.positions, &masses, &sl, &regions)?;
-    let tc = assign_tracers(&bed.positions, &masses, &sc, &regions)?;
+    let tl = assign_tracers(&bed.positions, &masses, &sl, regions)?;
+    let tc = assign_tracers(&bed.positions, &masses, &sc, regions)?;
     let inversion = plough_inversion(&tl, &tc, &run.final_positions)?;
     let slab = SLAB_DIAMETERS * 2.0 * bs.radius_m;
     let error = |t, i| inversion_error(t, &bed.positions, &run.final_positions, i, slab);
