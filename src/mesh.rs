@@ -1,7 +1,8 @@
 //! Triangle meshes shared by the geometry generator, the DEM mesh tools and the shell FE model.
 //!
-//! Plain arrays (SI units, metres): the DEM converts to parry3d-f64 shapes where it needs queries,
-//! the FE model assembles on the same vertex/triangle numbering so per-triangle fields line up.
+//! Plain arrays (SI units, metres): the DEM builds its own topology and a parry3d-f64 BVH of the
+//! triangles from them, the FE model assembles on the same vertex/triangle numbering so per-triangle
+//! fields line up.
 
 use serde::{Deserialize, Serialize};
 

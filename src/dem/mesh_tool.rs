@@ -8,13 +8,30 @@
 //! adjacent face) and no adjacent face is touched; a vertex contact only if the centre lies behind every
 //! incident edge and no incident face or edge is touched. A sphere on a flat mesh thus gets exactly one
 //! contact wherever it sits; a concave crease gets one per face, a convex ridge one on the edge.
+//!
+//! Candidates: at each neighbour rebuild a particle lists the triangles within its radius + skin
+//! (`Tool::candidates`); the broad phase is a parry3d-f64 BVH of the triangles in the tool's reference
+//! pose, queried per particle (the exact distance test decides, so the lists are those of a brute-force
+//! scan). Every step tests only those lists (`Tool::detect`). Measured against the alternatives in
+//! `examples/mesh_query_vs_parry.rs` (docs/parry.md).
 
 use std::collections::HashMap;
 
+use parry3d_f64::bounding_volume::Aabb;
+use parry3d_f64::math::Vector;
+use parry3d_f64::partitioning::{Bvh, BvhBuildStrategy};
+use rayon::prelude::*;
+
 use super::contact::ContactHistory;
 use super::error::{DemError, DemResult};
+use super::neighbour::Grid;
 use super::vec3::{add, cross, dot, mat_vec, norm, norm2, rotation_matrix, scale, sub, V3};
 use crate::mesh::TriMesh;
+
+/// Growth of the BVH query box beyond a sphere's reach [m]: covers the rounding between the world pose
+/// and the reference pose (~1e-15 m for coordinates of metres), so the broad phase never misses a
+/// triangle the exact distance test would keep.
+const BROAD_MARGIN_M: f64 = 1e-9;
 
 /// Prescribed rigid motion: translation at constant velocity, optional rotation at constant angular
 /// velocity about a pivot that travels with the tool.
@@ -198,6 +215,9 @@ pub struct Tool {
     /// Current world vertex positions [m].
     pub(crate) vertices: Vec<V3>,
     pub(crate) topo: Topology,
+    /// Bounding-volume hierarchy (parry3d-f64) of the triangles in the reference pose (`mesh`): the
+    /// broad phase of the rebuild's candidate lists.
+    pub(crate) bvh: Bvh,
     /// Rotation of the current pose relative to the reference.
     pub(crate) rot: [[f64; 3]; 3],
     /// Current pivot position [m].
@@ -269,8 +289,17 @@ impl Tool {
             .iter()
             .map(|&v| norm(sub(v, motion.pivot)))
             .fold(0.0, f64::max);
+        let boxes: Vec<Aabb> = (0..nt)
+            .map(|t| {
+                let c = mesh.corners(t);
+                let lo = [0, 1, 2].map(|k| c[0][k].min(c[1][k]).min(c[2][k]));
+                let hi = [0, 1, 2].map(|k| c[0][k].max(c[1][k]).max(c[2][k]));
+                Aabb::new(Vector::from_array(lo), Vector::from_array(hi))
+            })
+            .collect();
         Ok(Self {
             topo: Topology::new(&mesh),
+            bvh: Bvh::from_leaves(BvhBuildStrategy::Binned, &boxes),
             vertices: mesh.vertices.clone(),
             rot: rotation_matrix([0.0; 3]),
             pivot_now: motion.pivot,
@@ -351,6 +380,70 @@ impl Tool {
     pub(crate) fn distance(&self, p: V3, t: u32) -> f64 {
         let [a, b, c] = self.corners(t);
         norm(sub(p, closest_point(p, a, b, c).0))
+    }
+
+    /// The rebuild's candidate pairs (particle, `tool`, triangle) of this tool, in no particular order:
+    /// every active particle p and triangle t with distance(x_p, t) < r_p + skin. The particles in the
+    /// grid cells of the tool's box grown by r_max + skin are taken one by one (in parallel), each
+    /// through the triangle BVH in the reference pose, then by the exact distance test.
+    pub(crate) fn candidates(
+        &self,
+        tool: u32,
+        grid: &Grid,
+        (pos, rad, act): (&[V3], &[f64], &[bool]),
+        r_max: f64,
+        skin: f64,
+        (domain_lo, domain_hi): (V3, V3),
+    ) -> Vec<(u32, u32, u32)> {
+        let reach = r_max + skin;
+        let lo = [0, 1, 2].map(|k| {
+            self.vertices
+                .iter()
+                .map(|v| v[k])
+                .fold(f64::INFINITY, f64::min)
+                - reach
+        });
+        let hi = [0, 1, 2].map(|k| {
+            self.vertices
+                .iter()
+                .map(|v| v[k])
+                .fold(f64::NEG_INFINITY, f64::max)
+                + reach
+        });
+        if (0..3).any(|k| hi[k] < domain_lo[k] || lo[k] > domain_hi[k]) {
+            return Vec::new();
+        }
+        let mut near = Vec::new();
+        grid.for_each_in_box(lo, hi, |p| {
+            if act[p] {
+                near.push(p as u32);
+            }
+        });
+        let (rot, p0, pc) = (&self.rot, self.motion.pivot, self.pivot_now);
+        near.par_chunks(64)
+            .flat_map_iter(|ps| {
+                let mut out = Vec::new();
+                for &p in ps {
+                    let x = pos[p as usize];
+                    let m = rad[p as usize] + skin;
+                    // Into the reference pose: p0 + Rᵀ (x − pivot).
+                    let d = sub(x, pc);
+                    let xr = [0, 1, 2]
+                        .map(|k| p0[k] + rot[0][k] * d[0] + rot[1][k] * d[1] + rot[2][k] * d[2]);
+                    let g = m + BROAD_MARGIN_M;
+                    let bx = Aabb::new(
+                        Vector::new(xr[0] - g, xr[1] - g, xr[2] - g),
+                        Vector::new(xr[0] + g, xr[1] + g, xr[2] + g),
+                    );
+                    for t in self.bvh.intersect_aabb(&bx) {
+                        if self.distance(x, t) < m {
+                            out.push((p, tool, t));
+                        }
+                    }
+                }
+                out
+            })
+            .collect()
     }
 
     /// Contacts of the sphere (c, r) with this tool's candidate triangles `tris` (ascending),
@@ -444,10 +537,13 @@ impl Tool {
         }
     }
 
-    /// Bytes held (capacity) by the per-triangle arrays and the current pose.
+    /// Bytes held (capacity) by the per-triangle arrays, the current pose and the triangle BVH.
     pub fn memory_bytes(&self) -> usize {
         let nt = self.mesh.triangles.len();
-        nt * (24 * 2 + 8 + 4 + 8) + self.vertices.len() * 24 * 2 + nt * 12
+        nt * (24 * 2 + 8 + 4 + 8)
+            + self.vertices.len() * 24 * 2
+            + nt * 12
+            + self.bvh.heap_memory_size()
     }
 }
 
@@ -457,32 +553,6 @@ pub(crate) struct MeshContact {
     pub tool: u32,
     pub key: u64,
     pub hist: ContactHistory,
-}
-
-/// Reads a binary or ASCII STL into a [`TriMesh`], merging identical vertices so edges are shared.
-pub fn trimesh_from_stl<R: std::io::Read + std::io::Seek>(reader: &mut R) -> DemResult<TriMesh> {
-    let stl = stl_io::read_stl(reader).map_err(|e| DemError::InvalidMesh(format!("STL: {e}")))?;
-    let mut index: HashMap<[u64; 3], u32> = HashMap::new();
-    let mut vertices = Vec::new();
-    let mut map = Vec::with_capacity(stl.vertices.len());
-    for v in &stl.vertices {
-        let p = [v[0] as f64, v[1] as f64, v[2] as f64];
-        let key = p.map(f64::to_bits);
-        let id = *index.entry(key).or_insert_with(|| {
-            vertices.push(p);
-            (vertices.len() - 1) as u32
-        });
-        map.push(id);
-    }
-    let triangles = stl
-        .faces
-        .iter()
-        .map(|f| [map[f.vertices[0]], map[f.vertices[1]], map[f.vertices[2]]])
-        .collect();
-    Ok(TriMesh {
-        vertices,
-        triangles,
-    })
 }
 
 #[cfg(test)]
@@ -574,27 +644,53 @@ mod tests {
     }
 
     #[test]
-    fn stl_round_trip_shares_vertices() {
-        // Two triangles of a unit square written as STL (6 corner copies) must come back as 4 shared
-        // vertices, so the diagonal is one edge feature; coordinates are f32 in STL: exact for these.
-        let m = TriMesh::rectangle(0.0, 1.0, 0.0, 1.0, 0.5, 1, 1);
-        let tris: Vec<stl_io::Triangle> = (0..2)
-            .map(|t| {
-                let c = m.corners(t);
-                stl_io::Triangle {
-                    normal: stl_io::Normal::new([0.0, 0.0, 1.0]),
-                    vertices: c
-                        .map(|v| stl_io::Vertex::new([v[0] as f32, v[1] as f32, v[2] as f32])),
-                }
-            })
+    fn bvh_candidates_of_a_moved_tool_are_the_brute_force_ones() {
+        // A plate translated and turned 1 rad about a tilted axis: the reference-pose BVH must find
+        // exactly the triangles within r + skin of each particle in the current pose.
+        let mut tool = Tool::new(
+            TriMesh::rectangle(0.0, 0.2, 0.0, 0.1, 0.05, 10, 6),
+            0,
+            RigidMotion {
+                velocity: [0.3, -0.1, 0.05],
+                angular_velocity: [0.2, 0.6, 0.8],
+                pivot: [0.1, 0.05, 0.0],
+            },
+            0.0,
+        )
+        .unwrap();
+        tool.set_time(1.0);
+        let (lo, hi) = ([-0.3, -0.3, -0.3], [0.6, 0.4, 0.4]);
+        let (r_max, skin) = (0.006, 0.002);
+        let mut seed = 7u64;
+        let mut u = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let c = tool.pivot();
+        let pos: Vec<V3> = (0..4000)
+            .map(|_| [0, 1, 2].map(|k| c[k] + 0.3 * (u() - 0.5)))
             .collect();
-        let mut buf = Vec::new();
-        stl_io::write_stl(&mut buf, tris.iter()).unwrap();
-        let back = trimesh_from_stl(&mut std::io::Cursor::new(buf)).unwrap();
-        assert_eq!(back.vertices.len(), 4);
-        assert_eq!(back.triangles.len(), 2);
-        assert!((back.area() - 1.0).abs() < 1e-12);
-        assert!(trimesh_from_stl(&mut std::io::Cursor::new(b"garbage".to_vec())).is_err());
+        let rad: Vec<f64> = pos.iter().map(|_| r_max * (0.8 + 0.2 * u())).collect();
+        let act: Vec<bool> = (0..pos.len()).map(|k| k % 7 != 0).collect();
+        let mut grid = Grid::new(lo, hi, 2.0 * r_max + skin);
+        let perm = grid.sort_order(&pos);
+        let pos: Vec<V3> = perm.iter().map(|&k| pos[k as usize]).collect();
+        let rad: Vec<f64> = perm.iter().map(|&k| rad[k as usize]).collect();
+        let act: Vec<bool> = perm.iter().map(|&k| act[k as usize]).collect();
+        let mut got = tool.candidates(3, &grid, (&pos, &rad, &act), r_max, skin, (lo, hi));
+        got.sort_unstable();
+        let mut want = Vec::new();
+        for p in 0..pos.len() {
+            for t in 0..tool.mesh.triangles.len() as u32 {
+                if act[p] && tool.distance(pos[p], t) < rad[p] + skin {
+                    want.push((p as u32, 3, t));
+                }
+            }
+        }
+        assert!(want.len() > 100, "{}", want.len());
+        assert_eq!(got, want);
     }
 
     #[test]

@@ -729,33 +729,18 @@ impl Simulation {
     }
 
     fn build_mesh_candidates(&mut self, grid: &Grid) {
-        let skin = self.cfg.skin;
-        let reach = self.r_max + skin;
-        let (pos, rad, act) = (&self.p.position, &self.p.radius, &self.p.active);
+        let particles = (&self.p.position[..], &self.p.radius[..], &self.p.active[..]);
+        let domain = (self.cfg.domain_lo, self.cfg.domain_hi);
         let mut cand: Vec<(u32, u32, u32)> = Vec::new();
         for (ti, tool) in self.tools.iter().enumerate() {
-            let lists: Vec<Vec<(u32, u32, u32)>> = (0..tool.mesh.triangles.len() as u32)
-                .into_par_iter()
-                .with_min_len(64)
-                .map(|t| {
-                    let c = tool.corners(t);
-                    let lo = [0, 1, 2].map(|k| c[0][k].min(c[1][k]).min(c[2][k]) - reach);
-                    let hi = [0, 1, 2].map(|k| c[0][k].max(c[1][k]).max(c[2][k]) + reach);
-                    let mut out = Vec::new();
-                    if (0..3)
-                        .any(|k| hi[k] < self.cfg.domain_lo[k] || lo[k] > self.cfg.domain_hi[k])
-                    {
-                        return out;
-                    }
-                    grid.for_each_in_box(lo, hi, |p| {
-                        if act[p] && tool.distance(pos[p], t) < rad[p] + skin {
-                            out.push((p as u32, ti as u32, t));
-                        }
-                    });
-                    out
-                })
-                .collect();
-            cand.extend(lists.into_iter().flatten());
+            cand.extend(tool.candidates(
+                ti as u32,
+                grid,
+                particles,
+                self.r_max,
+                self.cfg.skin,
+                domain,
+            ));
         }
         cand.sort_unstable();
         let n = self.p.len();

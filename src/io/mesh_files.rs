@@ -20,30 +20,6 @@ pub fn write_stl(path: &Path, mesh: &TriMesh) -> std::io::Result<()> {
     write_atomic(path, |mut w| stl_io::write_stl(&mut w, tris.iter()))
 }
 
-/// Read a binary or ASCII STL into an indexed mesh (vertices merged by `stl_io`).
-pub fn read_stl(path: &Path) -> std::io::Result<TriMesh> {
-    let mut f = std::fs::File::open(path)?;
-    let m = stl_io::read_stl(&mut f)?;
-    Ok(TriMesh {
-        vertices: m
-            .vertices
-            .iter()
-            .map(|v| [v[0] as f64, v[1] as f64, v[2] as f64])
-            .collect(),
-        triangles: m
-            .faces
-            .iter()
-            .map(|f| {
-                [
-                    f.vertices[0] as u32,
-                    f.vertices[1] as u32,
-                    f.vertices[2] as u32,
-                ]
-            })
-            .collect(),
-    })
-}
-
 /// Wavefront OBJ (full f64 precision).
 pub fn write_obj(path: &Path, mesh: &TriMesh, comment: &str) -> std::io::Result<()> {
     write_atomic(path, |w| {
@@ -72,7 +48,16 @@ mod tests {
         write_stl(&p, &m).unwrap();
         // Binary STL: 80-byte header + u32 count + 50 bytes per triangle.
         assert_eq!(std::fs::metadata(&p).unwrap().len(), 84 + 50 * 24);
-        let back = read_stl(&p).unwrap();
+        // Read back with stl_io's reader (vertices merged, f32 coordinates): same triangles and area.
+        let stl = stl_io::read_stl(&mut std::fs::File::open(&p).unwrap()).unwrap();
+        let back = TriMesh {
+            vertices: stl.vertices.iter().map(|v| v.0.map(f64::from)).collect(),
+            triangles: stl
+                .faces
+                .iter()
+                .map(|f| f.vertices.map(|v| v as u32))
+                .collect(),
+        };
         assert_eq!(back.triangles.len(), 24);
         assert!((back.area() - m.area()).abs() < 1e-7);
         let o = dir.path().join("m.obj");

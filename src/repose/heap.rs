@@ -97,8 +97,8 @@ pub struct HeapAngle {
 }
 
 /// Surface height above `floor_z` at the horizontal point (x, y): top of the highest sphere hit by a
-/// vertical ray, or 0 (floor).
-fn ray_height(x: f64, y: f64, positions: &[[f64; 3]], radii: &[f64], floor_z: f64) -> f64 {
+/// vertical ray, or 0 (floor). Every sphere is tested (a max, so the order does not matter).
+pub fn ray_height(x: f64, y: f64, positions: &[[f64; 3]], radii: &[f64], floor_z: f64) -> f64 {
     let mut h: f64 = 0.0;
     for (p, &r) in positions.iter().zip(radii) {
         let (dx, dy) = (p[0] - x, p[1] - y);
