@@ -4,6 +4,7 @@
 
 pub mod fidelity;
 pub mod pareto;
+pub mod repose;
 pub mod reproduce;
 pub mod search;
 pub mod simulate;

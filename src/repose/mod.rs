@@ -1,17 +1,19 @@
 //! The angle-of-repose calibration test of the paper's "Model validation" section: a thin-walled cylinder
 //! standing on a steel floor is filled with soil particles and lifted at constant speed; the soil slumps into
-//! a heap whose flank angle is measured. Physics only (no file I/O): `commands::repose` runs the sweep and
-//! writes the results.
+//! a heap whose flank angle is measured. No file I/O but loading the sweep file: `commands::repose` runs the
+//! sweep ([`sweep`]) and `outputs::repose` writes the results.
 //!
 //! - [`cylinder`]: the open cylinder as a triangle mesh.
 //! - [`heap`]: the heap-angle fit on a particle snapshot (vertical-ray height map, sector line fits).
 //! - [`lift`]: the scene: fill, settle, lift, come to rest, measure.
+//! - [`sweep`]: the sweep over Γ × lift speed × seeds, its per-run rows and per-point statistics.
 //! - [`config`]: the sweep file (`configs/repose.toml`) schema and its range checks.
 
 pub mod config;
 pub mod cylinder;
 pub mod heap;
 pub mod lift;
+pub mod sweep;
 
 pub use config::ReposeFile;
 pub use cylinder::cylinder_mesh;
