@@ -7,7 +7,7 @@ use crate::config::soil::load_or_paper;
 use crate::io;
 use crate::outputs::fidelity::{csv, loadavg, plots, report, Saved};
 use crate::pipeline::engine::machine;
-use crate::pipeline::{DemBackend, Provenance};
+use crate::pipeline::Provenance;
 use crate::store::Evaluations;
 use crate::study::fidelity::{designs, run_fidelity, summarise};
 use anyhow::{Context, Result};
@@ -25,12 +25,8 @@ pub struct Args {
     /// Output directory [default: the study's output_dir].
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Directory of cached settled beds.
-    #[arg(long, default_value = "out/beds")]
-    pub bed_cache: PathBuf,
-    /// Directory of cached evaluations.
-    #[arg(long, default_value = "out/evals")]
-    pub eval_cache: PathBuf,
+    #[command(flatten)]
+    pub caches: super::args::CacheArgs,
 }
 
 /// Run `mbopt fidelity`.
@@ -40,10 +36,8 @@ pub fn run(args: &Args) -> Result<()> {
     let study = FidelityStudyFile::load(&args.study)?;
     let s = &study.fidelity_study;
     let out = args.out.clone().unwrap_or_else(|| s.output_dir.clone());
-    let backend = DemBackend {
-        bed_dir: Some(args.bed_cache.clone()),
-    };
-    let evaluations = Evaluations::open(&args.eval_cache, &backend)?;
+    let backend = args.caches.backend();
+    let evaluations = Evaluations::open(&args.caches.eval_cache, &backend)?;
     let mut bar = Progress::new("fidelity", 1000);
     let (rows, _) = run_fidelity(&study, &evaluations, &mut |label, f| bar.fraction(label, f))?;
     bar.finish();

@@ -1,7 +1,8 @@
 //! The subcommands, one file each: a clap `Args` struct and a `run` that parses inputs, calls the library
-//! and writes the outputs (`crate::outputs`). No command imports another; `progress` is the shared
-//! progress display.
+//! and writes the outputs (`crate::outputs`). No command imports another; `args` holds the arguments
+//! several share and `progress` the progress display.
 
+pub mod args;
 pub mod bench;
 pub mod check;
 pub mod eval;

@@ -3,34 +3,23 @@
 
 use super::progress::with_progress;
 use crate::outputs::pareto::write_outputs;
-use crate::pipeline::{Backend, DemBackend};
+use crate::pipeline::Backend;
 use crate::study::pareto::{run_pareto, ParetoReport};
 use crate::study::plan::StudyDirs;
 use crate::study::{StudyEvaluator, StudyPlan};
 use anyhow::Result;
-use std::path::PathBuf;
 
 /// Refine a study's draft–inversion Pareto front by an ε-constraint sweep over a ladder of draft limits,
 /// reusing the search's evaluation cache.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Study file (TOML).
-    pub study: PathBuf,
-    /// Directory of cached beds [default: <output_dir>/beds].
-    #[arg(long)]
-    pub bed_cache: Option<PathBuf>,
-    /// Evaluation cache [default: <output_dir>/cache, the search's].
-    #[arg(long)]
-    pub eval_cache: Option<PathBuf>,
+    #[command(flatten)]
+    pub study: super::args::StudyArgs,
 }
 
 /// Run `mbopt pareto`.
 pub fn run(args: &Args) -> Result<()> {
-    let plan = StudyPlan::load(&args.study)?;
-    let dirs = plan.dirs(args.bed_cache.as_deref(), args.eval_cache.as_deref());
-    let backend = DemBackend {
-        bed_dir: Some(dirs.beds.clone()),
-    };
+    let (plan, dirs, backend) = args.study.load()?;
     execute(&plan, &dirs, &backend)?;
     Ok(())
 }

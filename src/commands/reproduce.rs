@@ -5,7 +5,7 @@ use super::progress::Progress;
 use crate::io;
 use crate::outputs::reproduce::{draft_vs_speed, tables, Saved};
 use crate::pipeline::engine::machine;
-use crate::pipeline::{DemBackend, EvalRequest, Provenance};
+use crate::pipeline::{EvalRequest, Provenance};
 use crate::store::Evaluations;
 use crate::study::reproduce::run_reproduce;
 use anyhow::Result;
@@ -37,12 +37,8 @@ pub struct Args {
     /// Output directory [default: out/reproduce-<fidelity>].
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Directory of cached settled beds.
-    #[arg(long, default_value = "out/beds")]
-    pub bed_cache: PathBuf,
-    /// Directory of cached evaluations (shared with `mbopt fidelity`; an interrupted run resumes).
-    #[arg(long, default_value = "out/evals")]
-    pub eval_cache: PathBuf,
+    #[command(flatten)]
+    pub caches: super::args::CacheArgs,
 }
 
 /// Run `mbopt reproduce`.
@@ -61,10 +57,8 @@ pub fn run(args: &Args) -> Result<()> {
     let out = args.out.clone().unwrap_or_else(|| {
         PathBuf::from("out").join(format!("reproduce-{}", lit_req.fidelity.name))
     });
-    let backend = DemBackend {
-        bed_dir: Some(args.bed_cache.clone()),
-    };
-    let evaluations = Evaluations::open(&args.eval_cache, &backend)?;
+    let backend = args.caches.backend();
+    let evaluations = Evaluations::open(&args.caches.eval_cache, &backend)?;
     let mut bar = Progress::new("reproduce", 1000);
     let (lit, md, hits) = run_reproduce(&lit_req, &mod_req, &evaluations, &mut |l, f| {
         bar.fraction(l, f)

@@ -3,36 +3,24 @@
 
 use super::progress::with_progress;
 use crate::outputs::search::{summary_text, write_outputs};
-use crate::pipeline::{Backend, DemBackend};
+use crate::pipeline::Backend;
 use crate::study::plan::StudyDirs;
 use crate::study::search::{run_search, SearchReport};
 use crate::study::{StudyEvaluator, StudyPlan};
 use anyhow::Result;
-use std::path::PathBuf;
 
 /// Search the design space of a study file (Nelder–Mead with clarabel trust-region sub-steps, common
 /// random numbers, seed spread at the anchors); outputs in the study's output_dir; a killed search
 /// resumes from its cache when rerun.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Study file (TOML), e.g. studies/search.toml.
-    pub study: PathBuf,
-    /// Directory of cached beds [default: <output_dir>/beds].
-    #[arg(long)]
-    pub bed_cache: Option<PathBuf>,
-    /// Evaluation cache, e.g. out/evals to share runs with `mbopt reproduce` and `mbopt fidelity`
-    /// [default: <output_dir>/cache].
-    #[arg(long)]
-    pub eval_cache: Option<PathBuf>,
+    #[command(flatten)]
+    pub study: super::args::StudyArgs,
 }
 
 /// Run `mbopt search`.
 pub fn run(args: &Args) -> Result<()> {
-    let plan = StudyPlan::load(&args.study)?;
-    let dirs = plan.dirs(args.bed_cache.as_deref(), args.eval_cache.as_deref());
-    let backend = DemBackend {
-        bed_dir: Some(dirs.beds.clone()),
-    };
+    let (plan, dirs, backend) = args.study.load()?;
     execute(&plan, &dirs, &backend)?;
     Ok(())
 }
