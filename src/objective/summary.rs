@@ -100,29 +100,27 @@ impl EvalSummary {
 
     /// Standard error of [`Self::value`].
     pub fn std_error(&self, key: &str) -> Option<f64> {
-        let m = metric(key)?;
-        let v: Vec<Option<f64>> = self
-            .speeds
-            .iter()
-            .map(|s| s.values.get(key).copied())
-            .collect();
-        let e: Vec<Option<f64>> = self
-            .speeds
-            .iter()
-            .map(|s| s.std_errors.get(key).copied())
-            .collect();
-        m.combine_std_error(&v, &e)
+        metric(key)?.combine_std_error(
+            &self.per_speed(key, |s| &s.values),
+            &self.per_speed(key, |s| &s.std_errors),
+        )
     }
 
     /// Metric `key` combined over the speeds as the catalogue says (`None`: unknown key, failed
     /// evaluation, or not computed at some speed).
     pub fn value(&self, key: &str) -> Option<f64> {
-        let m = metric(key)?;
-        let v: Vec<Option<f64>> = self
-            .speeds
+        metric(key)?.combine(&self.per_speed(key, |s| &s.values))
+    }
+
+    /// Entry `key` of one map of every speed.
+    fn per_speed(
+        &self,
+        key: &str,
+        map: fn(&SpeedValues) -> &BTreeMap<String, f64>,
+    ) -> Vec<Option<f64>> {
+        self.speeds
             .iter()
-            .map(|s| s.values.get(key).copied())
-            .collect();
-        m.combine(&v)
+            .map(|s| map(s).get(key).copied())
+            .collect()
     }
 }

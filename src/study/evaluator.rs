@@ -6,8 +6,8 @@
 use super::plan::StudyPlan;
 use crate::objective::EvalSummary;
 use crate::optimize::{EvalError, Evaluator, History, Outcome};
-use crate::pipeline::{Backend, EvalRequest};
-use crate::store::canonical::request_key;
+use crate::pipeline::{Backend, EvalRequest, EvalResult};
+use crate::store::canonical::{request_key, CanonicalError};
 use crate::store::{CacheError, Evaluations};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -75,16 +75,9 @@ impl<'a> StudyEvaluator<'a> {
             .evaluations
             .evaluate(req, &mut |_, _| {})
             .map_err(err)?;
-        let s = match &answer.result {
-            Ok(r) => EvalSummary::of(r),
-            Err(reason) => EvalSummary::failed(
-                self.backend_name(),
-                request_key(req).map_err(|e| err(e.into()))?.0,
-                &req.fidelity.name,
-                req.seed,
-                reason.clone(),
-            ),
-        };
+        let s = self
+            .summary_of(req, &answer.result)
+            .map_err(|e| err(e.into()))?;
         if let Ok(mut st) = self.state.lock() {
             st.done += 1;
             if answer.computed > 0 {
@@ -109,16 +102,26 @@ impl<'a> StudyEvaluator<'a> {
 
     /// The summary of a request already in the cache (nothing computed, nothing counted).
     pub fn cached_summary(&self, req: &EvalRequest) -> Option<EvalSummary> {
-        match self.evaluations.lookup(req).ok()?? {
-            Ok(r) => Some(EvalSummary::of(&r)),
-            Err(reason) => Some(EvalSummary::failed(
+        let result = self.evaluations.lookup(req).ok()??;
+        self.summary_of(req, &result).ok()
+    }
+
+    /// The summary of a result, or of the failure the cache holds for `req`.
+    fn summary_of(
+        &self,
+        req: &EvalRequest,
+        result: &Result<EvalResult, String>,
+    ) -> Result<EvalSummary, CanonicalError> {
+        Ok(match result {
+            Ok(r) => EvalSummary::of(r),
+            Err(reason) => EvalSummary::failed(
                 self.backend_name(),
-                request_key(req).ok()?.0,
+                request_key(req)?.0,
                 &req.fidelity.name,
                 req.seed,
-                reason,
-            )),
-        }
+                reason.clone(),
+            ),
+        })
     }
 
     /// Summaries of many requests, `parallel` at a time, in input order.
