@@ -61,7 +61,7 @@ fn main() {
         "plough: {} steps, {:.1} s, {:.3e} active particle-steps/s, max particle speed {:.2} m/s",
         run.steps,
         el,
-        run.active_particle_steps as f64 / el,
+        run.cost.moving_particle_steps as f64 / el,
         run.max_particle_speed_m_s
     );
     let m = evaluate::evaluate(&bed, &ps, &run, &ArchardParams::default()).unwrap();

@@ -42,6 +42,14 @@ pub struct FidelitySection {
     /// choice (docs/design.md §5).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub inversion: Option<crate::metrics::inversion::InversionRegions>,
+    /// When soil at rest behind the last bottom freezes (`[fidelity.freeze]`: `enabled`, `margin_m`,
+    /// `rest_speed_m_s`, `rest_time_s`); omitted = the measured defaults (docs/design.md §4.3).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub freeze: Option<crate::scene::soil_window::FreezeRule>,
+    /// Soil Young's modulus at this fidelity [Pa], replacing the soil file's (the standard DEM speed lever:
+    /// dt ∝ 1/√E; Lommen et al. 2014); omitted = the soil file's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub youngs_modulus_pa: Option<f64>,
 }
 
 /// A fidelity file.
@@ -96,6 +104,21 @@ impl FidelityFile {
             "allowed: greater than 0, at most 1 (fraction of each layer traced)",
         )
         .rule(
+            f.youngs_modulus_pa
+                .is_none_or(|e| e.is_finite() && (1e5..=1e11).contains(&e)),
+            "fidelity.youngs_modulus_pa",
+            format!("{:?}", f.youngs_modulus_pa),
+            "allowed: 1e5 … 1e11 Pa",
+        );
+        if let Some((field, value, allowed)) = f.freeze.as_ref().and_then(|r| r.invalid_field()) {
+            c.rule(
+                false,
+                &format!("fidelity.freeze.{field}"),
+                format!("{value}"),
+                &format!("allowed: {allowed}"),
+            );
+        }
+        c.rule(
             !f.metrics.is_empty(),
             "fidelity.metrics",
             "[]".into(),

@@ -9,8 +9,8 @@ use crate::scene::bed::BED_ALGORITHM;
 use serde::{Deserialize, Serialize};
 
 /// Bumped whenever an evaluation's result changes in any bit, or gains fields, for the same request and
-/// bed (2: inversion standard errors, slabs and tracer counts).
-pub const RESULTS_VERSION: u32 = 2;
+/// bed (2: inversion standard errors, slabs and tracer counts; 4: soil at rest freezes, the run cost is recorded).
+pub const RESULTS_VERSION: u32 = 4;
 
 /// Crate version of this build.
 pub const CRATE_VERSION: &str = env!("CARGO_PKG_VERSION");

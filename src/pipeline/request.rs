@@ -118,9 +118,19 @@ impl EvalRequest {
             radius_spread: self.soil.particles.radius_spread,
             seed: self.seed,
             dt_factor: f.dt_factor,
-            soil: self.soil.clone(),
+            soil: self.soil_at_fidelity(),
             algorithm: BED_ALGORITHM,
         }
+    }
+
+    /// The soil as this fidelity simulates it: the soil file's, with the fidelity's Young's modulus when it
+    /// sets one (dt ∝ 1/√E, docs/design.md §7).
+    pub fn soil_at_fidelity(&self) -> crate::config::soil::SoilFile {
+        let mut soil = self.soil.clone();
+        if let Some(e) = self.fidelity.youngs_modulus_pa {
+            soil.particles.youngs_modulus_pa = e;
+        }
+        soil
     }
 
     /// The scene layout: the request's, else [`default_layout`].
@@ -132,11 +142,12 @@ impl EvalRequest {
 }
 
 /// The layout defaults for a design at model `scale` (setback 0.64 × scale: 0.16 m at 1/4 scale) with the
-/// fidelity's active margin.
+/// fidelity's active margin and freezing rule.
 pub fn default_layout(scale: f64, fidelity: &FidelitySection) -> Layout {
     Layout {
         setback_m: 0.64 * scale,
         active_margin_m: fidelity.active_margin_m,
+        freeze: fidelity.freeze.clone().unwrap_or_default(),
         ..Layout::default()
     }
 }

@@ -23,7 +23,8 @@ pub struct SpeedResult {
     pub metrics: PloughMetrics,
     pub stress: Vec<BottomStress>,
     pub steps: u64,
-    pub active_particle_steps: u64,
+    /// What the ploughing cost: moving particle-steps, peaks, travel and wall time.
+    pub cost: crate::scene::plough::RunCost,
     pub wall_s: f64,
 }
 

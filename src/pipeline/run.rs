@@ -145,7 +145,7 @@ pub fn run_evaluation_with_frames(
             metrics,
             stress: bottom_stress,
             steps: r.steps,
-            active_particle_steps: r.active_particle_steps,
+            cost: r.cost,
             wall_s: t.elapsed().as_secs_f64(),
         });
         runs.push(r);

@@ -14,8 +14,9 @@
 //! it stays active, so thrown soil comes to rest under physics.
 
 use super::bed::Bed;
+use super::soil_window::{FreezeRule, SoilWindow, WindowCounts};
 use super::SceneError;
-use crate::dem::{AxisWall, ParticleInit, RigidMotion, Simulation, Snapshot, SOIL, STEEL};
+use crate::dem::{AxisWall, RigidMotion, Simulation, Snapshot, STEEL};
 use crate::mesh::TriMesh;
 use serde::{Deserialize, Serialize};
 
@@ -39,6 +40,9 @@ pub struct Layout {
     pub active_margin_m: f64,
     /// Force samples are means over this many steps (default 50).
     pub sample_steps: u64,
+    /// When soil behind the last bottom freezes (default: [`FreezeRule::default`]).
+    #[serde(default)]
+    pub freeze: FreezeRule,
 }
 
 impl Default for Layout {
@@ -50,6 +54,7 @@ impl Default for Layout {
             end_clearance_m: 0.1,
             active_margin_m: 0.0,
             sample_steps: 50,
+            freeze: FreezeRule::default(),
         }
     }
 }
@@ -97,8 +102,8 @@ pub struct PloughRun {
     pub final_positions: Vec<[f64; 3]>,
     pub steps: u64,
     pub dt_s: f64,
-    /// Σ over steps of active particles (the cost the active region saves).
-    pub active_particle_steps: u64,
+    /// What the run cost: moving and present particle-steps, peaks, wall time.
+    pub cost: RunCost,
     /// Length of one bottom along travel [m].
     pub tool_length_m: f64,
     /// Largest particle speed seen at the force samples [m/s] (a sanity check: soil leaves a mouldboard at
@@ -117,6 +122,42 @@ pub fn steady_window(
     tool_length_m: f64,
 ) -> crate::metrics::steady::SteadyWindow {
     crate::metrics::steady::SteadyWindow::new(0.0, final_travel_m, tool_length_m)
+}
+
+/// What a ploughing run cost (issue: cost per metre of furrow). Particle-steps are deterministic; the wall
+/// time is the machine's.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct RunCost {
+    /// Σ over steps of the particles integrated.
+    pub moving_particle_steps: u64,
+    /// Σ over steps of the particles in the simulation (moving plus the held and frozen boundary layer).
+    pub present_particle_steps: u64,
+    /// Most particles integrated at once.
+    pub peak_moving_particles: u64,
+    /// Most particles in the simulation at once.
+    pub peak_present_particles: u64,
+    /// Particles frozen by the end of the run.
+    pub frozen_particles: u64,
+    /// Travel of each bottom [m].
+    pub travel_m: f64,
+    /// Wall time of the ploughing (bed preparation excluded) [s].
+    pub wall_s: f64,
+}
+
+impl RunCost {
+    fn observe(&mut self, c: WindowCounts) {
+        self.peak_moving_particles = self.peak_moving_particles.max(c.active as u64);
+        self.peak_present_particles = self.peak_present_particles.max(c.present as u64);
+        self.frozen_particles = c.frozen as u64;
+    }
+}
+
+/// Largest speed of a particle now [m/s].
+fn max_speed_now(sim: &Simulation) -> f64 {
+    let v2 = (sim.particles().velocity.iter())
+        .map(|v| v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+        .fold(0.0, f64::max);
+    v2.sqrt()
 }
 
 /// Receives a snapshot of the scene every `every_steps` steps (ParaView frames); costs nothing when absent.
@@ -211,25 +252,25 @@ pub fn run_observed(
     let mut sim = Simulation::new(cfg)?;
     let margin = lay.active_margin_m;
     let tools_x = (left_x + lo[0] - margin, left_x + 2.0 * b + hi[0] + margin);
-    let init: Vec<ParticleInit> = bed
-        .positions
-        .iter()
-        .zip(&bed.radii)
-        .enumerate()
-        .map(|(i, (x, r))| ParticleInit {
-            tag: i as u32,
-            active: margin <= 0.0,
-            ..ParticleInit::at_rest(*x, *r, SOIL)
-        })
-        .collect();
-    let first = sim.add_particles(&init)?;
-    // Candidates for activation: inside the lateral span, ordered by y.
+    // Checks (activation, freezing, presence) come every time the tools travel one particle radius; the
+    // presence cells hold the contact range plus a diameter (what soil at 4× the travel speed crosses in
+    // between).
+    let r_max = bed.radii.iter().copied().fold(0.0, f64::max);
+    let contact_range = 2.0 * r_max + sim.config().skin;
+    let mut window = SoilWindow::new(
+        &mut sim,
+        &bed.positions,
+        &bed.radii,
+        margin <= 0.0,
+        contact_range + 2.0 * r_max,
+    )?;
+    // Candidates for activation: inside the lateral span, ordered by y (bed indices).
     let mut pending: Vec<(f64, u32)> = if margin > 0.0 {
         bed.positions
             .iter()
             .enumerate()
             .filter(|(_, x)| x[0] >= tools_x.0 && x[0] <= tools_x.1)
-            .map(|(i, x)| (x[1], first + i as u32))
+            .map(|(i, x)| (x[1], i as u32))
             .collect()
     } else {
         Vec::new()
@@ -275,34 +316,42 @@ pub fn run_observed(
         0.0
     };
     let sample = lay.sample_steps.min((window_steps / 100.0) as u64).max(5);
-    let mut active_steps = 0u64;
-    let mut n_active = if margin > 0.0 {
-        0u64
-    } else {
-        bed.positions.len() as u64
-    };
-    let activation_every = ((margin / 3.0 / spec.speed_m_s / dt).ceil() as u64).max(sample);
+    let check_every = ((r_max / spec.speed_m_s / dt).ceil() as u64).max(sample);
+    let clock = std::time::Instant::now();
+    let mut cost = RunCost::default();
     let total = steps_move;
     let mut step = 0u64;
     let mut max_speed = 0.0f64;
-    let mut next_activation = 0u64;
+    let mut next_check = 0u64;
     while step < steps_move {
-        if margin > 0.0 && step >= next_activation {
-            next_activation += activation_every;
-            // Activate everything that the leading front will reach within the next activation period.
-            let front = place[0].1 + sim.time() * spec.speed_m_s;
-            let reach = front + margin + activation_every as f64 * dt * spec.speed_m_s;
-            while next_pending < pending.len() && pending[next_pending].0 <= reach {
-                sim.set_active(pending[next_pending].1, true)?;
-                next_pending += 1;
-                n_active += 1;
+        if step >= next_check {
+            next_check += check_every;
+            let t = sim.time();
+            if margin > 0.0 {
+                // Activate everything that the leading front will reach before the next check.
+                let front = place[0].1 + t * spec.speed_m_s;
+                let reach = front + margin + check_every as f64 * dt * spec.speed_m_s;
+                let from = next_pending;
+                while next_pending < pending.len() && pending[next_pending].0 <= reach {
+                    next_pending += 1;
+                }
+                let mut batch: Vec<u32> = pending[from..next_pending].iter().map(|p| p.1).collect();
+                batch.sort_unstable();
+                window.activate(&mut sim, &batch)?;
             }
+            // Soil more than the margin behind the last bottom's rearmost point may freeze.
+            let rear = place[2].1 + t * spec.speed_m_s - tool_length;
+            window.freeze(&mut sim, &lay.freeze, rear - lay.freeze.margin_m)?;
+            let v_bound = (4.0 * spec.speed_m_s).max(2.0 * max_speed_now(&sim));
+            let reach = contact_range + v_bound * check_every as f64 * dt;
+            window.update_presence(&mut sim, reach)?;
+            cost.observe(window.counts());
         }
-        let mut n = sample.min(steps_move - step);
+        let mut n = sample.min(steps_move - step).min(next_check - step);
         if let Some(f) = frames.as_mut() {
             let every = f.every_steps.max(1);
             if step % every == 0 {
-                (f.sink)(&sim.snapshot());
+                (f.sink)(&window.snapshot(&sim));
             }
             // Keep frame steps on sample boundaries.
             n = n.min(every - step % every);
@@ -316,14 +365,9 @@ pub fn run_observed(
             }
         })?;
         step += n;
-        active_steps += n * n_active;
-        let vmax2 = sim
-            .particles()
-            .velocity
-            .iter()
-            .map(|v| v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
-            .fold(0.0, f64::max);
-        max_speed = max_speed.max(vmax2.sqrt());
+        cost.moving_particle_steps += n * window.counts().active as u64;
+        cost.present_particle_steps += n * window.counts().present as u64;
+        max_speed = max_speed.max(max_speed_now(&sim));
         let t_mid = sim.time() - 0.5 * n as f64 * dt;
         for k in 0..3 {
             let travel = place[k].1 + t_mid * spec.speed_m_s;
@@ -352,20 +396,19 @@ pub fn run_observed(
             .map(|t| [0, 1, 2].map(|c| (end.0[t][c] - start.0[t][c]) / steps))
             .collect();
     }
-    let snap = sim.snapshot();
     for (trace, tool) in traces.iter_mut().zip(sim.tools()) {
         trace.tri_archard = tool.tri_archard.clone();
         trace.final_mesh = tool.current_mesh();
     }
-    // Snapshot is in stable-id order; ids were assigned in bed order from `first`.
-    let final_positions =
-        snap.position[first as usize..first as usize + bed.positions.len()].to_vec();
+    cost.observe(window.counts());
+    cost.wall_s = clock.elapsed().as_secs_f64();
+    cost.travel_m = travel_total;
     Ok(PloughRun {
         bottoms: traces,
-        final_positions,
+        final_positions: window.positions(&sim),
         steps: sim.step_count(),
         dt_s: dt,
-        active_particle_steps: active_steps,
+        cost,
         tool_length_m: tool_length,
         max_particle_speed_m_s: max_speed,
     })

@@ -231,7 +231,7 @@ pub fn run_fidelity(
             design: design.into(),
             particles: r.particles,
             wall_s: r.speeds.iter().map(|x| x.wall_s).sum(),
-            particle_steps: r.speeds.iter().map(|x| x.active_particle_steps).sum(),
+            particle_steps: r.speeds.iter().map(|x| x.cost.moving_particle_steps).sum(),
             bed_prepare_s: (!r.bed_from_cache).then_some(r.bed_wall_s),
             request_key: r.request_key.clone(),
             values,

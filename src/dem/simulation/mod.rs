@@ -219,11 +219,12 @@ impl Simulation {
 
     /// Adds particles; returns the stable id of the first (ids are consecutive).
     pub fn add_particles(&mut self, init: &[ParticleInit]) -> DemResult<u32> {
-        let first = self.p.len() as u32;
-        if self.p.len() + init.len() > u32::MAX as usize / 2 {
+        // Ids are never reused: removed particles keep theirs.
+        let first = self.index_of_id.len() as u32;
+        if self.index_of_id.len() + init.len() > u32::MAX as usize / 2 {
             return Err(DemError::InvalidParameter {
                 name: "particle count",
-                value: (self.p.len() + init.len()) as f64,
+                value: (self.index_of_id.len() + init.len()) as f64,
                 allowed: "< 2^31".into(),
             });
         }
@@ -353,7 +354,10 @@ impl Simulation {
     }
     /// Internal index of the particle with stable id `id`.
     pub fn index_of(&self, id: u32) -> Option<usize> {
-        self.index_of_id.get(id as usize).map(|&k| k as usize)
+        self.index_of_id
+            .get(id as usize)
+            .filter(|&&k| k != u32::MAX)
+            .map(|&k| k as usize)
     }
     /// The tools.
     pub fn tools(&self) -> &[Tool] {

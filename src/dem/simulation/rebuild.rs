@@ -6,6 +6,7 @@
 use super::pair_contacts::PairOut;
 use super::Simulation;
 use crate::dem::contact::ContactHistory;
+use crate::dem::error::{DemError, DemResult};
 use crate::dem::neighbour::{Grid, PairList};
 use crate::dem::rolling::RollingModel;
 use crate::dem::vec3::V3;
@@ -15,6 +16,12 @@ impl Simulation {
     /// Sorts particles by cell, rebuilds the pair list (carrying contact histories over) and
     /// the particle–triangle candidate lists.
     pub(super) fn rebuild(&mut self) {
+        self.rebuild_after(None);
+    }
+
+    /// [`Simulation::rebuild`] after the particles were compacted by `pre` (new k ← old pre[k]) since
+    /// the pair list was built: histories are carried through both permutations.
+    fn rebuild_after(&mut self, pre: Option<&[u32]>) {
         let h = 2.0 * self.r_max + self.cfg.skin;
         let mut grid = Grid::new(self.cfg.domain_lo, self.cfg.domain_hi, h);
         let perm = grid.sort_order(&self.p.position);
@@ -37,7 +44,13 @@ impl Simulation {
             self.cfg.skin,
             self.cfg.rolling == RollingModel::Epsd2,
         );
-        self.pairs.carry_history(&old, &perm);
+        match pre {
+            Some(pre) => {
+                let through: Vec<u32> = perm.iter().map(|&k| pre[k as usize]).collect();
+                self.pairs.carry_history(&old, &through);
+            }
+            None => self.pairs.carry_history(&old, &perm),
+        }
         self.pairs.set_effective(&self.p.radius, &self.p.mass);
         drop(old);
         self.pair_out.clear();
@@ -54,8 +67,9 @@ impl Simulation {
     /// old perm[k]), with the histories of rows that stay near carried over.
     fn carry_wall_rows(&mut self, perm: &[u32]) {
         let nw = self.nw();
-        let n = self.p.len();
-        let mut old_row = vec![u32::MAX; n];
+        // Old indices reach past the new count when particles were removed (`perm` a subset).
+        let old_n = self.wall_particles.last().map_or(0, |&a| a as usize + 1);
+        let mut old_row = vec![u32::MAX; old_n];
         for (row, &a) in self.wall_particles.iter().enumerate() {
             old_row[a as usize] = row as u32;
         }
@@ -78,6 +92,40 @@ impl Simulation {
         }
         self.wall_hist = hist;
         self.wall_touch = touch;
+    }
+
+    /// Removes the particles with stable ids `ids` (unknown or already removed ids are refused)
+    /// and rebuilds the lists at once, carrying every remaining contact history; the ids of the
+    /// others stay valid. A removed particle's last state is the caller's to keep (read it first).
+    pub fn remove_particles(&mut self, ids: &[u32]) -> DemResult<()> {
+        if ids.is_empty() {
+            return Ok(());
+        }
+        let n = self.p.len();
+        let mut gone = vec![false; n];
+        for &id in ids {
+            let k = self.index_of(id).ok_or(DemError::UnknownParticle(id))?;
+            gone[k] = true;
+        }
+        for &id in ids {
+            self.index_of_id[id as usize] = u32::MAX;
+        }
+        let keep: Vec<u32> = (0..n as u32).filter(|&k| !gone[k as usize]).collect();
+        self.p.permute(&keep);
+        let mut mh = std::mem::take(&mut self.mesh_hist);
+        self.mesh_hist = keep
+            .iter()
+            .map(|&k| std::mem::take(&mut mh[k as usize]))
+            .collect();
+        self.x_ref = keep.iter().map(|&k| self.x_ref[k as usize]).collect();
+        self.carry_wall_rows(&keep);
+        for (k, &id) in self.p.id.iter().enumerate() {
+            self.index_of_id[id as usize] = k as u32;
+        }
+        self.total_mass = self.p.mass.iter().sum();
+        self.rebuild_after(Some(&keep));
+        self.ke_last = self.kinetic_energy();
+        Ok(())
     }
 
     fn build_mesh_candidates(&mut self, grid: &Grid) {
@@ -138,6 +186,7 @@ pub(super) fn near_walls(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::dem::error::DemError;
     use crate::dem::vec3::norm;
     use crate::dem::{ParticleInit, SimConfig, SOIL};
 
@@ -180,6 +229,9 @@ mod tests {
         let n = sim.p.len() as u32;
         let perm: Vec<u32> = (0..n).rev().collect();
         sim.p.permute(&perm);
+        for (k, &id) in sim.p.id.iter().enumerate() {
+            sim.index_of_id[id as usize] = k as u32;
+        }
         sim.x_ref.clone_from(&sim.p.position);
         sim.carry_wall_rows(&perm);
         assert_eq!(wall_rows_by_id(&sim), before);
@@ -187,5 +239,99 @@ mod tests {
         // A checkpoint keeps them too (rows expanded per particle on write, compacted on read).
         let back = Simulation::restore(&sim.checkpoint()).unwrap();
         assert_eq!(wall_rows_by_id(&back), before);
+    }
+
+    /// Removing particles keeps every other id valid, drops the removed ones from snapshots and
+    /// lookups, gives new particles fresh ids, and a checkpoint taken after a removal continues
+    /// bit-identically.
+    #[test]
+    fn removed_particles_leave_and_the_rest_carry_on() {
+        let hi = [0.06, 0.02, 0.04];
+        let mut c = SimConfig::new(1e-5, [0.0; 3], hi);
+        c.walls = AxisWall::open_box([0.0; 3], hi);
+        let mut sim = Simulation::new(c).unwrap();
+        let init: Vec<ParticleInit> = (0..12)
+            .map(|k| {
+                let x = [
+                    0.005 + 0.0045 * k as f64,
+                    0.01,
+                    0.003 + 0.0005 * (k % 3) as f64,
+                ];
+                ParticleInit {
+                    tag: 100 + k,
+                    active: k % 4 != 0,
+                    ..ParticleInit::at_rest(x, 0.002, SOIL)
+                }
+            })
+            .collect();
+        sim.add_particles(&init).unwrap();
+        sim.run(300).unwrap();
+        sim.remove_particles(&[0, 4, 7]).unwrap();
+        assert!(sim.index_of(4).is_none() && sim.index_of(5).is_some());
+        assert_eq!(sim.particles().len(), 9);
+        let snap = sim.snapshot();
+        assert_eq!(snap.id, [1, 2, 3, 5, 6, 8, 9, 10, 11]);
+        assert_eq!(snap.tag, [101, 102, 103, 105, 106, 108, 109, 110, 111]);
+        assert!(matches!(
+            sim.remove_particles(&[4]),
+            Err(DemError::UnknownParticle(4))
+        ));
+        let id = sim
+            .add_particles(&[ParticleInit::at_rest([0.03, 0.01, 0.03], 0.002, SOIL)])
+            .unwrap();
+        assert_eq!(id, 12);
+        sim.run(50).unwrap();
+        let mut back = Simulation::restore(&sim.checkpoint()).unwrap();
+        sim.run(300).unwrap();
+        back.run(300).unwrap();
+        assert_eq!(sim.snapshot(), back.snapshot());
+        assert!(sim
+            .snapshot()
+            .position
+            .iter()
+            .all(|x| x[2] > 0.0 && x[2] < 0.04));
+    }
+
+    /// A particle that touches no one carries no weight in the others' motion: removing a far held
+    /// particle changes the rest only by the order of sums (here not at all over a short run).
+    #[test]
+    fn removing_an_untouched_held_particle_changes_nothing_nearby() {
+        let hi = [0.08, 0.02, 0.04];
+        let mut c = SimConfig::new(1e-5, [0.0; 3], hi);
+        c.walls = AxisWall::open_box([0.0; 3], hi);
+        let pile: Vec<ParticleInit> = (0..6)
+            .map(|k| {
+                ParticleInit::at_rest(
+                    [
+                        0.005 + 0.0041 * k as f64,
+                        0.01,
+                        0.0025 + 0.003 * (k % 2) as f64,
+                    ],
+                    0.002,
+                    SOIL,
+                )
+            })
+            .chain(std::iter::once(ParticleInit {
+                active: false,
+                ..ParticleInit::at_rest([0.07, 0.01, 0.002], 0.002, SOIL)
+            }))
+            .collect();
+        let mut a = Simulation::new(c.clone()).unwrap();
+        a.add_particles(&pile).unwrap();
+        let mut b = a.clone();
+        a.run(10).unwrap();
+        b.run(10).unwrap();
+        b.remove_particles(&[6]).unwrap();
+        a.run(400).unwrap();
+        b.run(400).unwrap();
+        let (sa, sb) = (a.snapshot(), b.snapshot());
+        for k in 0..6 {
+            for d in 0..3 {
+                assert!(
+                    (sa.position[k][d] - sb.position[k][d]).abs() < 1e-12,
+                    "{k} {d}"
+                );
+            }
+        }
     }
 }

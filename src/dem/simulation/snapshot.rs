@@ -1,4 +1,4 @@
-//! What a ParaView frame needs: [`Snapshot`] of the particles (stable-id order) and the tools in
+//! What a ParaView frame needs: [`Snapshot`] of the particles present (stable-id order; removed ones are absent) and the tools in
 //! their current pose with their per-triangle fields. The study layer writes them.
 
 use super::Simulation;
@@ -34,7 +34,10 @@ pub struct ToolSnapshot {
 impl Simulation {
     /// The state for a ParaView frame (particles in stable-id order, tools in their current pose).
     pub fn snapshot(&self) -> Snapshot {
-        let order: Vec<usize> = self.index_of_id.iter().map(|&k| k as usize).collect();
+        let order: Vec<usize> = (self.index_of_id.iter())
+            .filter(|&&k| k != u32::MAX)
+            .map(|&k| k as usize)
+            .collect();
         let p = &self.p;
         Snapshot {
             time: self.time(),

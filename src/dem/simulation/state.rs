@@ -401,11 +401,7 @@ impl Simulation {
                 .zip(&sim.mesh_tri)
                 .all(|(&t, &k)| (k as usize) < sim.tools[t as usize].mesh.triangles.len())
             && sim.mesh_particles.iter().all(|&k| (k as usize) < n);
-        if !ok_mesh
-            || sim.x_ref.len() != n
-            || sim.index_of_id.len() != n
-            || sim.index_of_id.iter().any(|&k| k as usize >= n)
-        {
+        if !ok_mesh || sim.x_ref.len() != n || !ids_consistent(&sim.index_of_id, &sim.p.id) {
             return Err(bad(
                 "neighbour or candidate lists inconsistent with the particles",
             ));
@@ -419,4 +415,15 @@ impl Simulation {
         }
         Ok(sim)
     }
+}
+
+/// Every present particle's id maps to its index and every other id is marked removed.
+fn ids_consistent(index_of_id: &[u32], id: &[u32]) -> bool {
+    let present = index_of_id.iter().filter(|&&k| k != u32::MAX).count();
+    present == id.len()
+        && id.iter().enumerate().all(|(k, &i)| {
+            index_of_id
+                .get(i as usize)
+                .is_some_and(|&m| m as usize == k)
+        })
 }
