@@ -319,6 +319,41 @@ mod tests {
         }
     }
 
+    /// The freezing rule and the Young's modulus override are optional; out-of-range values are refused
+    /// with the field and its range.
+    #[test]
+    fn freezing_and_stiffness_are_optional_and_checked() {
+        let tiny = resolve("tiny").unwrap();
+        assert_eq!((tiny.fidelity.freeze.clone(), tiny.fidelity.youngs_modulus_pa), (None, None));
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("f.toml");
+        let text = toml::to_string(&tiny).unwrap();
+        let (head, rest) = text.split_once("[fidelity]\n").unwrap();
+        for (extra, field) in [
+            ("youngs_modulus_pa = 1e7\n", None),
+            ("youngs_modulus_pa = 10.0\n", Some("fidelity.youngs_modulus_pa")),
+            ("[fidelity.freeze]\nenabled = false\n", None),
+            ("[fidelity.freeze]\nrest_speed_m_s = 0.0\n", Some("fidelity.freeze.rest_speed_m_s")),
+            ("[fidelity.freeze]\nmargin_m = -0.1\n", Some("fidelity.freeze.margin_m")),
+            ("[fidelity.freeze]\nrest_time_s = 20.0\n", Some("fidelity.freeze.rest_time_s")),
+        ] {
+            let body = if extra.starts_with('[') {
+                format!("{head}[fidelity]\n{rest}\n{extra}")
+            } else {
+                format!("{head}[fidelity]\n{extra}{rest}")
+            };
+            std::fs::write(&p, body).unwrap();
+            match (FidelityFile::load(&p), field) {
+                (Ok(_), None) => {}
+                (Err(e), Some(f)) => {
+                    let e = e.to_string();
+                    assert!(e.contains(f) && e.contains("allowed"), "{extra}: {e}");
+                }
+                (r, f) => panic!("{extra}: {:?} (expected an error naming {f:?})", r.map(drop)),
+            }
+        }
+    }
+
     /// The inversion regions are optional (omitted: the paper's reading, and the request key of a preset
     /// does not change); out-of-range boundaries are refused with the field.
     #[test]
