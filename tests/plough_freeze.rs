@@ -47,3 +47,62 @@ fn freezing_changes_no_metric_beyond_its_noise_at_tiny() {
     }
     assert!(checked >= 6, "only {checked} metrics had standard errors");
 }
+
+/// The soil window (admission, freezing, removal) keeps the engine's guarantee: the same bits on one
+/// thread and on two. Small scene: the modified design at scale 0.15 on a 0.5 m bed, active margin 0.06 m.
+#[test]
+fn windowed_ploughing_is_bit_identical_on_one_and_two_threads() {
+    use mbopt::config::soil::SoilFile;
+    use mbopt::geometry::paper;
+    use mbopt::scene::bed::{prepare, BedSpec, BED_ALGORITHM};
+    use mbopt::scene::plough::{run, Layout, PloughSpec};
+    let scale = 0.15;
+    let bed = prepare(
+        &BedSpec {
+            length_m: 0.5,
+            width_m: 0.3,
+            depth_m: 0.05,
+            radius_m: 0.005,
+            radius_spread: 0.1,
+            seed: 3,
+            dt_factor: 0.2,
+            soil: SoilFile::paper(),
+            algorithm: BED_ALGORITHM,
+        },
+        &mut |_| {},
+    )
+    .unwrap();
+    let spec = PloughSpec {
+        tool: paper::modified(scale, 0.0024).generate().unwrap().mesh,
+        working_depth_m: 0.150 * scale,
+        cut_width_m: 0.250 * scale,
+        speed_m_s: 1.0,
+        layout: Layout {
+            setback_m: 0.64 * scale,
+            active_margin_m: 0.06,
+            freeze: FreezeRule {
+                margin_m: 0.02,
+                ..FreezeRule::default()
+            },
+            ..Layout::default()
+        },
+    };
+    let on = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| run(&bed, &spec, &mut |_| {}).unwrap())
+    };
+    let (a, b) = (on(1), on(2));
+    assert!(a.cost.frozen_particles > 0, "{:?}", a.cost);
+    // Soil that no moving particle can reach was left out for part of the run.
+    let all = bed.positions.len() as u64 * a.steps;
+    assert!(a.cost.present_particle_steps < all, "{:?}", a.cost);
+    assert_eq!(a.final_positions, b.final_positions);
+    assert_eq!(a.cost.moving_particle_steps, b.cost.moving_particle_steps);
+    for (x, y) in a.bottoms.iter().zip(&b.bottoms) {
+        assert_eq!(x.force_n, y.force_n);
+        assert_eq!(x.tri_archard, y.tri_archard);
+    }
+}
