@@ -46,7 +46,7 @@ fn main() -> anyhow::Result<()> {
         let (r, _) = run_evaluation(&req, Some(&PathBuf::from("out/beds")), &mut |_, _| {})?;
         let s = &r.speeds[0];
         let m = &s.metrics;
-        let traced = m.traced_y_m.1 - m.traced_y_m.0;
+        let traced = m.traced_y_m.left_y_m.1 - m.traced_y_m.left_y_m.0;
         let e = &m.inversion_error;
         let mean_se = 0.5 * (e.left.std_error.powi(2) + e.centre.std_error.powi(2)).sqrt();
         // Traced length needed, then the bed length that gives it at this layout.

@@ -1,6 +1,7 @@
 //! Ploughing at the ends of the allowed speed range (issue 7, item 4): 0.1 and 3 m/s stay bounded (no error,
 //! no NaN, particles thrown at most a few times the travel speed, draft opposing travel on every bottom), and
-//! speeds outside 0.1–3 m/s are refused with the range in the message, before any simulation.
+//! speeds outside 0.1–3 m/s are refused with the range in the message, before any simulation. The bed is too
+//! short for the inversion index's traced stretch, which the metrics refuse with the bed length needed.
 //!
 //! Scene: the modified design at model scale 0.12 (a = 18 mm, b = 30 mm) on a short 0.4 × 0.25 × 0.04 m bed
 //! of R = 5 mm spheres (±10 %) of the paper's soil, far soil held at rest beyond 0.05 m.
@@ -9,7 +10,7 @@ use mbopt::config::soil::SoilFile;
 use mbopt::geometry::paper;
 use mbopt::metrics::wear::ArchardParams;
 use mbopt::scene::bed::{prepare, Bed, BedSpec, BED_ALGORITHM};
-use mbopt::scene::evaluate::evaluate;
+use mbopt::scene::evaluate::{bottom_loads, evaluate};
 use mbopt::scene::plough::{run, Layout, PloughSpec};
 use std::process::Command;
 
@@ -55,8 +56,14 @@ fn slowest_and_fastest_speeds_stay_bounded() {
             "v = {v}: particles thrown at {} m/s",
             r.max_particle_speed_m_s
         );
-        let m = evaluate(&bed, &plough, &r, &ArchardParams::default()).unwrap();
-        for b in &m.bottoms {
+        // The 0.4 m bed is too short for a traced stretch: the metrics refuse it, naming the bed length.
+        let e = evaluate(&bed, &plough, &r, &ArchardParams::default()).unwrap_err();
+        assert!(
+            e.to_string().contains("fidelity.bed_length_m"),
+            "v = {v}: {e}"
+        );
+        let bottoms = bottom_loads(&plough, &r, &ArchardParams::default()).unwrap();
+        for b in &bottoms {
             let d = &b.force.draft;
             assert!(
                 d.mean.is_finite() && d.mean < 0.0,
@@ -66,10 +73,14 @@ fn slowest_and_fastest_speeds_stay_bounded() {
             );
             assert!(b.force.lateral.mean.is_finite() && b.force.vertical.mean.is_finite());
         }
-        assert!(m.inversion.left.index.is_finite() && m.inversion.centre.index.is_finite());
         eprintln!(
             "v = {v} m/s: {} steps, total draft {:.3} N, max particle speed {:.3} m/s",
-            r.steps, m.draft_total_n, r.max_particle_speed_m_s
+            r.steps,
+            bottoms
+                .iter()
+                .map(|b| b.force.draft.mean.abs())
+                .sum::<f64>(),
+            r.max_particle_speed_m_s
         );
     }
 }

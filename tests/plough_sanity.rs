@@ -8,12 +8,15 @@
 //! - soil leaves the mouldboard at about the travel speed, never several times faster;
 //! - holding the far soil at rest (active region) changes the total draft by less than the noise: the
 //!   larger of the seed spread and twice the sampling error of the difference.
+//!
+//! The bed is too short for the inversion index's traced stretch (`scene::traced`): the full metrics refuse
+//! it, naming the bed length, and the forces are read with `bottom_loads`.
 
 use mbopt::config::soil::SoilFile;
 use mbopt::geometry::paper;
 use mbopt::metrics::wear::ArchardParams;
 use mbopt::scene::bed::{prepare, Bed, BedSpec, BED_ALGORITHM};
-use mbopt::scene::evaluate::{evaluate, PloughMetrics};
+use mbopt::scene::evaluate::{bottom_loads, evaluate, BottomMetrics};
 use mbopt::scene::plough::{run, Layout, PloughSpec};
 
 const SCALE: f64 = 0.15;
@@ -33,7 +36,13 @@ fn bed(seed: u64) -> Bed {
     prepare(&spec, &mut |_| {}).unwrap()
 }
 
-fn plough(bed: &Bed, v: f64, margin: f64) -> (PloughMetrics, f64) {
+/// Forces and wear of the three bottoms (this bed is too short for a traced stretch: `evaluate` refuses it).
+struct Loads {
+    bottoms: Vec<BottomMetrics>,
+    draft_total_n: f64,
+}
+
+fn plough(bed: &Bed, v: f64, margin: f64) -> (Loads, f64) {
     let surf = paper::modified(SCALE, 0.0024).generate().unwrap();
     let spec = PloughSpec {
         tool: surf.mesh,
@@ -47,8 +56,17 @@ fn plough(bed: &Bed, v: f64, margin: f64) -> (PloughMetrics, f64) {
         },
     };
     let r = run(bed, &spec, &mut |_| {}).unwrap();
-    let m = evaluate(bed, &spec, &r, &ArchardParams::default()).unwrap();
-    (m, r.max_particle_speed_m_s)
+    let e = evaluate(bed, &spec, &r, &ArchardParams::default()).unwrap_err();
+    assert!(e.to_string().contains("fidelity.bed_length_m"), "{e}");
+    let bottoms = bottom_loads(&spec, &r, &ArchardParams::default()).unwrap();
+    let draft_total_n = bottoms.iter().map(|b| b.force.draft.mean.abs()).sum();
+    (
+        Loads {
+            bottoms,
+            draft_total_n,
+        },
+        r.max_particle_speed_m_s,
+    )
 }
 
 #[test]
@@ -76,7 +94,6 @@ fn three_bottoms_plough_with_physical_forces() {
             vmax < 3.0 * v + 1.0,
             "v = {v}: particles thrown at {vmax} m/s"
         );
-        assert!(m.inversion.left.index.is_finite() && m.inversion.centre.index.is_finite());
     }
     assert!(
         fast.draft_total_n > slow.draft_total_n,
@@ -94,7 +111,7 @@ fn three_bottoms_plough_with_physical_forces() {
     // sampling noise: σΔ = sqrt(Σ se² over the three bottoms of both runs). One seed pair's spread
     // alone is a single draw of the bed-to-bed scatter and can come out far below it (0.6 N against
     // 4.5 N in two versions that differ only in the last bits), which made the test flaky.
-    let se2 = |m: &PloughMetrics| -> f64 {
+    let se2 = |m: &Loads| -> f64 {
         m.bottoms
             .iter()
             .map(|b| b.force.draft.std_error.powi(2))

@@ -54,8 +54,8 @@ fn eval_runs_one_real_evaluation_and_records_its_inputs() {
     let r = &doc["result"];
     assert_eq!(r["seed"], 1);
     assert_eq!(r["fidelity"], "micro");
-    // 0.6 × 0.25 × 0.04 m = 6e-3 m³ of spheres of 5.24e-7 m³ (R = 5 mm): 2000–10000 spheres is a packing
-    // fraction of 0.17–0.87 of the nominal box, wide because the bed settles below its nominal height.
+    // 0.65 × 0.25 × 0.04 m = 6.5e-3 m³ of spheres of 5.24e-7 m³ (R = 5 mm): 2000–10000 spheres is a packing
+    // fraction of 0.16–0.81 of the nominal box, wide because the bed settles below its nominal height.
     let n = r["particles"].as_u64().unwrap();
     assert!(n > 2000 && n < 10000, "{n}");
     let sp = &r["speeds"][0];

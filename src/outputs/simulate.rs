@@ -175,8 +175,8 @@ pub fn write_outputs(out: &Path, req: &EvalRequest, r: &EvalResult, d: &EvalDeta
             width_m: m.slice_width_left_m,
             bed_top_z_m: bs.depth_m,
             working_depth_m: d.spec.working_depth_m,
-            y_min_m: m.traced_y_m.0,
-            y_max_m: m.traced_y_m.1,
+            y_min_m: m.traced_y_m.left_y_m.0,
+            y_max_m: m.traced_y_m.left_y_m.1,
         };
         let masses = d.bed.masses();
         let regions: InversionRegions = req.fidelity.inversion.clone().unwrap_or_default();
@@ -218,8 +218,8 @@ pub fn write_outputs(out: &Path, req: &EvalRequest, r: &EvalResult, d: &EvalDeta
         let grid = ProfileGrid {
             x_min_m: 0.0,
             x_max_m: bs.width_m,
-            y_min_m: m.traced_y_m.0,
-            y_max_m: m.traced_y_m.1,
+            y_min_m: m.traced_y_m.left_y_m.0,
+            y_max_m: m.traced_y_m.left_y_m.1,
             bin_width_m: (2.5 * bs.radius_m).max(0.005),
         };
         let before = surface_profile(&d.bed.positions, &d.bed.radii, &grid)?;

@@ -9,8 +9,9 @@ use crate::scene::bed::BED_ALGORITHM;
 use serde::{Deserialize, Serialize};
 
 /// Bumped whenever an evaluation's result changes in any bit, or gains fields, for the same request and
-/// bed (2: inversion standard errors, slabs and tracer counts).
-pub const RESULTS_VERSION: u32 = 2;
+/// bed (2: inversion standard errors, slabs and tracer counts; 3: each furrow traced over its whole steady
+/// stretch, `scene::traced`).
+pub const RESULTS_VERSION: u32 = 3;
 
 /// Crate version of this build.
 pub const CRATE_VERSION: &str = env!("CARGO_PKG_VERSION");

@@ -9,8 +9,9 @@ use crate::config::fidelity::Metric;
 use crate::fea::{analyse, StressResult, TriangleLoads};
 use crate::metrics::wear::ArchardParams;
 use crate::scene::bed::Bed;
-use crate::scene::evaluate::evaluate_with;
+use crate::scene::evaluate::{evaluate_with, SLAB_DIAMETERS};
 use crate::scene::plough::{run, run_observed, FrameSink, PloughRun, PloughSpec};
+use crate::scene::traced::check_planned;
 use crate::store::canonical::request_key;
 use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
@@ -75,12 +76,6 @@ pub fn run_evaluation_with_frames(
     let surface = surface_spec
         .generate()
         .with_context(|| format!("design `{}` is not constructible", req.design.design.name))?;
-    let t_bed = Instant::now();
-    let (bed, cached) =
-        crate::store::beds::load_or_prepare(bed_cache, &req.bed_spec(), &mut |f| {
-            progress("bed", f)
-        })?;
-    let bed_wall_s = t_bed.elapsed().as_secs_f64();
     let layout = req.layout();
     let mut spec = PloughSpec {
         tool: surface.mesh.clone(),
@@ -89,6 +84,20 @@ pub fn run_evaluation_with_frames(
         speed_m_s: 0.0,
         layout,
     };
+    // Every speed's traced stretches must hold the inversion error's slabs: refused before any simulation.
+    let bed_spec = req.bed_spec();
+    for &v in &req.speeds_m_s {
+        let at = PloughSpec {
+            speed_m_s: v,
+            ..spec.clone()
+        };
+        check_planned(&bed_spec, &at, SLAB_DIAMETERS * 2.0 * bed_spec.radius_m)
+            .with_context(|| format!("fidelity `{}` at {v} m/s", req.fidelity.name))?;
+    }
+    let t_bed = Instant::now();
+    let (bed, cached) =
+        crate::store::beds::load_or_prepare(bed_cache, &bed_spec, &mut |f| progress("bed", f))?;
+    let bed_wall_s = t_bed.elapsed().as_secs_f64();
     let archard = ArchardParams {
         wear_constant_per_pa: req.soil.tool.archard_w_per_pa,
     };

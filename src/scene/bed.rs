@@ -325,10 +325,12 @@ mod tests {
                     spec.radius_m,
                 )
                 .particles;
-                // An upper bound, tight for a monodisperse bed.
+                // An upper bound, tight for a monodisperse bed: at most one lattice layer above the count.
                 assert!(est >= n, "{name}, spread {spread}: {est} < {n}");
                 if spread == 0.0 {
-                    assert!(est < 1.1 * n, "{name}: {est} vs {n}");
+                    let pitch = 2.2 * spec.radius_m;
+                    let layer = (spec.length_m / pitch) * (spec.width_m / pitch);
+                    assert!(est <= n + layer, "{name}: {est} vs {n} + {layer}");
                 }
             }
         }

@@ -6,6 +6,7 @@ pub mod bed;
 pub mod evaluate;
 pub mod materials;
 pub mod plough;
+pub mod traced;
 
 /// Errors of scene construction and runs.
 #[derive(Debug, thiserror::Error)]
