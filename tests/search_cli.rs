@@ -280,6 +280,26 @@ fn pareto_sweep_reuses_the_search_cache() {
     ] {
         assert!(out.join(f).exists(), "{f} missing");
     }
+    // Error bars on both axes: every anchor carries its (draft, objective) standard errors, and the plot
+    // draws two bars (draft and objective) for each evaluated design and anchor.
+    let errs = sweep["anchor_std_errors"].as_array().unwrap();
+    assert_eq!(errs.len(), sweep["anchors"].as_array().unwrap().len());
+    for e in errs {
+        let (d, o) = (e[0].as_f64().unwrap(), e[1].as_f64().unwrap());
+        assert!(d > 0.0 && o > 0.0, "{e}");
+    }
+    let evaluated = sweep["history"]["records"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|r| r["evaluated"] == true)
+        .count();
+    let svg = std::fs::read_to_string(out.join("pareto_refined.svg")).unwrap();
+    let bars = svg.matches("<polyline").count();
+    assert!(
+        bars >= 2 * (evaluated + errs.len()),
+        "{bars} lines for {evaluated} evaluations"
+    );
 }
 
 #[test]

@@ -7,7 +7,6 @@ use crate::config::fidelity_study::FidelityStudyFile;
 use crate::config::soil::SoilFile;
 use crate::objective::CATALOGUE;
 use crate::pipeline::Provenance;
-use crate::plot::charts::{line_chart, LineChart, Series};
 use crate::plot::panels::{panel_chart, ErrPoint, ErrSeries, Panel, PanelChart};
 use crate::study::fidelity::{LevelSummary, Row};
 use crate::study::stats::Stat;
@@ -164,8 +163,31 @@ pub fn csv(rows: &[Row]) -> String {
     s
 }
 
+/// The mean |error| [%] of both designs' level means against the reference's, and its standard error from
+/// the seed spreads of both levels: e_d = 100 (m_d − r_d)/|r_d|, SE(e_d) = 100 √(s_m²/n_m + s_r²/n_r)/|r_d|,
+/// and the mean of the two |e_d| has SE ½ √(SE(e_lit)² + SE(e_mod)²).
+fn mean_abs_error(level: &LevelSummary, reference: &LevelSummary, key: &str) -> Option<(f64, f64)> {
+    let (l, r) = (level.metrics.get(key)?, reference.metrics.get(key)?);
+    let one = |m: Option<Stat>, r: Option<Stat>| -> Option<(f64, f64)> {
+        let (m, r) = (m?, r?);
+        let var = |s: &Stat| s.std * s.std / s.n.max(1) as f64;
+        let scale = 100.0 / r.mean.abs();
+        Some((
+            scale * (m.mean - r.mean),
+            scale * (var(&m) + var(&r)).sqrt(),
+        ))
+    };
+    let (a, b) = (
+        one(l.literature, r.literature)?,
+        one(l.modified, r.modified)?,
+    );
+    let e = 0.5 * (a.0.abs() + b.0.abs());
+    let se = 0.5 * (a.1 * a.1 + b.1 * b.1).sqrt();
+    (e.is_finite() && se.is_finite()).then_some((e, se))
+}
+
 /// Plots: every metric against wall time (both designs, ± seed spread), and each level's error against the
-/// reference.
+/// reference with its standard error.
 pub fn plots(levels: &[LevelSummary], out: &Path) -> Result<()> {
     let mut panels = Vec::new();
     for m in &CATALOGUE {
@@ -199,6 +221,7 @@ pub fn plots(levels: &[LevelSummary], out: &Path) -> Result<()> {
                 x_label: "wall time per evaluation [s]".into(),
                 y_label: m.label_with_unit(),
                 log_x: true,
+                log_y: false,
                 series,
             });
         }
@@ -211,33 +234,43 @@ pub fn plots(levels: &[LevelSummary], out: &Path) -> Result<()> {
         &out.join("metrics_vs_wall_time"),
     )
     .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+    let Some(reference) = levels.last() else {
+        return Ok(());
+    };
     let mut series = Vec::new();
     for m in &CATALOGUE {
-        let points: Vec<(f64, f64)> = levels
+        let points: Vec<ErrPoint> = levels
             .iter()
             .filter_map(|l| {
-                let x = l.metrics.get(m.key)?;
-                let e = match (x.error_literature_pct, x.error_modified_pct) {
-                    (Some(a), Some(b)) => 0.5 * (a.abs() + b.abs()),
-                    _ => return None,
-                };
-                Some((l.wall_s_per_evaluation, e))
+                let (e, se) = mean_abs_error(l, reference, m.key)?;
+                Some(ErrPoint {
+                    x: l.wall_s_per_evaluation,
+                    y: e,
+                    err: se,
+                    label: String::new(),
+                })
             })
             .collect();
         if !points.is_empty() {
-            series.push(Series {
+            series.push(ErrSeries {
                 name: m.key.into(),
                 points,
             });
         }
     }
     if !series.is_empty() {
-        line_chart(
-            &LineChart {
-                title: "error against the reference level (mean |error| of both designs)".into(),
-                x_label: "wall time per evaluation [s]".into(),
-                y_label: "|error| [%]".into(),
-                series,
+        panel_chart(
+            &PanelChart {
+                title: "error against the reference level (mean |error| of both designs ± its standard error)"
+                    .into(),
+                panels: vec![Panel {
+                    title: String::new(),
+                    x_label: "wall time per evaluation [s]".into(),
+                    y_label: "|error| [%]".into(),
+                    log_x: true,
+                    log_y: false,
+                    series,
+                }],
             },
             &out.join("error_vs_wall_time"),
         )

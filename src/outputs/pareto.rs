@@ -1,7 +1,8 @@
 //! `mbopt pareto`'s outputs in the study's output_dir: `pareto_front.csv`, `pareto_evaluations.csv`,
-//! `pareto_sweep.json` and `pareto_refined.svg/png`.
+//! `pareto_sweep.json` and `pareto_refined.svg/png` (draft against objective, each evaluation and anchor with
+//! ± standard-error bars on both axes).
 
-use super::search::{evaluations_csv, pareto_chart};
+use super::search::{evaluations_csv, pareto_chart, row_errors};
 use crate::objective::catalogue::DRAFT_TOTAL;
 use crate::plot::charts::LabelledPoint;
 use crate::study::pareto::ParetoReport;
@@ -46,17 +47,21 @@ pub fn write_outputs(plan: &StudyPlan, report: &ParetoReport, out: &Path) -> Res
     let hl = report
         .anchors
         .iter()
-        .filter_map(|(n, d, f)| {
+        .enumerate()
+        .filter_map(|(i, (n, d, f))| {
             Some(LabelledPoint {
                 x: (*d)?,
                 y: (*f)?,
                 label: n.clone(),
+                err: report.anchor_std_errors.get(i).copied().flatten(),
             })
         })
         .collect();
+    let errors = |x: &[f64]| row_errors(plan, &report.rows, x, report.seed);
     pareto_chart(
         &report.history,
         hl,
+        &errors,
         &format!("ε-constraint sweep `{}`", plan.study.study.name),
         &out.join("pareto_refined"),
     )

@@ -4,7 +4,7 @@
 
 use crate::config::design::DesignFile;
 use crate::objective::catalogue::{DRAFT_TOTAL, STRESS_MAX, WEAR_TOTAL};
-use crate::objective::CATALOGUE;
+use crate::objective::{objective_std_error, CATALOGUE};
 use crate::optimize::{history_front, History};
 use crate::pipeline::Provenance;
 use crate::plot::charts::{
@@ -77,25 +77,31 @@ pub fn design_toml(plan: &StudyPlan, x: &[f64], name: &str, note: &str) -> Resul
     ))
 }
 
+/// Standard errors (total draft, objective) of the evaluation at a design vector, if known.
+pub type PointErrors<'a> = dyn Fn(&[f64]) -> Option<(f64, f64)> + 'a;
+
 /// Scatter of (draft, objective) of every evaluated search record with its non-dominated front, and the
-/// anchors marked.
+/// anchors marked, each with ± standard-error bars on both axes where `errors` knows them.
 pub fn pareto_chart(
     history: &History,
     highlighted: Vec<LabelledPoint>,
+    errors: &PointErrors,
     title: &str,
     stem: &Path,
 ) -> Result<()> {
-    let pts: Vec<(f64, f64)> = history
+    type Bars = Vec<Option<(f64, f64)>>;
+    let (pts, point_errors): (Vec<(f64, f64)>, Bars) = history
         .records
         .iter()
         .filter(|r| r.evaluated)
         .filter_map(|r| {
-            Some((
+            let p = (
                 r.outcome.constraint(DRAFT_TOTAL)?.value,
                 r.outcome.objective()?,
-            ))
+            );
+            Some((p, errors(&r.x)))
         })
-        .collect();
+        .unzip();
     if pts.is_empty() {
         return Ok(()); // nothing evaluated with a draft: no chart (summary says so)
     }
@@ -112,9 +118,10 @@ pub fn pareto_chart(
             x_label: "total draft at the fastest speed [N]".into(),
             y_label: "objective: inversion index [-]".into(),
             points: Series {
-                name: "evaluations (study seed)".into(),
+                name: "evaluations (study seed), ± standard error".into(),
                 points: pts,
             },
+            point_errors,
             front: Some(Series {
                 name: "non-dominated, other limits met".into(),
                 points: front,
@@ -124,6 +131,23 @@ pub fn pareto_chart(
         stem,
     )?;
     Ok(())
+}
+
+/// Standard errors (total draft, objective) of the evaluation of `x` on `seed` among `rows`.
+pub fn row_errors(
+    plan: &StudyPlan,
+    rows: &[EvaluationRow],
+    x: &[f64],
+    seed: u64,
+) -> Option<(f64, f64)> {
+    let s = rows
+        .iter()
+        .filter(|r| r.seed == seed && r.x == x)
+        .find_map(|r| r.summary.as_ref())?;
+    Some((
+        s.std_error(DRAFT_TOTAL)?,
+        objective_std_error(&plan.study.objective, s)?,
+    ))
 }
 
 fn fmt(v: f64) -> String {
@@ -365,6 +389,8 @@ pub fn write_outputs(plan: &StudyPlan, r: &SearchReport, out: &Path) -> Result<(
             &out.join("convergence"),
         )?;
     }
+    let seed = plan.study.study.seed;
+    let errors = |x: &[f64]| row_errors(plan, &r.rows, x, seed);
     let mut hl = Vec::new();
     for a in [&r.literature, &r.modified] {
         if let (Some(d), Some(f)) = (a.outcome.constraint(DRAFT_TOTAL), a.outcome.objective()) {
@@ -372,21 +398,24 @@ pub fn write_outputs(plan: &StudyPlan, r: &SearchReport, out: &Path) -> Result<(
                 x: d.value,
                 y: f,
                 label: a.name.clone(),
+                err: errors(&a.x),
             });
         }
     }
-    if let Some(o) = &r.best_outcome {
+    if let (Some(o), Some(x)) = (&r.best_outcome, &r.best_x) {
         if let (Some(d), Some(f)) = (o.constraint(DRAFT_TOTAL), o.objective()) {
             hl.push(LabelledPoint {
                 x: d.value,
                 y: f,
                 label: "best".into(),
+                err: errors(x),
             });
         }
     }
     pareto_chart(
         &r.history,
         hl,
+        &errors,
         &format!("search `{}`: draft vs inversion", plan.study.study.name),
         &out.join("pareto"),
     )?;

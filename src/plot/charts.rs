@@ -103,6 +103,8 @@ pub struct LabelledPoint {
     pub y: f64,
     /// Text drawn beside it.
     pub label: String,
+    /// Standard errors (x, y) drawn as ± bars; `None`: no bars.
+    pub err: Option<(f64, f64)>,
 }
 
 /// Scatter of evaluated points with an optional front line and highlighted, labelled points.
@@ -116,6 +118,9 @@ pub struct ScatterChart {
     pub y_label: String,
     /// All points.
     pub points: Series,
+    /// Standard errors (x, y) of `points`, same order, drawn as ± bars (empty, or `None` for a point: no
+    /// bars).
+    pub point_errors: Vec<Option<(f64, f64)>>,
     /// A line through these points, drawn in x order (e.g. the Pareto front).
     pub front: Option<Series>,
     /// Highlighted points (e.g. the literature and modified anchors).
@@ -363,11 +368,35 @@ impl Drawable for HistogramChart {
     }
 }
 
+impl ScatterChart {
+    /// Every finite point with finite error bars: ((x, y), (ex, ey)).
+    fn error_bars(&self) -> Vec<((f64, f64), (f64, f64))> {
+        let of_points = self
+            .points
+            .points
+            .iter()
+            .zip(&self.point_errors)
+            .filter_map(|(p, e)| Some((*p, (*e)?)));
+        let of_marked = self
+            .highlighted
+            .iter()
+            .filter_map(|p| Some(((p.x, p.y), p.err?)));
+        of_points
+            .chain(of_marked)
+            .filter(|(p, e)| finite(p) && finite(e) && e.0 >= 0.0 && e.1 >= 0.0)
+            .collect()
+    }
+}
+
 impl Drawable for ScatterChart {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult {
         root.fill(&WHITE).map_err(err)?;
         let front = self.front.iter().flat_map(|s| s.points.iter().copied());
         let marked = self.highlighted.iter().map(|p| (p.x, p.y));
+        let bars = self.error_bars();
+        let ends = bars
+            .iter()
+            .flat_map(|(p, (ex, ey))| [(p.0 - ex, p.1 - ey), (p.0 + ex, p.1 + ey)]);
         let all: Vec<(f64, f64)> = self
             .points
             .points
@@ -375,6 +404,7 @@ impl Drawable for ScatterChart {
             .copied()
             .chain(front)
             .chain(marked)
+            .chain(ends)
             .filter(finite)
             .collect();
         let (x0, x1) = span(all.iter().map(|p| p.0), "scatter chart").map_err(err)?;
@@ -397,6 +427,13 @@ impl Drawable for ScatterChart {
             .draw()
             .map_err(err)?;
         let grey = RGBColor(110, 110, 110).to_rgba();
+        let bar = |&((x, y), (ex, ey)): &((f64, f64), (f64, f64))| {
+            [
+                PathElement::new(vec![(x - ex, y), (x + ex, y)], grey.stroke_width(1)),
+                PathElement::new(vec![(x, y - ey), (x, y + ey)], grey.stroke_width(1)),
+            ]
+        };
+        chart.draw_series(bars.iter().flat_map(bar)).map_err(err)?;
         chart
             .draw_series(
                 self.points
@@ -579,6 +616,7 @@ mod tests {
                 name: "evaluated".into(),
                 points: pts.clone(),
             },
+            point_errors: Vec::new(),
             front: Some(Series {
                 name: "front".into(),
                 points: pts[..5].to_vec(),
@@ -588,11 +626,13 @@ mod tests {
                     x: 72.2,
                     y: 0.65,
                     label: "literature".into(),
+                    err: None,
                 },
                 LabelledPoint {
                     x: 74.3,
                     y: 0.80,
                     label: "modified".into(),
+                    err: None,
                 },
             ],
         };
@@ -606,6 +646,22 @@ mod tests {
                 "modified",
             ],
         );
+        // With standard errors on every point but one (None) and on both anchors: two bars (x and y) each,
+        // and the axes widened to hold the bars' ends.
+        let mut e = c.clone();
+        e.point_errors = (0..50).map(|i| (i != 3).then_some((1.5, 0.1))).collect();
+        for p in &mut e.highlighted {
+            p.err = Some((2.0, 0.2));
+        }
+        assert_eq!(e.error_bars().len(), 49 + 2);
+        let g = scatter_chart(&e, &dir.path().join("pareto_err")).unwrap();
+        let lines = |p: &std::path::Path| {
+            std::fs::read_to_string(p)
+                .unwrap()
+                .matches("<polyline")
+                .count()
+        };
+        assert_eq!(lines(&g.svg) - lines(&f.svg), 2 * 51);
     }
 
     #[test]

@@ -1,4 +1,4 @@
-//! A grid of small charts sharing one image: points with error bars joined by lines, optional log x axis.
+//! A grid of small charts sharing one image: points with error bars joined by lines, optional log axes.
 //! Used for "each metric against wall time" (`mbopt fidelity`), where one chart per metric would scatter the
 //! picture over many files.
 
@@ -31,6 +31,8 @@ pub struct Panel {
     pub x_label: String,
     pub y_label: String,
     pub log_x: bool,
+    /// Log y axis (points and bar ends ≤ 0 are left out of its range).
+    pub log_y: bool,
     pub series: Vec<ErrSeries>,
 }
 
@@ -79,7 +81,7 @@ fn draw_panel<DB: DrawingBackend>(p: &Panel, area: &DrawingArea<DB, Shift>) -> R
         .iter()
         .flat_map(|q| [q.y - q.err, q.y + q.err])
         .collect();
-    let (Some((x0, x1)), Some((y0, y1))) = (span(&xs, p.log_x), span(&ys, false)) else {
+    let (Some((x0, x1)), Some((y0, y1))) = (span(&xs, p.log_x), span(&ys, p.log_y)) else {
         return Ok(());
     };
     let mut b = ChartBuilder::on(area);
@@ -145,12 +147,17 @@ fn draw_panel<DB: DrawingBackend>(p: &Panel, area: &DrawingArea<DB, Shift>) -> R
                 .map_err(err)?;
         }};
     }
-    if p.log_x {
-        body!(b
+    match (p.log_x, p.log_y) {
+        (true, true) => body!(b
+            .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+            .map_err(err)?),
+        (true, false) => body!(b
             .build_cartesian_2d((x0..x1).log_scale(), y0..y1)
-            .map_err(err)?);
-    } else {
-        body!(b.build_cartesian_2d(x0..x1, y0..y1).map_err(err)?);
+            .map_err(err)?),
+        (false, true) => body!(b
+            .build_cartesian_2d(x0..x1, (y0..y1).log_scale())
+            .map_err(err)?),
+        (false, false) => body!(b.build_cartesian_2d(x0..x1, y0..y1).map_err(err)?),
     }
     Ok(())
 }

@@ -4,6 +4,7 @@
 use super::evaluator::{history_rows, EvaluationRow, StudyEvaluator};
 use super::search::{anchors, stop};
 use crate::objective::catalogue::DRAFT_TOTAL;
+use crate::objective::objective_std_error;
 use crate::optimize::History;
 use crate::pipeline::{EvalRequest, Provenance};
 use serde::{Deserialize, Serialize};
@@ -20,6 +21,9 @@ pub struct ParetoReport {
     /// Non-dominated (draft ↓, inversion ↑) records of the sweep, other limits met: (draft N, objective, x).
     pub front: Vec<(f64, f64, Vec<f64>)>,
     pub anchors: Vec<(String, Option<f64>, Option<f64>)>,
+    /// Standard errors (total draft N, objective) of each anchor, in the order of `anchors`.
+    #[serde(default)]
+    pub anchor_std_errors: Vec<Option<(f64, f64)>>,
     pub history: History,
     pub rows: Vec<EvaluationRow>,
     pub computed: usize,
@@ -52,8 +56,14 @@ pub fn run_pareto(ev: &StudyEvaluator) -> anyhow::Result<ParetoReport> {
         .map(|(_, d, _)| plan.request(d.clone(), ev.seed))
         .collect();
     let mut anchors_out = Vec::new();
+    let mut anchor_std_errors = Vec::new();
     for ((n, _, _), r) in an.iter().zip(ev.summaries(&reqs)) {
-        let o = plan.outcome(&r.map_err(stop)?);
+        let s = r.map_err(stop)?;
+        let o = plan.outcome(&s);
+        anchor_std_errors.push(
+            s.std_error(DRAFT_TOTAL)
+                .zip(objective_std_error(&plan.study.objective, &s)),
+        );
         anchors_out.push((
             n.clone(),
             o.constraint(DRAFT_TOTAL).map(|c| c.value),
@@ -98,6 +108,7 @@ pub fn run_pareto(ev: &StudyEvaluator) -> anyhow::Result<ParetoReport> {
         levels,
         front,
         anchors: anchors_out,
+        anchor_std_errors,
         history,
         rows,
         computed: state.computed,
