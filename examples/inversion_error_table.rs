@@ -6,7 +6,7 @@
 //! (`se_vs_tracers.svg/png`): the standard error against tracer count (log–log, with the counting floor's
 //! c/√n line) and against traced length.
 //!
-//! `cargo run --release --example inversion_error_table -- OUT_DIR PRESET...`
+//! `cargo run [--release] --example inversion_error_table -- OUT_DIR PRESET...`
 //! (e.g. `results/inversion-error micro tiny screening`); writes OUT_DIR/table.md, OUT_DIR/table.csv and the
 //! plots. Rows of presets not given are kept from an existing OUT_DIR/table.csv, each with the engine that
 //! made it.
@@ -291,7 +291,7 @@ fn main() -> anyhow::Result<()> {
     rows.extend(kept);
     let mut md = format!(
         "# Inversion index standard error against traced length and particle size\n\n{}. Modified design, \
-         seed 1, 1 m/s; `cargo run --release --example inversion_error_table -- {} {}` (rows of other \
+         seed 1, 1 m/s; `cargo run --example inversion_error_table -- {} {}` (rows of other \
          presets kept from the earlier table, with the engine that made them: `results2` traced the first \
          three quarters of the left bottom's steady window for both furrows; `results3` traces each furrow's \
          whole steady stretch, docs/design.md §5). SE = the larger of the slab batch-means and the counting \

@@ -153,6 +153,7 @@ fn the_fidelity_report_has_one_table_per_catalogue_metric() {
             request_key: String::new(),
             values: CATALOGUE.iter().map(|m| (m.key.to_string(), 1.0)).collect(),
             std_errors: Default::default(),
+            tracers: [("inversion_left".to_string(), 100)].into_iter().collect(),
         })
         .collect();
     let levels = summarise(&study, &rows).unwrap();
@@ -163,6 +164,8 @@ fn the_fidelity_report_has_one_table_per_catalogue_metric() {
         .map(|m| format!("### {}", m.label_with_unit()))
         .collect();
     assert_eq!(sections, want);
+    // The inversion index's SE column carries the tracer count behind it.
+    assert!(md.contains("(n = 100)"), "{md}");
     let keys_in_levels: BTreeSet<String> = levels[0].metrics.keys().cloned().collect();
     assert_eq!(keys_in_levels, keys());
 }

@@ -200,6 +200,7 @@ fn summary(speeds: &[(f64, f64, f64, f64, f64, f64)]) -> EvalSummary {
                 .map(|(k, v)| (k.to_string(), v))
                 .collect(),
                 std_errors: Default::default(),
+                tracers: Default::default(),
             })
             .collect(),
         failure: None,

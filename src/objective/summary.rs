@@ -1,6 +1,6 @@
 //! An evaluation reduced to the catalogue's metrics: what studies keep per evaluation and write as rows.
 
-use super::catalogue::{metric, CATALOGUE};
+use super::catalogue::{metric, CATALOGUE, INVERSION_CENTRE, INVERSION_LEFT};
 use crate::pipeline::{EvalResult, Provenance};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -13,6 +13,21 @@ pub struct SpeedValues {
     /// Standard errors of the metrics that have one.
     #[serde(default)]
     pub std_errors: BTreeMap<String, f64>,
+    /// Tracers (top + bottom layer) behind each inversion index, by metric key.
+    #[serde(default)]
+    pub tracers: BTreeMap<String, usize>,
+}
+
+/// Tracers (top + bottom) of the left and centre inversion indices of one speed's result.
+fn tracer_counts(s: &crate::pipeline::SpeedResult) -> BTreeMap<String, usize> {
+    let e = &s.metrics.inversion_error;
+    [
+        (INVERSION_LEFT, e.left.top_count + e.left.bottom_count),
+        (INVERSION_CENTRE, e.centre.top_count + e.centre.bottom_count),
+    ]
+    .into_iter()
+    .map(|(k, n)| (k.to_string(), n))
+    .collect()
 }
 
 /// One evaluation as a study keeps it.
@@ -54,11 +69,20 @@ impl EvalSummary {
                         .iter()
                         .filter_map(|m| Some((m.key.to_string(), (m.std_error)(s)?)))
                         .collect(),
+                    tracers: tracer_counts(s),
                 })
                 .collect(),
             failure: None,
             wall_s: r.wall_s,
         }
+    }
+
+    /// The fewest tracers behind inversion metric `key` over the speeds (`None`: none recorded).
+    pub fn tracers(&self, key: &str) -> Option<usize> {
+        self.speeds
+            .iter()
+            .filter_map(|s| s.tracers.get(key).copied())
+            .min()
     }
 
     /// A failed evaluation.

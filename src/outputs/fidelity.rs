@@ -49,6 +49,14 @@ fn pm(s: Option<Stat>) -> String {
     }
 }
 
+/// A standard error with the mean tracer count behind it, where there is one.
+fn se_n(x: Option<f64>, n: Option<f64>) -> String {
+    match n {
+        Some(n) => format!("{} (n = {n:.0})", se(x)),
+        None => se(x),
+    }
+}
+
 fn se(x: Option<f64>) -> String {
     x.map_or("–".into(), |x| format!("{x:.4}"))
 }
@@ -68,7 +76,7 @@ pub fn report(levels: &[LevelSummary]) -> String {
         "Reference (finest level run): `{}`. Cost = moving particle-steps of one evaluation (active particles × \
          steps, every speed: independent of what else the machine ran) and its ploughing wall time (metrics and \
          stress included; bed preparation, once per seed, listed apart). \
-         Spread = sample standard deviation over seeds (each seed its own bed); SE of one evaluation = the root-mean-square standard error within one evaluation (tracer counting and slabs for inversion, batch means for forces; – where a metric has none), to set beside the spread. Δ = modified − literature, \
+         Spread = sample standard deviation over seeds (each seed its own bed); SE of one evaluation = the root-mean-square standard error within one evaluation (tracer counting and slabs for inversion, batch means for forces; – where a metric has none), to set beside the spread; n = mean tracers (top + bottom) behind one evaluation's inversion index. Δ = modified − literature, \
          paired by seed; \"resolved\" = Δ differs from zero at 95 % confidence (Student's t over the paired \
          seeds; a level with one seed cannot resolve).\n",
         reference.level
@@ -118,8 +126,8 @@ pub fn report(levels: &[LevelSummary]) -> String {
                 l.level,
                 pm(x.literature),
                 pm(x.modified),
-                se(x.eval_std_error_literature),
-                se(x.eval_std_error_modified),
+                se_n(x.eval_std_error_literature, x.eval_tracers_literature),
+                se_n(x.eval_std_error_modified, x.eval_tracers_modified),
                 pm(x.delta),
                 pct(x.error_literature_pct),
                 pct(x.error_modified_pct),

@@ -3,7 +3,9 @@
 //! `summary.md` / `summary.json`.
 
 use crate::config::design::DesignFile;
-use crate::objective::catalogue::{DRAFT_TOTAL, STRESS_MAX, WEAR_TOTAL};
+use crate::objective::catalogue::{
+    DRAFT_TOTAL, INVERSION_CENTRE, INVERSION_LEFT, STRESS_MAX, WEAR_TOTAL,
+};
 use crate::objective::{objective_std_error, CATALOGUE};
 use crate::optimize::{history_front, History};
 use crate::pipeline::Provenance;
@@ -231,7 +233,20 @@ pub fn summary_text(r: &SearchReport) -> String {
         "Seed spread σ of the objective (pooled sample std at both anchors over the study seed and the spread seeds): {}\n\n",
         fmt(r.seed_spread)
     );
-    s += "| design | objective (study seed) ± SE | fresh seeds mean ± std | draft [N] | wear [mm] | stress [MPa] | feasible |\n|---|---|---|---|---|---|---|\n";
+    s += "| design | objective (study seed) ± SE | tracers left / centre (fewest over speeds) | fresh seeds mean ± std | draft [N] | wear [mm] | stress [MPa] | feasible |\n|---|---|---|---|---|---|---|---|\n";
+    let seed = r.study.study.seed;
+    let tracers = |x: &[f64]| {
+        let sm = r
+            .rows
+            .iter()
+            .filter(|w| w.seed == seed && w.x == x)
+            .find_map(|w| w.summary.as_ref());
+        let n = |k: &str| {
+            sm.and_then(|s| s.tracers(k))
+                .map_or("–".into(), |n| n.to_string())
+        };
+        format!("{} / {}", n(INVERSION_LEFT), n(INVERSION_CENTRE))
+    };
     let pm = |f: Option<f64>, e: Option<f64>| match (f, e) {
         (Some(f), Some(e)) => format!("{} ± {}", fmt(f), fmt(e)),
         (Some(f), None) => fmt(f),
@@ -251,8 +266,9 @@ pub fn summary_text(r: &SearchReport) -> String {
     };
     if let Some(o) = &r.best_outcome {
         s += &format!(
-            "| best | {} | {}{} | {} | {} | {} | {} |\n",
+            "| best | {} | {} | {}{} | {} | {} | {} | {} |\n",
             pm(o.objective(), r.best_std_error),
+            r.best_x.as_deref().map_or("–".into(), tracers),
             fmt(r.best_fresh_mean.unwrap_or(f64::NAN)),
             spread(r.best_fresh_std),
             c(o, DRAFT_TOTAL),
@@ -264,9 +280,10 @@ pub fn summary_text(r: &SearchReport) -> String {
     for a in [&r.literature, &r.modified] {
         let o = &a.outcome;
         s += &format!(
-            "| {} | {} | {}{} | {} | {} | {} | {} |\n",
+            "| {} | {} | {} | {}{} | {} | {} | {} | {} |\n",
             a.name,
             pm(o.objective(), a.std_error),
+            tracers(&a.x),
             fmt(a.fresh_mean.unwrap_or(f64::NAN)),
             spread(a.fresh_std),
             c(o, DRAFT_TOTAL),

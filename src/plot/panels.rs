@@ -69,6 +69,21 @@ fn span(v: &[f64], log: bool) -> Option<(f64, f64)> {
     Some((lo - pad, hi + pad))
 }
 
+/// A tick label with at most 3 decimals, or 3 significant digits beyond [1e-3, 1e4) (log axes otherwise
+/// print float noise).
+fn tick(v: f64) -> String {
+    if v != 0.0 && !(1e-3..1e4).contains(&v.abs()) {
+        return format!("{v:.2e}");
+    }
+    let t = format!("{v:.3}");
+    let t = t.trim_end_matches('0').trim_end_matches('.');
+    if t.is_empty() || t == "-" {
+        "0".into()
+    } else {
+        t.into()
+    }
+}
+
 fn draw_panel<DB: DrawingBackend>(p: &Panel, area: &DrawingArea<DB, Shift>) -> Result<(), String> {
     let pts: Vec<&ErrPoint> = p
         .series
@@ -95,6 +110,7 @@ fn draw_panel<DB: DrawingBackend>(p: &Panel, area: &DrawingArea<DB, Shift>) -> R
             chart
                 .configure_mesh()
                 .x_labels(4)
+                .y_label_formatter(&|v: &f64| tick(*v))
                 .x_desc(&p.x_label)
                 .y_desc(&p.y_label)
                 .label_style((FONT, 11))

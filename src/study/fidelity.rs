@@ -8,6 +8,7 @@ use super::stats::Stat;
 use crate::config::design::DesignFile;
 use crate::config::fidelity::{self, FidelitySection};
 use crate::config::fidelity_study::FidelityStudyFile;
+use crate::objective::catalogue::{INVERSION_CENTRE, INVERSION_LEFT};
 use crate::objective::CATALOGUE;
 use crate::pipeline::EvalRequest;
 use crate::store::Evaluations;
@@ -33,6 +34,8 @@ pub struct Row {
     pub values: BTreeMap<String, f64>,
     /// Standard errors within the evaluation of the metrics that have one.
     pub std_errors: BTreeMap<String, f64>,
+    /// Tracers (top + bottom) behind each inversion index, the fewest over the speeds.
+    pub tracers: BTreeMap<String, usize>,
 }
 
 /// One metric at one level.
@@ -53,6 +56,9 @@ pub struct MetricAtLevel {
     /// counting and slabs for inversion, batch means for forces), beside the seed spread.
     pub eval_std_error_literature: Option<f64>,
     pub eval_std_error_modified: Option<f64>,
+    /// Mean tracer count of one evaluation of each design (inversion indices only).
+    pub eval_tracers_literature: Option<f64>,
+    pub eval_tracers_modified: Option<f64>,
 }
 
 /// One level's cost and metrics.
@@ -117,6 +123,14 @@ pub fn summarise(study: &FidelityStudyFile, rows: &[Row]) -> Result<Vec<LevelSum
             .collect();
         (!v.is_empty()).then(|| (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt())
     };
+    let mean_tracers = |level: &str, design: &str, key: &str| {
+        let v: Vec<f64> = rows
+            .iter()
+            .filter(|r| r.level == level && r.design == design)
+            .filter_map(|r| r.tracers.get(key).map(|&n| n as f64))
+            .collect();
+        (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+    };
     let reference = &sections
         .last()
         .context("a fidelity study needs at least one level")?
@@ -160,6 +174,8 @@ pub fn summarise(study: &FidelityStudyFile, rows: &[Row]) -> Result<Vec<LevelSum
                     delta_resolved: delta.and_then(|d| d.resolved()),
                     eval_std_error_literature: rms_se(name, "literature", m.key),
                     eval_std_error_modified: rms_se(name, "modified", m.key),
+                    eval_tracers_literature: mean_tracers(name, "literature", m.key),
+                    eval_tracers_modified: mean_tracers(name, "modified", m.key),
                 },
             );
         }
@@ -225,7 +241,13 @@ pub fn run_fidelity(
             .iter()
             .filter_map(|m| m.std_error_of(&r.speeds).map(|v| (m.key.to_string(), v)))
             .collect();
+        let summary = crate::objective::EvalSummary::of(&r);
+        let tracers = [INVERSION_LEFT, INVERSION_CENTRE]
+            .into_iter()
+            .filter_map(|k| Some((k.to_string(), summary.tracers(k)?)))
+            .collect();
         rows.push(Row {
+            tracers,
             level,
             seed,
             design: design.into(),
@@ -292,6 +314,7 @@ mod tests {
             request_key: String::new(),
             values: [("draft_total_n".to_string(), draft)].into_iter().collect(),
             std_errors: Default::default(),
+            tracers: Default::default(),
         }
     }
 
