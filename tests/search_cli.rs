@@ -294,6 +294,15 @@ fn pareto_sweep_reuses_the_search_cache() {
         .iter()
         .filter(|r| r["evaluated"] == true)
         .count();
+    let csv = std::fs::read_to_string(out.join("pareto_front.csv")).unwrap();
+    assert!(
+        csv.starts_with("draft_total_n,draft_total_n_se,objective,objective_se,"),
+        "{csv}"
+    );
+    for line in csv.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        assert!(f[1].parse::<f64>().unwrap() > 0.0 && f[3].parse::<f64>().unwrap() > 0.0);
+    }
     let svg = std::fs::read_to_string(out.join("pareto_refined.svg")).unwrap();
     let bars = svg.matches("<polyline").count();
     assert!(

@@ -10,15 +10,18 @@ use crate::study::StudyPlan;
 use anyhow::{Context, Result};
 use std::path::Path;
 
-/// `pareto_front.csv`: the refined non-dominated designs, by increasing draft.
-pub fn front_csv(r: &ParetoReport) -> String {
-    let mut s = format!("{DRAFT_TOTAL},objective");
+/// `pareto_front.csv`: the refined non-dominated designs, by increasing draft, each with the standard errors
+/// of its draft and objective (empty where unknown).
+pub fn front_csv(plan: &StudyPlan, r: &ParetoReport) -> String {
+    let mut s = format!("{DRAFT_TOTAL},{DRAFT_TOTAL}_se,objective,objective_se");
     for n in &r.variables {
         s += &format!(",{n}");
     }
     s += "\n";
     for (d, f, x) in &r.front {
-        s += &format!("{d},{f}");
+        let e = row_errors(plan, &r.rows, x, r.seed);
+        let se = |v: Option<f64>| v.map_or(String::new(), |v| v.to_string());
+        s += &format!("{d},{},{f},{}", se(e.map(|e| e.0)), se(e.map(|e| e.1)));
         for v in x {
             s += &format!(",{v}");
         }
@@ -33,7 +36,7 @@ pub fn write_outputs(plan: &StudyPlan, report: &ParetoReport, out: &Path) -> Res
         crate::io::write_text(&out.join(name), text)
             .with_context(|| format!("writing {}", out.join(name).display()))
     };
-    w("pareto_front.csv", &front_csv(report))?;
+    w("pareto_front.csv", &front_csv(plan, report))?;
     w(
         "pareto_evaluations.csv",
         &evaluations_csv(

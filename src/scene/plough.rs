@@ -5,9 +5,9 @@
 //! b to the left (−X) and `setback_m` behind, so each throws its slice into the furrow the one ahead opened.
 //! By default the three cut strips are centred across the bed. Every bottom's cutting edge runs at the
 //! working depth a below the bed top. The tools start with their front `start_gap_m` outside the bed and
-//! stop when the leading front is `end_clearance_m` before the far wall. Metrics are read well behind the
-//! last bottom (its steady window ends `setback` + a quarter of its stretch before it stops), where the
-//! thrown soil has landed.
+//! stop when the leading front is `end_clearance_m` before the far wall. The inversion index is read where the
+//! thrown soil has landed: at least one tool length and a fall behind where each bottom stops
+//! (`scene::traced`).
 //!
 //! Active region (`active_margin_m` > 0): a particle outside every tool's lateral span ± margin, or more than
 //! the margin ahead of the leading front, is held at rest (it still supports its neighbours). Once activated
