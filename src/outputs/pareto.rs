@@ -1,7 +1,8 @@
 //! `mbopt pareto`'s outputs in the study's output_dir: `pareto_front.csv`, `pareto_evaluations.csv`,
-//! `pareto_sweep.json` and `pareto_refined.svg/png`.
+//! `pareto_sweep.json` and `pareto_refined.svg/png` (draft against objective, each evaluation and anchor with
+//! ± standard-error bars on both axes).
 
-use super::search::{evaluations_csv, pareto_chart};
+use super::search::{evaluations_csv, pareto_chart, row_errors};
 use crate::objective::catalogue::DRAFT_TOTAL;
 use crate::plot::charts::LabelledPoint;
 use crate::study::pareto::ParetoReport;
@@ -9,15 +10,18 @@ use crate::study::StudyPlan;
 use anyhow::{Context, Result};
 use std::path::Path;
 
-/// `pareto_front.csv`: the refined non-dominated designs, by increasing draft.
-pub fn front_csv(r: &ParetoReport) -> String {
-    let mut s = format!("{DRAFT_TOTAL},objective");
+/// `pareto_front.csv`: the refined non-dominated designs, by increasing draft, each with the standard errors
+/// of its draft and objective (empty where unknown).
+pub fn front_csv(plan: &StudyPlan, r: &ParetoReport) -> String {
+    let mut s = format!("{DRAFT_TOTAL},{DRAFT_TOTAL}_se,objective,objective_se");
     for n in &r.variables {
         s += &format!(",{n}");
     }
     s += "\n";
     for (d, f, x) in &r.front {
-        s += &format!("{d},{f}");
+        let e = row_errors(plan, &r.rows, x, r.seed);
+        let se = |v: Option<f64>| v.map_or(String::new(), |v| v.to_string());
+        s += &format!("{d},{},{f},{}", se(e.map(|e| e.0)), se(e.map(|e| e.1)));
         for v in x {
             s += &format!(",{v}");
         }
@@ -32,7 +36,7 @@ pub fn write_outputs(plan: &StudyPlan, report: &ParetoReport, out: &Path) -> Res
         crate::io::write_text(&out.join(name), text)
             .with_context(|| format!("writing {}", out.join(name).display()))
     };
-    w("pareto_front.csv", &front_csv(report))?;
+    w("pareto_front.csv", &front_csv(plan, report))?;
     w(
         "pareto_evaluations.csv",
         &evaluations_csv(
@@ -46,17 +50,21 @@ pub fn write_outputs(plan: &StudyPlan, report: &ParetoReport, out: &Path) -> Res
     let hl = report
         .anchors
         .iter()
-        .filter_map(|(n, d, f)| {
+        .enumerate()
+        .filter_map(|(i, (n, d, f))| {
             Some(LabelledPoint {
                 x: (*d)?,
                 y: (*f)?,
                 label: n.clone(),
+                err: report.anchor_std_errors.get(i).copied().flatten(),
             })
         })
         .collect();
+    let errors = |x: &[f64]| row_errors(plan, &report.rows, x, report.seed);
     pareto_chart(
         &report.history,
         hl,
+        &errors,
         &format!("ε-constraint sweep `{}`", plan.study.study.name),
         &out.join("pareto_refined"),
     )

@@ -1,4 +1,4 @@
-//! A grid of small charts sharing one image: points with error bars joined by lines, optional log x axis.
+//! A grid of small charts sharing one image: points with error bars joined by lines, optional log axes.
 //! Used for "each metric against wall time" (`mbopt fidelity`), where one chart per metric would scatter the
 //! picture over many files.
 
@@ -31,6 +31,8 @@ pub struct Panel {
     pub x_label: String,
     pub y_label: String,
     pub log_x: bool,
+    /// Log y axis (points and bar ends ≤ 0 are left out of its range).
+    pub log_y: bool,
     pub series: Vec<ErrSeries>,
 }
 
@@ -67,6 +69,21 @@ fn span(v: &[f64], log: bool) -> Option<(f64, f64)> {
     Some((lo - pad, hi + pad))
 }
 
+/// A tick label with at most 3 decimals, or 3 significant digits beyond [1e-3, 1e4) (log axes otherwise
+/// print float noise).
+fn tick(v: f64) -> String {
+    if v != 0.0 && !(1e-3..1e4).contains(&v.abs()) {
+        return format!("{v:.2e}");
+    }
+    let t = format!("{v:.3}");
+    let t = t.trim_end_matches('0').trim_end_matches('.');
+    if t.is_empty() || t == "-" {
+        "0".into()
+    } else {
+        t.into()
+    }
+}
+
 fn draw_panel<DB: DrawingBackend>(p: &Panel, area: &DrawingArea<DB, Shift>) -> Result<(), String> {
     let pts: Vec<&ErrPoint> = p
         .series
@@ -79,7 +96,7 @@ fn draw_panel<DB: DrawingBackend>(p: &Panel, area: &DrawingArea<DB, Shift>) -> R
         .iter()
         .flat_map(|q| [q.y - q.err, q.y + q.err])
         .collect();
-    let (Some((x0, x1)), Some((y0, y1))) = (span(&xs, p.log_x), span(&ys, false)) else {
+    let (Some((x0, x1)), Some((y0, y1))) = (span(&xs, p.log_x), span(&ys, p.log_y)) else {
         return Ok(());
     };
     let mut b = ChartBuilder::on(area);
@@ -93,6 +110,7 @@ fn draw_panel<DB: DrawingBackend>(p: &Panel, area: &DrawingArea<DB, Shift>) -> R
             chart
                 .configure_mesh()
                 .x_labels(4)
+                .y_label_formatter(&|v: &f64| tick(*v))
                 .x_desc(&p.x_label)
                 .y_desc(&p.y_label)
                 .label_style((FONT, 11))
@@ -145,12 +163,17 @@ fn draw_panel<DB: DrawingBackend>(p: &Panel, area: &DrawingArea<DB, Shift>) -> R
                 .map_err(err)?;
         }};
     }
-    if p.log_x {
-        body!(b
+    match (p.log_x, p.log_y) {
+        (true, true) => body!(b
+            .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+            .map_err(err)?),
+        (true, false) => body!(b
             .build_cartesian_2d((x0..x1).log_scale(), y0..y1)
-            .map_err(err)?);
-    } else {
-        body!(b.build_cartesian_2d(x0..x1, y0..y1).map_err(err)?);
+            .map_err(err)?),
+        (false, true) => body!(b
+            .build_cartesian_2d(x0..x1, (y0..y1).log_scale())
+            .map_err(err)?),
+        (false, false) => body!(b.build_cartesian_2d(x0..x1, y0..y1).map_err(err)?),
     }
     Ok(())
 }

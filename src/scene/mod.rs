@@ -7,6 +7,7 @@ pub mod evaluate;
 pub mod materials;
 pub mod plough;
 pub mod soil_window;
+pub mod traced;
 
 /// Errors of scene construction and runs.
 #[derive(Debug, thiserror::Error)]
