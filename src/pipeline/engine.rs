@@ -10,8 +10,8 @@ use serde::{Deserialize, Serialize};
 
 /// Bumped whenever an evaluation's result changes in any bit, or gains fields, for the same request and
 /// bed (2: inversion standard errors, slabs and tracer counts; 3: each furrow traced over its whole steady
-/// stretch, `scene::traced`; 4: soil at rest freezes, the run cost is recorded).
-pub const RESULTS_VERSION: u32 = 4;
+/// stretch, `scene::traced`; 4: soil at rest freezes, the run cost is recorded; 5: both together).
+pub const RESULTS_VERSION: u32 = 5;
 
 /// Crate version of this build.
 pub const CRATE_VERSION: &str = env!("CARGO_PKG_VERSION");
