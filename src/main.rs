@@ -14,6 +14,10 @@ fn main() {
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");
-        std::process::exit(1);
+        // `mbopt eval` has its own exit codes (bad input, failed evaluation, I/O); everything else exits 1.
+        let code = e
+            .downcast_ref::<mbopt::commands::eval::EvalExit>()
+            .map_or(1, |x| x.code);
+        std::process::exit(code);
     }
 }

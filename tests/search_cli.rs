@@ -289,7 +289,10 @@ fn bad_requests_and_studies_fail_with_file_and_field() {
     std::fs::write(&req, r#"{"design": {}, "seed": 1, "colour": 3}"#).unwrap();
     let o = mbopt(&["eval", req.to_str().unwrap()]).output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(
+        o.status.code(),
+        Some(mbopt::commands::eval::exit::BAD_INPUT)
+    );
     assert!(err.contains("req.json") && err.contains("line 1"), "{err}");
     // A study with an out-of-range bound.
     let p = study(dir.path(), 10);

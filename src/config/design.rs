@@ -30,7 +30,7 @@ pub mod bounds {
 }
 
 /// `[design]`: the elementary wedge, the directrix and the furrow slice (full scale).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct DesignSection {
     /// A name for outputs.
@@ -59,7 +59,7 @@ pub struct DesignSection {
 }
 
 /// `[profile]`: which construction trims the surface, with its choices (full scale).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ProfileSection {
     /// `literature` (Ibrahmi et al. 2017) or `modified` (founding paper).
@@ -89,7 +89,7 @@ fn default_tol() -> f64 {
 }
 
 /// `[mesh]`: triangle size on the model-scale surface.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct MeshSection {
     /// Target triangle edge at model scale [mm].
@@ -110,7 +110,7 @@ impl Default for MeshSection {
 }
 
 /// A whole design file.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct DesignFile {
     pub design: DesignSection,

@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// Metrics a preset computes.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Metric {
     Forces,
@@ -17,7 +17,7 @@ pub enum Metric {
 }
 
 /// `[fidelity]`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct FidelitySection {
     pub name: String,
@@ -41,6 +41,7 @@ pub struct FidelitySection {
     /// traced). `traced_fraction = 1` traces the whole of each layer: about twice the tracers, not the paper's
     /// choice (docs/design.md §5).
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "Option<crate::pipeline::schema::InversionRegionsSchema>")]
     pub inversion: Option<crate::metrics::inversion::InversionRegions>,
 }
 

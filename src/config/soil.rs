@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// `[particles]`: soil particles.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ParticleSection {
     /// Mean particle radius [mm] (paper: 2 mm).
@@ -21,7 +21,7 @@ pub struct ParticleSection {
 }
 
 /// `[tool]`: the plough steel.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ToolSection {
     pub density_kg_m3: f64,
@@ -34,7 +34,7 @@ pub struct ToolSection {
 }
 
 /// An interaction pair (soil–soil or soil–tool).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PairSection {
     /// Coefficient of restitution e.
@@ -48,7 +48,7 @@ pub struct PairSection {
 }
 
 /// Rolling-friction model (docs/design.md §3).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum RollingModel {
     /// Constant directional torque (EDEM standard, LIGGGHTS `cdt`).
@@ -60,7 +60,7 @@ pub enum RollingModel {
 }
 
 /// Lever arm of the rolling torque.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum LeverArm {
     /// Distance from the contact point to the particle centre (EDEM; the paper's μr).
@@ -70,7 +70,7 @@ pub enum LeverArm {
 }
 
 /// `[models]`: model choices.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ModelSection {
     pub rolling: RollingModel,
@@ -78,7 +78,7 @@ pub struct ModelSection {
 }
 
 /// A whole soil/material file.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SoilFile {
     pub name: String,

@@ -10,7 +10,9 @@ use super::FeaError;
 use crate::mesh::TriMesh;
 
 /// Which DOFs of a selected node are fixed.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default, schemars::JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum Fixity {
     /// All six DOFs (bolted, welded).
@@ -48,7 +50,7 @@ pub const DEFAULT_FROG_HEIGHT_FRACTION: f64 = 0.5;
 /// z − z_min ≤ `height_fraction`·(z_max − z_min), all six DOFs fixed. Defaults 0.3 and 0.5: a
 /// frog spans about the landside third of the cut width and half the working depth (our choice;
 /// the paper does not state its mounting).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct FrogMount {
     /// Clamped width from the landside edge, as a fraction of the mesh width in x, in (0, 1].
@@ -67,7 +69,7 @@ impl Default for FrogMount {
 }
 
 /// A rule that selects support nodes.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum SupportSpec {
     /// The default frog mount, clamped.

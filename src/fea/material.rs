@@ -10,7 +10,7 @@ use super::membrane::Membrane;
 use super::FeaError;
 
 /// Isotropic linear-elastic material of the plate.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ShellMaterial {
     /// Young's modulus E [Pa].
@@ -44,7 +44,7 @@ pub const DEFAULT_THICKNESS_M: f64 = 2.0e-3;
 pub const DEFAULT_DRILLING_FACTOR: f64 = 1.0e-3;
 
 /// Cross-section of the shell: thickness, membrane element and the drilling penalty.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct ShellSection {
     /// Plate thickness t [m] (default [`DEFAULT_THICKNESS_M`]).

@@ -140,7 +140,7 @@ pub enum FeaError {
 }
 
 /// Everything the stress model needs besides the mesh and the loads.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct FeaOptions {
     /// Plate material (default structural steel).
@@ -173,7 +173,7 @@ impl Default for FeaOptions {
 }
 
 /// Wall-clock cost of one analysis [s].
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct SolveTiming {
     /// Element matrices and sparse assembly.
     pub assembly_s: f64,
@@ -219,7 +219,7 @@ pub struct StressResult {
 }
 
 /// The scalar part of a [`StressResult`] (for evaluation records; no per-triangle fields).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct StressSummary {
     /// Raw peak von Mises (see [`StressResult::peak`]).
     pub peak: PeakStress,

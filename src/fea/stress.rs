@@ -12,7 +12,7 @@ use super::shell::{fibre_stresses, to_global_tensor, von_mises, LocalFrame, Vec1
 use crate::mesh::TriMesh;
 
 /// Which surface of the plate.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Fibre {
     /// +t/2 along the triangle normal.
@@ -22,7 +22,7 @@ pub enum Fibre {
 }
 
 /// The largest von Mises stress of the model and where it is.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct PeakStress {
     /// von Mises stress [Pa].
     pub von_mises_pa: f64,

@@ -19,7 +19,7 @@ pub const CRATE_VERSION: &str = env!("CARGO_PKG_VERSION");
 pub const GIT_COMMIT: &str = env!("MBOPT_GIT_COMMIT");
 
 /// What answers an evaluation.
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct EngineVersion {
     pub crate_version: String,
@@ -49,7 +49,7 @@ impl std::fmt::Display for EngineVersion {
 }
 
 /// Recorded in every result file: crate version, engine version and git commit of the build.
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Provenance {
     pub mbopt_version: String,
     pub engine: EngineVersion,

@@ -3,8 +3,10 @@
 
 pub mod engine;
 pub mod request;
+pub mod request_file;
 pub mod result;
 pub mod run;
+pub mod schema;
 
 pub use engine::{EngineVersion, Provenance};
 pub use request::EvalRequest;

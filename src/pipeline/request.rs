@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// Everything that determines an evaluation's result.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct EvalRequest {
     pub design: DesignFile,
@@ -24,6 +24,7 @@ pub struct EvalRequest {
     pub seed: u64,
     /// Scene layout at model scale; `None` = `default_layout(design scale, fidelity)`.
     #[serde(default)]
+    #[schemars(with = "Option<super::schema::LayoutSchema>")]
     pub layout: Option<Layout>,
     /// Stress model options; `None` = defaults (structural steel, 2 mm plate, frog mount).
     #[serde(default)]
@@ -60,20 +61,12 @@ impl EvalRequest {
         })
     }
 
-    /// Reads and validates a request file (JSON); errors name the file and the field.
+    /// Reads and validates a request file (JSON, `super::request_file`: soil and fidelity inline, by
+    /// preset name or by path); errors name the file and the field.
     pub fn load(path: &Path) -> Result<EvalRequest> {
         let text = std::fs::read_to_string(path)
             .with_context(|| format!("{}: cannot read", path.display()))?;
-        let req: EvalRequest = serde_json::from_str(&text).map_err(|e| {
-            anyhow::anyhow!(
-                "{}: line {}, column {}: {e}",
-                path.display(),
-                e.line(),
-                e.column()
-            )
-        })?;
-        req.validate(path)?;
-        Ok(req)
+        super::request_file::parse_request(&text, path)
     }
 
     /// The checks of the design, soil and fidelity files, and the speeds; `path` names the file in errors.

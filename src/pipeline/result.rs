@@ -7,7 +7,7 @@ use crate::scene::evaluate::PloughMetrics;
 use serde::{Deserialize, Serialize};
 
 /// Stress of one bottom under its steady-window load.
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Clone, Debug, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct BottomStress {
     pub name: String,
     pub summary: StressSummary,
@@ -17,9 +17,10 @@ pub struct BottomStress {
 }
 
 /// Result at one speed.
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Clone, Debug, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct SpeedResult {
     pub speed_m_s: f64,
+    #[schemars(with = "super::schema::PloughMetricsSchema")]
     pub metrics: PloughMetrics,
     pub stress: Vec<BottomStress>,
     pub steps: u64,
@@ -28,7 +29,7 @@ pub struct SpeedResult {
 }
 
 /// A whole evaluation result (what `mbopt eval` writes and the evaluation cache stores per speed).
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Clone, Debug, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct EvalResult {
     pub provenance: Provenance,
     /// What computed it (`dem`, or a test backend).
