@@ -1,10 +1,12 @@
 //! Arguments several commands share (clap `Args` flattened into theirs).
 
+use crate::config::executor::{ExecutorKind, ExecutorSection};
 use crate::pipeline::DemBackend;
+use crate::study::executor::slurm::SlurmExecutor;
 use crate::study::plan::StudyDirs;
 use crate::study::StudyPlan;
 use anyhow::Result;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// A study file and where its caches are (`mbopt search`, `mbopt pareto`).
 #[derive(clap::Args, Debug)]
@@ -18,9 +20,21 @@ pub struct StudyArgs {
     /// [default: <output_dir>/cache].
     #[arg(long)]
     pub eval_cache: Option<PathBuf>,
+    #[command(flatten)]
+    pub executor: ExecutorArgs,
 }
 
 impl StudyArgs {
+    /// The SLURM executor when the flags or the study's `[executor]` choose it (rounds kept in
+    /// `<output_dir>/slurm`).
+    pub fn slurm(&self, plan: &StudyPlan, dirs: &StudyDirs) -> Result<Option<SlurmExecutor>> {
+        self.executor.slurm(
+            plan.study.executor.as_ref(),
+            &dirs.out.join("slurm"),
+            &dirs.beds,
+        )
+    }
+
     /// The validated plan, its directories and the DEM backend with the plan's bed cache.
     pub fn load(&self) -> Result<(StudyPlan, StudyDirs, DemBackend)> {
         let plan = StudyPlan::load(&self.study)?;
@@ -42,6 +56,8 @@ pub struct CacheArgs {
     /// `--eval-cache`; an interrupted run resumes).
     #[arg(long, default_value = "out/evals")]
     pub eval_cache: PathBuf,
+    #[command(flatten)]
+    pub executor: ExecutorArgs,
 }
 
 impl CacheArgs {
@@ -50,5 +66,74 @@ impl CacheArgs {
         DemBackend {
             bed_dir: Some(self.bed_cache.clone()),
         }
+    }
+
+    /// The SLURM executor when the flags choose it (rounds kept in `work_dir`).
+    pub fn slurm(&self, work_dir: &Path) -> Result<Option<SlurmExecutor>> {
+        self.executor.slurm(None, work_dir, &self.bed_cache)
+    }
+}
+
+/// Where the evaluations run (README "Running on a cluster"); flags override a study's `[executor]`.
+#[derive(clap::Args, Debug, Default)]
+pub struct ExecutorArgs {
+    /// `local`: in this process (default); `slurm`: each round's evaluations as one SLURM job array of
+    /// `mbopt eval` tasks into the evaluation cache.
+    #[arg(long, value_enum)]
+    pub executor: Option<ExecutorKind>,
+    /// sbatch --partition.
+    #[arg(long)]
+    pub slurm_partition: Option<String>,
+    /// sbatch --time of one task, e.g. 00:30:00.
+    #[arg(long)]
+    pub slurm_time: Option<String>,
+    /// sbatch --cpus-per-task (the DEM uses every CPU it is given).
+    #[arg(long)]
+    pub slurm_cpus_per_task: Option<u32>,
+    /// A further sbatch argument, repeatable: --slurm-sbatch-arg=--mem=4G.
+    #[arg(long = "slurm-sbatch-arg", allow_hyphen_values = true)]
+    pub slurm_sbatch_args: Vec<String>,
+    /// Resubmissions of a task that ended without a result [default 2].
+    #[arg(long)]
+    pub slurm_retries: Option<u32>,
+    /// Seconds between squeue polls [default 2].
+    #[arg(long)]
+    pub slurm_poll_s: Option<f64>,
+}
+
+impl ExecutorArgs {
+    /// The flags as an `[executor]` section.
+    pub fn section(&self) -> ExecutorSection {
+        ExecutorSection {
+            kind: self.executor,
+            partition: self.slurm_partition.clone(),
+            time: self.slurm_time.clone(),
+            cpus_per_task: self.slurm_cpus_per_task,
+            sbatch_args: self.slurm_sbatch_args.clone(),
+            retries: self.slurm_retries,
+            poll_s: self.slurm_poll_s,
+        }
+    }
+
+    /// The SLURM executor of `file` overridden by the flags, if they choose `slurm`; tasks run this
+    /// binary and share `bed_cache`.
+    pub fn slurm(
+        &self,
+        file: Option<&ExecutorSection>,
+        work_dir: &Path,
+        bed_cache: &Path,
+    ) -> Result<Option<SlurmExecutor>> {
+        let s = file
+            .cloned()
+            .unwrap_or_default()
+            .overridden_by(&self.section());
+        s.validate(Path::new("[executor] with the --slurm-* flags"))?;
+        if s.kind != Some(ExecutorKind::Slurm) {
+            return Ok(None);
+        }
+        let exe = std::env::current_exe()?;
+        let mut ex = SlurmExecutor::new(&s, vec![exe.display().to_string()], work_dir, bed_cache);
+        ex.on_event = Box::new(|m| eprintln!("{m}"));
+        Ok(Some(ex))
     }
 }

@@ -9,7 +9,8 @@ use crate::outputs::fidelity::{csv, loadavg, plots, report, Saved};
 use crate::pipeline::engine::machine;
 use crate::pipeline::Provenance;
 use crate::store::Evaluations;
-use crate::study::fidelity::{designs, run_fidelity, summarise};
+use crate::study::executor::prefetch;
+use crate::study::fidelity::{designs, requests, run_fidelity, summarise};
 use anyhow::{Context, Result};
 use std::path::PathBuf;
 use std::time::Instant;
@@ -38,6 +39,9 @@ pub fn run(args: &Args) -> Result<()> {
     let out = args.out.clone().unwrap_or_else(|| s.output_dir.clone());
     let backend = args.caches.backend();
     let evaluations = Evaluations::open(&args.caches.eval_cache, &backend)?;
+    if let Some(slurm) = args.caches.slurm(&out.join("slurm"))? {
+        prefetch(&slurm, &evaluations, &requests(&study)?)?;
+    }
     let mut bar = Progress::new("fidelity", 1000);
     let (rows, _) = run_fidelity(&study, &evaluations, &mut |label, f| bar.fraction(label, f))?;
     bar.finish();

@@ -4,6 +4,7 @@
 use super::progress::with_progress;
 use crate::outputs::pareto::write_outputs;
 use crate::pipeline::Backend;
+use crate::study::executor::Executor;
 use crate::study::pareto::{run_pareto, ParetoReport};
 use crate::study::plan::StudyDirs;
 use crate::study::{StudyEvaluator, StudyPlan};
@@ -20,17 +21,31 @@ pub struct Args {
 /// Run `mbopt pareto`.
 pub fn run(args: &Args) -> Result<()> {
     let (plan, dirs, backend) = args.study.load()?;
-    execute(&plan, &dirs, &backend)?;
+    let slurm = args.study.slurm(&plan, &dirs)?;
+    execute_with(&plan, &dirs, &backend, slurm.map(|e| Box::new(e) as _))?;
     Ok(())
 }
 
 /// Sweeps `plan` with `backend` behind the cache in `dirs` and writes the outputs (tests inject an
 /// analytic backend here).
 pub fn execute(plan: &StudyPlan, dirs: &StudyDirs, backend: &dyn Backend) -> Result<ParetoReport> {
+    execute_with(plan, dirs, backend, None)
+}
+
+/// As [`execute`], with the rounds run by `executor` (`None`: in this process).
+pub fn execute_with<'a>(
+    plan: &'a StudyPlan,
+    dirs: &StudyDirs,
+    backend: &'a dyn Backend,
+    executor: Option<Box<dyn Executor + 'a>>,
+) -> Result<ParetoReport> {
     let (ladder, per) = plan.pareto_ladder()?;
     let total = 2 + ladder.len() * per;
     let report = with_progress(&format!("pareto {}", plan.study.study.name), total, |cb| {
-        let ev = StudyEvaluator::new(plan, backend, &dirs.cache, cb)?;
+        let mut ev = StudyEvaluator::new(plan, backend, &dirs.cache, cb)?;
+        if let Some(x) = executor {
+            ev = ev.with_executor(x);
+        }
         run_pareto(&ev)
     })?;
     write_outputs(plan, &report, &dirs.out)?;

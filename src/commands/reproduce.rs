@@ -7,6 +7,7 @@ use crate::outputs::reproduce::{draft_vs_speed, tables, Saved};
 use crate::pipeline::engine::machine;
 use crate::pipeline::{EvalRequest, Provenance};
 use crate::store::Evaluations;
+use crate::study::executor::prefetch;
 use crate::study::reproduce::run_reproduce;
 use anyhow::Result;
 use std::path::PathBuf;
@@ -59,6 +60,9 @@ pub fn run(args: &Args) -> Result<()> {
     });
     let backend = args.caches.backend();
     let evaluations = Evaluations::open(&args.caches.eval_cache, &backend)?;
+    if let Some(slurm) = args.caches.slurm(&out.join("slurm"))? {
+        prefetch(&slurm, &evaluations, &[lit_req.clone(), mod_req.clone()])?;
+    }
     let mut bar = Progress::new("reproduce", 1000);
     let (lit, md, hits) = run_reproduce(&lit_req, &mod_req, &evaluations, &mut |l, f| {
         bar.fraction(l, f)

@@ -4,6 +4,7 @@
 use super::progress::with_progress;
 use crate::outputs::search::{summary_text, write_outputs};
 use crate::pipeline::Backend;
+use crate::study::executor::Executor;
 use crate::study::plan::StudyDirs;
 use crate::study::search::{run_search, SearchReport};
 use crate::study::{StudyEvaluator, StudyPlan};
@@ -21,18 +22,32 @@ pub struct Args {
 /// Run `mbopt search`.
 pub fn run(args: &Args) -> Result<()> {
     let (plan, dirs, backend) = args.study.load()?;
-    execute(&plan, &dirs, &backend)?;
+    let slurm = args.study.slurm(&plan, &dirs)?;
+    execute_with(&plan, &dirs, &backend, slurm.map(|e| Box::new(e) as _))?;
     Ok(())
 }
 
 /// Searches `plan` with `backend` behind the cache in `dirs`, writes the outputs and prints the summary's
 /// head (tests inject an analytic backend here).
 pub fn execute(plan: &StudyPlan, dirs: &StudyDirs, backend: &dyn Backend) -> Result<SearchReport> {
+    execute_with(plan, dirs, backend, None)
+}
+
+/// As [`execute`], with the rounds run by `executor` (`None`: in this process).
+pub fn execute_with<'a>(
+    plan: &'a StudyPlan,
+    dirs: &StudyDirs,
+    backend: &'a dyn Backend,
+    executor: Option<Box<dyn Executor + 'a>>,
+) -> Result<SearchReport> {
     let report = with_progress(
         &format!("search {}", plan.study.study.name),
         plan.search_evaluations(),
         |cb| {
-            let ev = StudyEvaluator::new(plan, backend, &dirs.cache, cb)?;
+            let mut ev = StudyEvaluator::new(plan, backend, &dirs.cache, cb)?;
+            if let Some(x) = executor {
+                ev = ev.with_executor(x);
+            }
             run_search(&ev)
         },
     )?;

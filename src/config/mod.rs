@@ -3,6 +3,7 @@
 //! error naming the file, the field, the value and the allowed range.
 
 pub mod design;
+pub mod executor;
 pub mod fidelity;
 pub mod fidelity_study;
 pub mod soil;

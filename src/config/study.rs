@@ -146,6 +146,9 @@ pub struct StudyFile {
     pub pareto: ParetoSection,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub verify: Option<VerifySection>,
+    /// `[executor]`: where the evaluations run (`config::executor`); flags override it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub executor: Option<super::executor::ExecutorSection>,
     /// Directory of the study file (set by [`StudyFile::load`]; preset names resolve from it).
     #[serde(skip)]
     pub source_dir: PathBuf,
@@ -183,6 +186,9 @@ impl StudyFile {
 
     /// Range and consistency checks; the anchor designs and the soil file are loaded and checked too.
     pub fn validate(&self, path: &Path) -> Result<(), ConfigError> {
+        if let Some(e) = &self.executor {
+            e.validate(path)?;
+        }
         let s = &self.study;
         let mut c = Checker::new(path);
         c.rule(

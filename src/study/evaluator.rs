@@ -1,15 +1,16 @@
 //! The study's [`Evaluator`]: every request goes through the one evaluation cache
 //! (`crate::store::Evaluations`) and comes back as an [`EvalSummary`] of the metric catalogue, turned into
-//! the optimizer's outcome by the plan. Batches run `parallel` at a time on the rayon pool, results in
-//! input order. Progress goes to a callback; nothing here prints.
+//! the optimizer's outcome by the plan. Every batch (a round) goes to the evaluator's executor
+//! (`super::executor`: by default local, `parallel` at a time on the rayon pool), results in input order.
+//! Progress goes to a callback; nothing here prints.
 
+use super::executor::{Executor, LocalExecutor};
 use super::plan::StudyPlan;
 use crate::objective::EvalSummary;
 use crate::optimize::{EvalError, Evaluator, History, Outcome};
 use crate::pipeline::{Backend, EvalRequest, EvalResult};
 use crate::store::canonical::{request_key, CanonicalError};
-use crate::store::{CacheError, Evaluations};
-use rayon::prelude::*;
+use crate::store::{Answer, CacheError, Evaluations};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::sync::Mutex;
@@ -32,7 +33,7 @@ pub struct StudyEvaluator<'a> {
     evaluations: Evaluations<'a>,
     /// Bed seed of the designs evaluated through [`Evaluator::evaluate`].
     pub seed: u64,
-    parallel: usize,
+    executor: Box<dyn Executor + 'a>,
     state: Mutex<ProgressState>,
     on_progress: &'a (dyn Fn(&ProgressState) + Sync),
 }
@@ -49,10 +50,23 @@ impl<'a> StudyEvaluator<'a> {
             plan,
             evaluations: Evaluations::open(cache_dir, backend)?,
             seed: plan.study.study.seed,
-            parallel: plan.study.study.parallel_evaluations.max(1) as usize,
+            executor: Box::new(LocalExecutor {
+                parallel: plan.study.study.parallel_evaluations.max(1) as usize,
+            }),
             state: Mutex::new(ProgressState::default()),
             on_progress,
         })
+    }
+
+    /// The same evaluator with its rounds run by `executor` (default: [`LocalExecutor`]).
+    pub fn with_executor(mut self, executor: Box<dyn Executor + 'a>) -> Self {
+        self.executor = executor;
+        self
+    }
+
+    /// Name of the executor (`local`, `slurm`).
+    pub fn executor_name(&self) -> &str {
+        self.executor.name()
     }
 
     /// Name of the backend.
@@ -67,37 +81,35 @@ impl<'a> StudyEvaluator<'a> {
 
     /// The cached or freshly computed summary of one request.
     pub fn summary(&self, req: &EvalRequest) -> Result<EvalSummary, EvalError> {
-        let err = |e: CacheError| EvalError::Cache {
-            path: self.evaluations.dir().display().to_string(),
-            reason: e.to_string(),
+        self.summaries(std::slice::from_ref(req))
+            .pop()
+            .expect("one answer per request")
+    }
+
+    /// Counts an answer and reports progress.
+    fn count(&self, req: &EvalRequest, answer: &Answer) {
+        let Ok(mut st) = self.state.lock() else {
+            return;
         };
-        let answer = self
-            .evaluations
-            .evaluate(req, &mut |_, _| {})
-            .map_err(err)?;
-        let s = self
-            .summary_of(req, &answer.result)
-            .map_err(|e| err(e.into()))?;
-        if let Ok(mut st) = self.state.lock() {
-            st.done += 1;
-            if answer.computed > 0 {
-                st.computed += 1;
-            } else {
-                st.cached += 1;
-            }
-            if answer.stale > 0 {
-                st.stale += 1;
-            }
-            if req.seed == self.seed && req.fidelity == self.plan.fidelity {
+        st.done += 1;
+        if answer.computed > 0 {
+            st.computed += 1;
+        } else {
+            st.cached += 1;
+        }
+        if answer.stale > 0 {
+            st.stale += 1;
+        }
+        if req.seed == self.seed && req.fidelity == self.plan.fidelity {
+            if let Ok(s) = self.summary_of(req, &answer.result) {
                 let o = self.plan.outcome(&s);
                 if o.is_feasible() {
                     let f = o.objective().unwrap_or(f64::NEG_INFINITY);
                     st.best = Some(st.best.map_or(f, |b| b.max(f)));
                 }
             }
-            (self.on_progress)(&st);
         }
-        Ok(s)
+        (self.on_progress)(&st);
     }
 
     /// The summary of a request already in the cache (nothing computed, nothing counted).
@@ -124,14 +136,19 @@ impl<'a> StudyEvaluator<'a> {
         })
     }
 
-    /// Summaries of many requests, `parallel` at a time, in input order.
+    /// Summaries of a batch of requests (one round for the executor), in input order.
     pub fn summaries(&self, reqs: &[EvalRequest]) -> Vec<Result<EvalSummary, EvalError>> {
-        let mut out = Vec::with_capacity(reqs.len());
-        for chunk in reqs.chunks(self.parallel) {
-            let r: Vec<_> = chunk.par_iter().map(|q| self.summary(q)).collect();
-            out.extend(r);
-        }
-        out
+        let answers = self
+            .executor
+            .answer(&self.evaluations, reqs, &|q, a| self.count(q, a));
+        reqs.iter()
+            .zip(answers)
+            .map(|(q, a)| {
+                let a = a?;
+                self.summary_of(q, &a.result)
+                    .map_err(|e| super::executor::cache_error(&self.evaluations, e.into()))
+            })
+            .collect()
     }
 }
 

@@ -182,14 +182,10 @@ pub fn summarise(study: &FidelityStudyFile, rows: &[Row]) -> Result<Vec<LevelSum
     Ok(out)
 }
 
-/// Every evaluation of a fidelity study through `evaluations` (cached per speed, so an interrupted study
-/// resumes); `progress(label, fraction of the study)`. Returns the rows and how many speed runs the cache
-/// answered.
-pub fn run_fidelity(
-    study: &FidelityStudyFile,
-    evaluations: &Evaluations,
-    progress: &mut dyn FnMut(&str, f64),
-) -> Result<(Vec<Row>, usize)> {
+/// (level name, seed, design, request) of every evaluation of a study.
+type Job = (String, u64, &'static str, EvalRequest);
+
+fn jobs(study: &FidelityStudyFile) -> Result<Vec<Job>> {
     let s = &study.fidelity_study;
     let designs = [
         ("literature", &s.literature_design),
@@ -200,15 +196,38 @@ pub fn run_fidelity(
         let name = fidelity::resolve(&l.fidelity)?.fidelity.name;
         for &seed in &l.seeds {
             for (d, path) in designs {
-                jobs.push((l.fidelity.clone(), name.clone(), seed, d, path.clone()));
+                let req = EvalRequest::from_files(
+                    path,
+                    &s.speeds_m_s,
+                    &l.fidelity,
+                    s.soil.as_deref(),
+                    seed,
+                )?;
+                jobs.push((name.clone(), seed, d, req));
             }
         }
     }
+    Ok(jobs)
+}
+
+/// Every request of a fidelity study, in the order [`run_fidelity`] evaluates them.
+pub fn requests(study: &FidelityStudyFile) -> Result<Vec<EvalRequest>> {
+    Ok(jobs(study)?.into_iter().map(|j| j.3).collect())
+}
+
+/// Every evaluation of a fidelity study through `evaluations` (cached per speed, so an interrupted study
+/// resumes); `progress(label, fraction of the study)`. Returns the rows and how many speed runs the cache
+/// answered.
+pub fn run_fidelity(
+    study: &FidelityStudyFile,
+    evaluations: &Evaluations,
+    progress: &mut dyn FnMut(&str, f64),
+) -> Result<(Vec<Row>, usize)> {
+    let jobs = jobs(study)?;
     let mut rows = Vec::new();
     let mut cached = 0;
     let n = jobs.len() as f64;
-    for (i, (preset, level, seed, design, path)) in jobs.into_iter().enumerate() {
-        let req = EvalRequest::from_files(&path, &s.speeds_m_s, &preset, s.soil.as_deref(), seed)?;
+    for (i, (level, seed, design, req)) in jobs.into_iter().enumerate() {
         let label = format!("{level} seed {seed} {design}");
         let answer = evaluations.evaluate(&req, &mut |stage, f| {
             progress(&format!("{label}: {stage}"), (i as f64 + f) / n)

@@ -4,6 +4,7 @@
 //! (`crate::outputs`).
 
 pub mod evaluator;
+pub mod executor;
 pub mod fidelity;
 pub mod paper_data;
 pub mod pareto;

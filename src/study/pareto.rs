@@ -14,6 +14,9 @@ pub struct ParetoReport {
     pub provenance: Provenance,
     pub study_file: String,
     pub backend: String,
+    /// Where the evaluations ran (`local`, `slurm`); never changes a result.
+    #[serde(default)]
+    pub executor: String,
     pub seed: u64,
     pub variables: Vec<String>,
     pub levels: Vec<crate::optimize::SweepLevel>,
@@ -93,6 +96,7 @@ pub fn run_pareto(ev: &StudyEvaluator) -> anyhow::Result<ParetoReport> {
         provenance: Provenance::current(),
         study_file: plan.file.display().to_string(),
         backend: ev.backend_name().into(),
+        executor: ev.executor_name().into(),
         seed: ev.seed,
         variables: plan.names(),
         levels,

@@ -91,6 +91,9 @@ pub struct SearchReport {
     pub fidelity: FidelitySection,
     pub variables: Vec<String>,
     pub backend: String,
+    /// Where the evaluations ran (`local`, `slurm`); never changes a result.
+    #[serde(default)]
+    pub executor: String,
     /// Pooled sample std of the objective over the anchors' seeds (study seed + spread seeds).
     pub seed_spread: f64,
     pub literature: AnchorStats,
@@ -334,6 +337,7 @@ pub fn run_search(ev: &StudyEvaluator) -> anyhow::Result<SearchReport> {
         fidelity: plan.fidelity.clone(),
         variables: plan.names(),
         backend: ev.backend_name().into(),
+        executor: ev.executor_name().into(),
         seed_spread: spread,
         literature,
         modified,
