@@ -21,6 +21,7 @@ use std::path::{Path, PathBuf};
 /// A soil or fidelity section inline, or a preset name or file path (see the module doc).
 #[derive(Clone, Debug, PartialEq, Serialize, schemars::JsonSchema)]
 #[serde(untagged)]
+#[schemars(rename = "{T}OrName")]
 pub enum PresetOr<T> {
     /// A preset name or a path to a TOML file (relative to the request file).
     Name(String),

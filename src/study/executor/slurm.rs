@@ -3,10 +3,11 @@
 //! `mbopt eval <round>/requests/<i>.json --eval-cache CACHE --bed-cache BEDS`. The executor polls `squeue`
 //! (no accounting needed) until the array has left the queue, then reads every answer from the cache.
 //!
-//! A round lives in `<work dir>/round-<id>/`, where the id is a hash of the work dir, the cache and the
-//! pending request keys: a rerun of an interrupted study reaches the same round, waits for its array if
-//! it is still queued or running (job name `mbopt-<id>`), and submits only the tasks that still have no
-//! result. A task whose job ended without a result is reported with its exit code (written by the job
+//! A round is one batch of requests (task `i` = the batch's `i`-th distinct request) and lives in
+//! `<work dir>/round-<id>/`, where the id is a hash of the work dir, the cache and the batch's request keys:
+//! a rerun of an interrupted study proposes the same batch, so it reaches the same round, waits for the
+//! round's array if it is still queued or running (job name `mbopt-<id>`), and submits only the tasks that
+//! still have no result. A task whose job ended without a result is reported with its exit code (written by the job
 //! script to `status/<i>.rc`) and its log (`logs/<i>-<job id>.log`), and resubmitted up to `retries`
 //! times. `round.json` records every submission, every failure and the submit, wait and collect times.
 
@@ -18,7 +19,7 @@ use crate::pipeline::EvalRequest;
 use crate::store::canonical::{request_key, sha256_hex};
 use crate::store::{Answer, Evaluations};
 use serde::{Deserialize, Serialize};
-use std::collections::BTreeMap;
+use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant};
@@ -238,7 +239,8 @@ impl SlurmExecutor {
         matches!(evaluations.lookup(req), Ok(Some(_)))
     }
 
-    /// Runs the pending requests of a round until each has an answer in the cache, or fails.
+    /// Runs the requests of a round (distinct, in batch order) until each has an answer in the cache,
+    /// or fails.
     fn run_round(
         &self,
         evaluations: &Evaluations,
@@ -390,8 +392,8 @@ impl Executor for SlurmExecutor {
         on_answer: OnAnswer,
     ) -> Vec<Result<Answer, EvalError>> {
         let t0 = Instant::now();
-        // Pending: no answer in the cache yet, each request once.
-        let mut pending: BTreeMap<String, usize> = BTreeMap::new();
+        // The round: the batch's distinct requests; pending: those with no answer in the cache yet.
+        let mut pending: BTreeSet<String> = BTreeSet::new();
         let mut order: Vec<(String, &EvalRequest)> = Vec::new();
         let mut keys = Vec::with_capacity(reqs.len());
         for q in reqs {
@@ -404,14 +406,16 @@ impl Executor for SlurmExecutor {
                         .collect()
                 }
             };
-            if !pending.contains_key(&key) && !Self::answered(evaluations, q) {
-                pending.insert(key.clone(), order.len());
+            if !order.iter().any(|(k, _)| *k == key) {
+                if !Self::answered(evaluations, q) {
+                    pending.insert(key.clone());
+                }
                 order.push((key.clone(), q));
             }
             keys.push(key);
         }
         let mut record_path = None;
-        if !order.is_empty() {
+        if !pending.is_empty() {
             match self.run_round(evaluations, &order) {
                 Ok(p) => record_path = Some(p),
                 Err(e) => return reqs.iter().map(|_| Err(e.clone())).collect(),
@@ -429,7 +433,7 @@ impl Executor for SlurmExecutor {
                         backend_error(format!("request {key}: no result in the cache"))
                     })?;
                 let n = q.speeds_m_s.len();
-                let computed = pending.contains_key(key);
+                let computed = pending.contains(key);
                 let a = Answer {
                     result,
                     computed: if computed { n } else { 0 },
@@ -451,7 +455,7 @@ impl Executor for SlurmExecutor {
             }
             (self.on_event)(&format!(
                 "slurm: {} of {} evaluation(s) computed on the cluster in {:.1} s (collect {:.3} s)",
-                order.len(),
+                pending.len(),
                 reqs.len(),
                 t0.elapsed().as_secs_f64(),
                 t_collect.elapsed().as_secs_f64()
