@@ -37,6 +37,11 @@ open_object!(
     "Scene layout at model scale, SI units (fields: `mbopt::scene::plough::Layout`: left_landside_x_m, setback_m, start_gap_m, end_clearance_m, active_margin_m, sample_steps)."
 );
 open_object!(
+    FreezeRuleSchema,
+    "FreezeRule",
+    "When soil at rest behind the last bottom freezes (fields: `mbopt::scene::soil_window::FreezeRule`: enabled, margin_m, rest_speed_m_s, rest_time_s)."
+);
+open_object!(
     InversionRegionsSchema,
     "InversionRegions",
     "The inversion index's region boundaries as fractions (fields: `mbopt::metrics::inversion::InversionRegions`: layer_interface, traced_fraction)."
