@@ -34,12 +34,7 @@ open_object!(
 open_object!(
     LayoutSchema,
     "Layout",
-    "Scene layout at model scale, SI units (fields: `mbopt::scene::plough::Layout`: left_landside_x_m, setback_m, start_gap_m, end_clearance_m, active_margin_m, sample_steps)."
-);
-open_object!(
-    FreezeRuleSchema,
-    "FreezeRule",
-    "When soil at rest behind the last bottom freezes (fields: `mbopt::scene::soil_window::FreezeRule`: enabled, margin_m, rest_speed_m_s, rest_time_s)."
+    "Scene layout at model scale, SI units (fields: `mbopt::scene::plough::Layout`: left_landside_x_m, setback_m, start_gap_m, end_clearance_m, active_margin_m, sample_steps, freeze)."
 );
 open_object!(
     InversionRegionsSchema,

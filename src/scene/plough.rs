@@ -126,7 +126,7 @@ pub fn steady_window(
 
 /// What a ploughing run cost (issue: cost per metre of furrow). Particle-steps are deterministic; the wall
 /// time is the machine's.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct RunCost {
     /// Σ over steps of the particles integrated.
     pub moving_particle_steps: u64,

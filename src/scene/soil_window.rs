@@ -30,7 +30,7 @@ use crate::dem::{ParticleInit, Simulation, Snapshot, SOIL};
 /// When soil behind the last bottom is frozen. A particle freezes when it lies more than `margin_m` behind
 /// the rearmost point of the last bottom and its speed has stayed below `rest_speed_m_s` at every check for
 /// `rest_time_s`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct FreezeRule {
     /// false: nothing freezes (every activated particle moves until the run ends).
