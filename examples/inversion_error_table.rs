@@ -31,9 +31,22 @@ fn main() -> anyhow::Result<()> {
         out.display(),
         presets.join(" ")
     );
-    let mut csv = String::from(
-        "preset,radius_mm,bed_length_m,traced_m,furrow,tracers,slabs,se_batch,se_counting,se,se_sqrt_n,index,mean_se,bed_length_for_se_0_02_m\n",
-    );
+    let mut csv = io::csv::CsvTable::new(&[
+        "preset",
+        "radius_mm",
+        "bed_length_m",
+        "traced_m",
+        "furrow",
+        "tracers",
+        "slabs",
+        "se_batch",
+        "se_counting",
+        "se",
+        "se_sqrt_n",
+        "index",
+        "mean_se",
+        "bed_length_for_se_0_02_m",
+    ]);
     for p in &presets {
         // micro beds take the 0.12-scale design of the default study; the others the 1/4-scale one.
         let design = if p == "micro" {
@@ -71,18 +84,22 @@ fn main() -> anyhow::Result<()> {
                 err.std_error * (n as f64).sqrt(),
                 i.index
             );
-            let _ = writeln!(
-                csv,
-                "{p},{},{},{traced},{name},{n},{},{},{},{},{},{},{mean_se},{bed_for}",
-                req.fidelity.particle_radius_mm,
-                req.fidelity.bed_length_m,
-                err.slabs.len(),
+            csv.row(&[
+                p.to_string(),
+                req.fidelity.particle_radius_mm.to_string(),
+                req.fidelity.bed_length_m.to_string(),
+                traced.to_string(),
+                name.to_string(),
+                n.to_string(),
+                err.slabs.len().to_string(),
                 err.index_batch_se.map_or(String::new(), |v| v.to_string()),
-                err.index_counting_se,
-                err.std_error,
-                err.std_error * (n as f64).sqrt(),
-                i.index
-            );
+                err.index_counting_se.to_string(),
+                err.std_error.to_string(),
+                (err.std_error * (n as f64).sqrt()).to_string(),
+                i.index.to_string(),
+                mean_se.to_string(),
+                bed_for.to_string(),
+            ]);
         }
         let _ = writeln!(
             md,
@@ -90,7 +107,7 @@ fn main() -> anyhow::Result<()> {
         );
     }
     io::write_text(&out.join("table.md"), &md)?;
-    io::write_text(&out.join("table.csv"), &csv)?;
+    io::write_text(&out.join("table.csv"), &csv.finish())?;
     print!("{md}");
     Ok(())
 }

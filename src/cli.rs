@@ -33,6 +33,23 @@ pub enum Command {
 }
 
 impl Command {
+    /// The worker threads asked for with `--threads` (`None`: all cores; `mbopt bench` sets its own).
+    pub fn threads(&self) -> Option<usize> {
+        let pool = match self {
+            Command::Surface(a) => a.pool,
+            Command::Simulate(a) => a.pool,
+            Command::Reproduce(a) => a.pool,
+            Command::Bench(_) => return None,
+            Command::Check(a) => a.pool,
+            Command::Repose(a) => a.pool,
+            Command::Fidelity(a) => a.pool,
+            Command::Search(a) => a.pool,
+            Command::Eval(a) => a.pool,
+            Command::Pareto(a) => a.pool,
+        };
+        pool.threads.map(usize::from)
+    }
+
     /// Runs the command.
     pub fn run(&self) -> anyhow::Result<()> {
         match self {

@@ -1,6 +1,9 @@
 use clap::Parser;
 use mbopt::cli::Cli;
 
+/// Exit codes (README, "Exit codes"): 0 done; 1 an error (invalid input file or value, failed run, file
+/// not writable), with the message on stderr; 2 a command-line usage error (clap: unknown option, missing
+/// argument).
 fn main() {
     let cli = Cli::parse();
     // The whole command runs on a worker of the pool, so each parallel loop of a time step starts
@@ -8,7 +11,11 @@ fn main() {
     // pool and puts the caller to sleep until it is done: a few microseconds of wake-ups per loop,
     // several loops per step, and ploughing steps take about a millisecond (21 % of a tiny
     // ploughing run's wall time went there).
-    let result = match rayon::ThreadPoolBuilder::new().build() {
+    let mut pool = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = cli.command.threads() {
+        pool = pool.num_threads(n);
+    }
+    let result = match pool.build() {
         Ok(pool) => pool.install(|| cli.command.run()),
         Err(e) => Err(anyhow::anyhow!("cannot start the thread pool: {e}")),
     };

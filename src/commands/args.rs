@@ -6,6 +6,27 @@ use crate::study::StudyPlan;
 use anyhow::Result;
 use std::path::PathBuf;
 
+/// `--threads N`, on every command (`mbopt bench` instead takes the list of thread counts it times).
+#[derive(clap::Args, Debug, Clone, Copy, Default)]
+pub struct ThreadArgs {
+    /// Worker threads [default: all cores]. Results are bit-identical on any thread count; only the wall
+    /// time changes.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..=4096))]
+    pub threads: Option<u16>,
+}
+
+/// Help of every `--fidelity` option, listing the embedded presets (`config::fidelity::EMBEDDED`).
+pub fn fidelity_help() -> String {
+    let names: Vec<&str> = crate::config::fidelity::EMBEDDED
+        .iter()
+        .map(|(n, _)| *n)
+        .collect();
+    format!(
+        "Fidelity preset ({}) or a fidelity file (TOML)",
+        names.join(", ")
+    )
+}
+
 /// A study file and where its caches are (`mbopt search`, `mbopt pareto`).
 #[derive(clap::Args, Debug)]
 pub struct StudyArgs {

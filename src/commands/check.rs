@@ -8,6 +8,8 @@ use std::path::PathBuf;
 /// Validate a config or study file and print what it resolves to, with units. Exit code 1 on any error.
 #[derive(clap::Args, Debug)]
 pub struct Args {
+    #[command(flatten)]
+    pub pool: super::args::ThreadArgs,
     /// A design, soil, fidelity, study, fidelity-study or repose file (TOML).
     pub file: PathBuf,
 }

@@ -14,6 +14,8 @@ use std::path::{Path, PathBuf};
 /// JSON out (written atomically).
 #[derive(clap::Args, Debug)]
 pub struct Args {
+    #[command(flatten)]
+    pub pool: super::args::ThreadArgs,
     /// Request file (JSON).
     pub request: PathBuf,
     /// Result file [default: <request stem>.result.json beside the request].

@@ -19,6 +19,8 @@ use std::time::Instant;
 /// spread. Evaluations are cached per speed (shared with `mbopt reproduce`); a rerun resumes.
 #[derive(clap::Args, Debug)]
 pub struct Args {
+    #[command(flatten)]
+    pub pool: super::args::ThreadArgs,
     /// Fidelity study file (TOML).
     #[arg(default_value = "studies/fidelity.toml")]
     pub study: PathBuf,

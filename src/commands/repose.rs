@@ -16,6 +16,8 @@ use std::time::Instant;
 /// write the angle-of-repose surface (CSV, JSON, plot) and compare the paper's soil with its 28.5°.
 #[derive(clap::Args, Debug)]
 pub struct Args {
+    #[command(flatten)]
+    pub pool: super::args::ThreadArgs,
     /// Sweep file (TOML); configs/repose-paper.toml is the paper's grid at R = 2 mm (hours).
     #[arg(default_value = "configs/repose.toml")]
     pub config: PathBuf,

@@ -16,8 +16,9 @@ use std::time::Instant;
 /// shaped like the paper's and our relative changes beside the paper's.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Fidelity preset (micro, tiny, screening, standard, paper) or a fidelity file.
-    #[arg(long, default_value = "screening")]
+    #[command(flatten)]
+    pub pool: super::args::ThreadArgs,
+    #[arg(long, default_value = "screening", help = super::args::fidelity_help())]
     pub fidelity: String,
     /// Soil and tool material file [default: the paper's table].
     #[arg(long)]

@@ -15,6 +15,8 @@ use anyhow::Result;
 #[derive(clap::Args, Debug)]
 pub struct Args {
     #[command(flatten)]
+    pub pool: super::args::ThreadArgs,
+    #[command(flatten)]
     pub study: super::args::StudyArgs,
 }
 

@@ -23,13 +23,14 @@ struct Output<'a> {
 /// write forces, wear, inversion index and stress: JSON, CSV, plots, ParaView files.
 #[derive(clap::Args, Debug)]
 pub struct Args {
+    #[command(flatten)]
+    pub pool: super::args::ThreadArgs,
     /// Design file (TOML).
     pub design: PathBuf,
     /// Travel speed(s) [m/s], 0.1 … 3; repeat or comma-separate for several.
     #[arg(long, value_delimiter = ',', default_value = "1.0")]
     pub speed: Vec<f64>,
-    /// Fidelity preset (micro, tiny, screening, standard, paper) or a fidelity file.
-    #[arg(long, default_value = "screening")]
+    #[arg(long, default_value = "screening", help = super::args::fidelity_help())]
     pub fidelity: String,
     /// Soil and tool material file [default: the paper's table, configs/soil-paper.toml].
     #[arg(long)]

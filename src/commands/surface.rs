@@ -11,11 +11,35 @@ use std::path::PathBuf;
 /// (SVG, PNG) and a JSON summary with angles, construction points and areas.
 #[derive(clap::Args, Debug)]
 pub struct Args {
+    #[command(flatten)]
+    pub pool: super::args::ThreadArgs,
     /// Design file (TOML), e.g. configs/modified.toml.
     pub design: PathBuf,
     /// Output directory [default: out/surface-<design name>].
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Length unit of the STL and OBJ files: `m` (metres) or `mm` (millimetres, what CAD tools assume).
+    /// The VTP for ParaView stays in metres at model scale, like every simulate output.
+    #[arg(long, default_value = "m", value_parser = ["m", "mm"])]
+    pub units: String,
+    /// Write the STL and OBJ at full scale (the design file's lengths, model mesh ÷ `scale`) instead of the
+    /// model scale the DEM ploughs with.
+    #[arg(long)]
+    pub full_scale: bool,
+}
+
+/// The STL/OBJ export frame: a factor on the model-scale mesh in metres and its description.
+fn export_factor(args: &Args, scale: f64) -> (f64, String) {
+    let (unit, f_unit) = if args.units == "mm" {
+        ("millimetres", 1e3)
+    } else {
+        ("metres", 1.0)
+    };
+    if args.full_scale {
+        (f_unit / scale, format!("{unit}, full scale"))
+    } else {
+        (f_unit, format!("{unit}, model scale {scale}"))
+    }
 }
 
 /// Run `mbopt surface`.
@@ -38,12 +62,21 @@ pub fn run(args: &Args) -> Result<()> {
     let name = &input.design.name;
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
     let mesh = &surface.mesh;
-    io::mesh_files::write_stl(&out.join(format!("{name}.stl")), mesh)?;
+    let (factor, frame) = export_factor(args, input.design.scale);
+    let export = crate::mesh::TriMesh {
+        vertices: mesh
+            .vertices
+            .iter()
+            .map(|v| v.map(|c| c * factor))
+            .collect(),
+        triangles: mesh.triangles.clone(),
+    };
+    io::mesh_files::write_stl(&out.join(format!("{name}.stl")), &export)?;
     io::mesh_files::write_obj(
         &out.join(format!("{name}.obj")),
-        mesh,
+        &export,
         &format!(
-            "{} surface `{name}` (metres, model scale)",
+            "{} surface `{name}` ({frame})",
             Provenance::current().line()
         ),
     )?;

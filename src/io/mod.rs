@@ -1,9 +1,10 @@
-//! File output: atomic writes, triangle meshes (STL, OBJ), ParaView (VTP/PVD), JSON.
+//! File output: atomic writes, CSV tables, triangle meshes (STL, OBJ), ParaView (VTP/PVD), JSON.
 //!
 //! Every file is written to a temporary file in its target directory and renamed into place, so an
 //! interrupted run leaves either the old file, the complete new one, or nothing. Written files are mode 0644
 //! (readable by colleagues on a shared file system).
 
+pub mod csv;
 pub mod finite;
 pub mod mesh_files;
 pub mod vtk;

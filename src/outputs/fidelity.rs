@@ -132,36 +132,41 @@ pub fn report(levels: &[LevelSummary]) -> String {
     s
 }
 
+/// `fidelity.csv`: one row per evaluation, one column per catalogue metric.
 pub fn csv(rows: &[Row]) -> String {
-    let mut s =
-        String::from("level,seed,design,particles,particle_steps,wall_s,bed_prepare_s,request_key");
-    for m in &CATALOGUE {
-        s.push(',');
-        s.push_str(m.key);
-    }
-    s.push('\n');
+    let mut header: Vec<String> = [
+        "level",
+        "seed",
+        "design",
+        "particles",
+        "particle_steps",
+        "wall_s",
+        "bed_prepare_s",
+        "request_key",
+    ]
+    .map(String::from)
+    .to_vec();
+    header.extend(CATALOGUE.iter().map(|m| m.key.to_string()));
+    let mut t = crate::io::csv::CsvTable::new(&header);
     for r in rows {
-        let _ = write!(
-            s,
-            "{},{},{},{},{},{:.3},{},{}",
-            r.level,
-            r.seed,
-            r.design,
-            r.particles,
-            r.particle_steps,
-            r.wall_s,
+        let mut f = vec![
+            r.level.to_string(),
+            r.seed.to_string(),
+            r.design.to_string(),
+            r.particles.to_string(),
+            r.particle_steps.to_string(),
+            format!("{:.3}", r.wall_s),
             r.bed_prepare_s.map_or(String::new(), |b| format!("{b:.3}")),
-            r.request_key
-        );
-        for m in &CATALOGUE {
-            s.push(',');
-            if let Some(v) = r.values.get(m.key) {
-                let _ = write!(s, "{v:.6e}");
-            }
-        }
-        s.push('\n');
+            r.request_key.to_string(),
+        ];
+        f.extend(CATALOGUE.iter().map(|m| {
+            r.values
+                .get(m.key)
+                .map_or(String::new(), |v| format!("{v:.6e}"))
+        }));
+        t.row(&f);
     }
-    s
+    t.finish()
 }
 
 /// Plots: every metric against wall time (both designs, ± seed spread), and each level's error against the

@@ -11,19 +11,15 @@ use std::path::Path;
 
 /// `pareto_front.csv`: the refined non-dominated designs, by increasing draft.
 pub fn front_csv(r: &ParetoReport) -> String {
-    let mut s = format!("{DRAFT_TOTAL},objective");
-    for n in &r.variables {
-        s += &format!(",{n}");
-    }
-    s += "\n";
+    let mut header = vec![DRAFT_TOTAL.to_string(), "objective".to_string()];
+    header.extend(r.variables.iter().cloned());
+    let mut t = crate::io::csv::CsvTable::new(&header);
     for (d, f, x) in &r.front {
-        s += &format!("{d},{f}");
-        for v in x {
-            s += &format!(",{v}");
-        }
-        s += "\n";
+        let mut row = vec![format!("{d}"), format!("{f}")];
+        row.extend(x.iter().map(|v| format!("{v}")));
+        t.row(&row);
     }
-    s
+    t.finish()
 }
 
 /// Writes every output of a sweep into `out`.

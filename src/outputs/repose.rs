@@ -28,28 +28,37 @@ pub struct ReposeSummary {
 
 /// `surface.csv`: one line per run.
 pub fn csv(runs: &[RunRow]) -> String {
-    let mut csv = String::from(
-        "seed,cohesion_energy_density_j_m3,lift_speed_m_s,particles,angle_deg,sector_std_deg,\
-         heap_height_m,at_rest,lift_steps,lift_sim_time_s,lift_wall_s,fill_wall_s\n",
-    );
+    let mut t = crate::io::csv::CsvTable::new(&[
+        "seed",
+        "cohesion_energy_density_j_m3",
+        "lift_speed_m_s",
+        "particles",
+        "angle_deg",
+        "sector_std_deg",
+        "heap_height_m",
+        "at_rest",
+        "lift_steps",
+        "lift_sim_time_s",
+        "lift_wall_s",
+        "fill_wall_s",
+    ]);
     for r in runs {
-        csv.push_str(&format!(
-            "{},{},{},{},{:.4},{:.4},{:.5},{},{},{:.4},{:.2},{:.2}\n",
-            r.seed,
-            r.cohesion_energy_density_j_m3,
-            r.lift_speed_m_s,
-            r.particles,
-            r.angle_deg,
-            r.sector_std_deg,
-            r.heap_height_m,
-            r.at_rest,
-            r.lift_steps,
-            r.lift_sim_time_s,
-            r.lift_wall_s,
-            r.fill_wall_s
-        ));
+        t.row(&[
+            r.seed.to_string(),
+            r.cohesion_energy_density_j_m3.to_string(),
+            r.lift_speed_m_s.to_string(),
+            r.particles.to_string(),
+            format!("{:.4}", r.angle_deg),
+            format!("{:.4}", r.sector_std_deg),
+            format!("{:.5}", r.heap_height_m),
+            r.at_rest.to_string(),
+            r.lift_steps.to_string(),
+            format!("{:.4}", r.lift_sim_time_s),
+            format!("{:.2}", r.lift_wall_s),
+            format!("{:.2}", r.fill_wall_s),
+        ]);
     }
-    csv
+    t.finish()
 }
 
 /// The plot `<out>/angle_vs_cohesion.{svg,png}`: angle of repose against Γ, one line per lift speed of the

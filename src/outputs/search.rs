@@ -24,26 +24,31 @@ fn opt(v: Option<f64>) -> String {
 /// each speed with its standard error (`<key>@<speed>m_s`, `<key>_se@<speed>m_s`; empty where a metric has
 /// none).
 pub fn evaluations_csv(names: &[String], speeds: &[f64], rows: &[EvaluationRow]) -> String {
-    let mut s = String::from("n,role,label,stage,seed,evaluated");
-    for n in names {
-        s += &format!(",{n}");
-    }
-    s += ",objective,feasible";
+    let mut header: Vec<String> = ["n", "role", "label", "stage", "seed", "evaluated"]
+        .map(String::from)
+        .to_vec();
+    header.extend(names.iter().cloned());
+    header.extend(["objective".to_string(), "feasible".to_string()]);
     for v in speeds {
         for m in &CATALOGUE {
-            s += &format!(",{k}@{v}m_s,{k}_se@{v}m_s", k = m.key);
+            header.push(format!("{k}@{v}m_s", k = m.key));
+            header.push(format!("{k}_se@{v}m_s", k = m.key));
         }
     }
-    s += ",failure\n";
+    header.push("failure".into());
+    let mut t = crate::io::csv::CsvTable::new(&header);
     for r in rows {
-        s += &format!(
-            "{},{},{},{},{},{}",
-            r.n, r.role, r.label, r.stage, r.seed, r.evaluated
-        );
-        for x in &r.x {
-            s += &format!(",{x}");
-        }
-        s += &format!(",{},{}", opt(r.objective), r.feasible);
+        let mut f: Vec<String> = vec![
+            r.n.to_string(),
+            r.role.to_string(),
+            r.label.to_string(),
+            r.stage.to_string(),
+            r.seed.to_string(),
+            r.evaluated.to_string(),
+        ];
+        f.extend(r.x.iter().map(|x| format!("{x}")));
+        f.push(opt(r.objective));
+        f.push(r.feasible.to_string());
         for v in speeds {
             for m in &CATALOGUE {
                 let x = r.summary.as_ref().and_then(|s| s.at_speed(m.key, *v));
@@ -51,17 +56,14 @@ pub fn evaluations_csv(names: &[String], speeds: &[f64], rows: &[EvaluationRow])
                     .summary
                     .as_ref()
                     .and_then(|s| s.std_error_at_speed(m.key, *v));
-                s += &format!(",{},{}", opt(x), opt(e));
+                f.push(opt(x));
+                f.push(opt(e));
             }
         }
-        let f = r
-            .failure
-            .clone()
-            .unwrap_or_default()
-            .replace(['"', '\n', ','], " ");
-        s += &format!(",\"{f}\"\n");
+        f.push(r.failure.clone().unwrap_or_default().replace('\n', " "));
+        t.row(&f);
     }
-    s
+    t.finish()
 }
 
 /// The design file of vector `x`, as TOML with a provenance header.

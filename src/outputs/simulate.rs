@@ -133,16 +133,20 @@ pub fn write_outputs(out: &Path, req: &EvalRequest, r: &EvalResult, d: &EvalDeta
             String::new()
         };
         // Forces CSV (soil on tool, N; travel of each bottom's front into the bed, m).
-        let mut csv = String::from("bottom,travel_m,lateral_n,draft_n,vertical_n\n");
+        let mut csv =
+            io::csv::CsvTable::new(&["bottom", "travel_m", "lateral_n", "draft_n", "vertical_n"]);
         for b in &run.bottoms {
             for (t, f) in b.travel_m.iter().zip(&b.force_n) {
-                csv.push_str(&format!(
-                    "{},{t:.6},{:.6},{:.6},{:.6}\n",
-                    b.name, f[0], f[1], f[2]
-                ));
+                csv.row(&[
+                    b.name.clone(),
+                    format!("{t:.6}"),
+                    format!("{:.6}", f[0]),
+                    format!("{:.6}", f[1]),
+                    format!("{:.6}", f[2]),
+                ]);
             }
         }
-        io::write_text(&out.join(format!("forces{tag}.csv")), &csv)?;
+        io::write_text(&out.join(format!("forces{tag}.csv")), &csv.finish())?;
         for (c, label) in [(1usize, "draft"), (0, "lateral"), (2, "vertical")] {
             line_chart(
                 &LineChart {
