@@ -92,7 +92,12 @@ pub fn run(args: &Args) -> Result<()> {
             modified: (&mod_req, &md),
         },
     )?;
-    draft_vs_speed(&lit, &md, &out.join("draft_vs_speed"))?;
+    draft_vs_speed(
+        &lit,
+        &md,
+        [lit_req.design.design.scale, mod_req.design.design.scale],
+        &out.join("draft_vs_speed"),
+    )?;
     print!("{report}");
     println!("wrote {}", out.display());
     Ok(())

@@ -1,11 +1,16 @@
 //! `mbopt simulate`: plough one design at one speed and write everything a person wants to look at: result
-//! JSON (every input, fidelity, seed, version, metrics, stresses), CSV force series, plots (forces vs distance,
-//! layer histograms before/after, furrow profile, stress distribution), ParaView files of the tools (wear,
-//! load, stress per triangle) and, on request, particle and tool frames with a `.pvd` series.
+//! JSON (every input, fidelity, seed, version, metrics, stresses), CSV force series, pictures (the mouldboard
+//! in 3-D, wear and stress maps, the bed's cross-section by initial layer, forces vs travel), plots (layer
+//! histograms before/after, furrow profile, stress distribution), ParaView files of the tools (wear, load,
+//! stress per triangle) and, on request, particle and tool frames with a `.pvd` series (particles carry
+//! their initial layer and height).
 
 use super::progress::Progress;
 use crate::io::{self, vtk};
-use crate::outputs::simulate::{text_summary, write_outputs, write_particles, write_tool_frame};
+use crate::outputs::simulate::{
+    add_initial_fields, text_summary, traced_layers, write_outputs, write_particles,
+    write_tool_frame,
+};
 use crate::pipeline::{run_evaluation_with_frames, EvalRequest, EvalResult, Frames, Provenance};
 use anyhow::{Context, Result};
 use serde::Serialize;
@@ -131,6 +136,17 @@ pub fn run(args: &Args) -> Result<()> {
         },
     )?;
     write_outputs(&out, &req, &result, &detail)?;
+    // Which particles were traced is known only now (the slices are one mean furrow width wide).
+    if args.frames {
+        for (k, sp) in result.speeds.iter().enumerate() {
+            let layers = traced_layers(&req, sp, &detail)?;
+            for f in log.iter().filter(|f| f.0 == k) {
+                let path = frames_dir.join(&f.2);
+                add_initial_fields(&path, &detail.bed.positions, &layers)
+                    .with_context(|| format!("adding the initial layers to {}", path.display()))?;
+            }
+        }
+    }
     print!("{}", text_summary(&req, &result));
     println!("wrote {}", out.display());
     Ok(())

@@ -108,10 +108,17 @@ pub fn run(args: &Args) -> Result<()> {
         ),
     )
     .map_err(|e| anyhow::anyhow!("profile plot: {e}"))?;
+    crate::outputs::pictures::surface3d::write_surface_3d(
+        mesh,
+        &surface.profile,
+        &format!("`{name}` mouldboard, model scale {}", input.design.scale),
+        &out.join("surface_3d"),
+    )?;
     io::write_json(&out.join("summary.json"), &summary)?;
     print!("{}", summary.text());
     println!(
-        "wrote {}/{{{name}.stl, {name}.obj, {name}.vtp, profile.svg, profile.png, summary.json}}",
+        "wrote {}/{{{name}.stl, {name}.obj ({frame}), {name}.vtp, profile.svg, profile.png, \
+         surface_3d.svg, surface_3d.png, summary.json}}",
         out.display()
     );
     Ok(())

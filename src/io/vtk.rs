@@ -189,9 +189,129 @@ pub fn write_pvd(path: &Path, frames: &[(f64, String)]) -> std::io::Result<()> {
     })
 }
 
+/// Read back a `.vtp` file as [`write_vtp`] writes it (appended raw data, UInt64 headers, Float64/Int64
+/// arrays, triangles only): used to add fields to frames once the run that wrote them has finished.
+pub fn read_vtp(path: &Path) -> std::io::Result<PolyData> {
+    let bad = |what: &str| {
+        std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!("{}: not a .vtp as mbopt writes it ({what})", path.display()),
+        )
+    };
+    let bytes = std::fs::read(path)?;
+    let start = bytes
+        .windows(4)
+        .position(|w| w == b"   _")
+        .ok_or_else(|| bad("no appended data"))?
+        + 4;
+    let head = std::str::from_utf8(&bytes[..start]).map_err(|_| bad("header not UTF-8"))?;
+    let attr = |line: &str, key: &str| -> Option<String> {
+        let k = format!("{key}=\"");
+        let i = line.find(&k)? + k.len();
+        Some(line[i..].split('"').next()?.to_string())
+    };
+    let block = |offset: usize| -> std::io::Result<&[u8]> {
+        let at = start + offset;
+        let len = bytes
+            .get(at..at + 8)
+            .map(|b| u64::from_le_bytes(b.try_into().unwrap_or([0; 8])) as usize)
+            .ok_or_else(|| bad("block header past the end"))?;
+        bytes
+            .get(at + 8..at + 8 + len)
+            .ok_or_else(|| bad("block past the end"))
+    };
+    let mut data = PolyData::default();
+    let mut section = "";
+    let mut conn: Vec<i64> = Vec::new();
+    for line in head.lines() {
+        let t = line.trim();
+        for s in ["PointData", "CellData", "Points", "Verts", "Polys"] {
+            if t.starts_with(&format!("<{s}")) {
+                section = s;
+            }
+        }
+        if t.starts_with("<Piece") {
+            let nv: usize = attr(t, "NumberOfVerts")
+                .and_then(|v| v.parse().ok())
+                .unwrap_or(0);
+            data.verts = nv > 0;
+        }
+        if !t.starts_with("<DataArray") {
+            continue;
+        }
+        let (ty, name, comps, off) = (
+            attr(t, "type").ok_or_else(|| bad("DataArray without type"))?,
+            attr(t, "Name").ok_or_else(|| bad("DataArray without Name"))?,
+            attr(t, "NumberOfComponents")
+                .and_then(|v| v.parse::<usize>().ok())
+                .ok_or_else(|| bad("DataArray without NumberOfComponents"))?,
+            attr(t, "offset")
+                .and_then(|v| v.parse::<usize>().ok())
+                .ok_or_else(|| bad("DataArray without offset"))?,
+        );
+        let b = block(off)?;
+        let values = match ty.as_str() {
+            "Float64" => Values::F64(
+                b.chunks_exact(8)
+                    .map(|c| f64::from_le_bytes(c.try_into().unwrap_or([0; 8])))
+                    .collect(),
+            ),
+            "Int64" => Values::I64(
+                b.chunks_exact(8)
+                    .map(|c| i64::from_le_bytes(c.try_into().unwrap_or([0; 8])))
+                    .collect(),
+            ),
+            _ => return Err(bad("array type other than Float64/Int64")),
+        };
+        let field = Field {
+            name: name.clone(),
+            components: comps,
+            values,
+        };
+        match (section, field.values) {
+            ("PointData", v) => data.point_data.push(Field { values: v, ..field }),
+            ("CellData", v) => data.cell_data.push(Field { values: v, ..field }),
+            ("Points", Values::F64(v)) => {
+                data.points = v.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect()
+            }
+            ("Polys", Values::I64(v)) if name == "connectivity" => conn = v,
+            _ => {}
+        }
+    }
+    data.triangles = conn
+        .chunks_exact(3)
+        .map(|c| [c[0] as u32, c[1] as u32, c[2] as u32])
+        .collect();
+    Ok(data)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn read_back_gives_what_was_written() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("a.vtp");
+        let data = PolyData {
+            points: vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.5]],
+            verts: false,
+            triangles: vec![[0, 1, 2]],
+            point_data: vec![Field::vector("v", &[[1.0, 2.0, 3.0]; 3])],
+            cell_data: vec![Field::int("id", vec![7])],
+        };
+        write_vtp(&p, &data).unwrap();
+        assert_eq!(read_vtp(&p).unwrap(), data);
+        let cloud = PolyData {
+            points: vec![[0.5, 0.25, 0.125]; 4],
+            verts: true,
+            triangles: vec![],
+            point_data: vec![Field::int("tag", vec![3, 1, 2, 0])],
+            cell_data: vec![],
+        };
+        write_vtp(&p, &cloud).unwrap();
+        assert_eq!(read_vtp(&p).unwrap(), cloud);
+    }
 
     /// Parse the appended block at `offset` back (u64 length header + payload).
     fn block(bytes: &[u8], offset: usize) -> &[u8] {

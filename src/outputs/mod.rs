@@ -4,6 +4,7 @@
 
 pub mod fidelity;
 pub mod pareto;
+pub mod pictures;
 pub mod repose;
 pub mod reproduce;
 pub mod search;

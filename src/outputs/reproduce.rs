@@ -4,7 +4,6 @@
 
 use crate::objective::CATALOGUE;
 use crate::pipeline::{EvalRequest, EvalResult, Provenance};
-use crate::plot::charts::{line_chart, LineChart, Series};
 use crate::study::paper_data as paper;
 use anyhow::Result;
 use serde::Serialize;
@@ -251,39 +250,48 @@ fn bottom_table(
     }
 }
 
-/// Draft vs speed per bottom, ours and the paper's (`<stem>.svg/png`).
-pub fn draft_vs_speed(lit: &EvalResult, md: &EvalResult, stem: &Path) -> Result<()> {
-    // Draft vs speed per bottom, ours and the paper's.
-    let mut series = Vec::new();
-    for (k, bname) in ["right", "centre", "left"].iter().enumerate() {
-        for (r, dname, m) in [(lit, "lit", false), (md, "mod", true)] {
-            series.push(Series {
-                name: format!("{bname} {dname} (mbopt)"),
-                points: r
-                    .speeds
-                    .iter()
-                    .map(|s| (s.speed_m_s, s.metrics.bottoms[k].force.draft.mean))
-                    .collect(),
-            });
-            series.push(Series {
-                name: format!("{bname} {dname} (paper)"),
-                points: paper::SPEEDS
-                    .iter()
-                    .enumerate()
-                    .map(|(i, v)| (*v, paper::forces(i, m)[1][k]))
-                    .collect(),
-            });
-        }
-    }
-    line_chart(
-        &LineChart {
-            title: "draft vs speed: mbopt and the paper".into(),
-            x_label: "speed [m/s]".into(),
-            y_label: "draft, soil on tool [N]".into(),
-            series,
+/// Draft vs speed per bottom, ours (± standard error) and the paper's (`<stem>.svg/png`,
+/// `outputs::pictures::draft_speed`); `scales` are the two designs' model scales.
+pub fn draft_vs_speed(
+    lit: &EvalResult,
+    md: &EvalResult,
+    scales: [f64; 2],
+    stem: &Path,
+) -> Result<()> {
+    use crate::outputs::pictures::draft_speed::{write_draft_vs_speed, DesignDrafts, DraftVsSpeed};
+    let designs: Vec<DesignDrafts> = [(lit, "literature", false), (md, "modified", true)]
+        .iter()
+        .map(|(r, name, m)| DesignDrafts {
+            name: name.to_string(),
+            ours: r
+                .speeds
+                .iter()
+                .map(|s| {
+                    let b = |k: usize| {
+                        let d = &s.metrics.bottoms[k].force.draft;
+                        (d.mean, d.std_error)
+                    };
+                    (s.speed_m_s, [b(0), b(1), b(2)])
+                })
+                .collect(),
+            paper: paper::SPEEDS
+                .iter()
+                .enumerate()
+                .map(|(i, v)| (*v, paper::forces(i, *m)[1]))
+                .collect(),
+        })
+        .collect();
+    let notes = DraftVsSpeed::notes_for(&scales, &lit.fidelity, &designs);
+    write_draft_vs_speed(
+        &DraftVsSpeed {
+            title: format!(
+                "draft vs speed per bottom: mbopt (fidelity `{}`, seed {}) and the paper",
+                lit.fidelity, lit.seed
+            ),
+            designs,
+            notes,
         },
         stem,
-    )
-    .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+    )?;
     Ok(())
 }

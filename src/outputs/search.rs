@@ -1,6 +1,6 @@
 //! `mbopt search`'s outputs, every file written atomically into the study's output_dir:
-//! `evaluations.csv` / `evaluations.json`, `best.toml`, `convergence.svg/png`, `pareto.svg/png`,
-//! `summary.md` / `summary.json`.
+//! `evaluations.csv` / `evaluations.json`, `best.toml`, `best_surface_3d.svg/png`, `convergence.svg/png`,
+//! `pareto.svg/png`, `summary.md` / `summary.json`.
 
 use crate::config::design::DesignFile;
 use crate::objective::catalogue::{DRAFT_TOTAL, STRESS_MAX, WEAR_TOTAL};
@@ -348,6 +348,19 @@ pub fn write_outputs(plan: &StudyPlan, r: &SearchReport, out: &Path) -> Result<(
             "best.toml",
             &design_toml(plan, x, &name, "Best design of an mbopt design search.")?,
         )?;
+        // The best design in 3-D (its geometry: the evaluations' wear and stress fields are not cached).
+        let d: DesignFile = plan.design_at(x, &name);
+        match d.surface_spec().generate() {
+            Ok(surface) => {
+                crate::outputs::pictures::surface3d::write_surface_3d(
+                    &surface.mesh,
+                    &surface.profile,
+                    &format!("best design `{name}`, model scale {}", d.design.scale),
+                    &out.join("best_surface_3d"),
+                )?;
+            }
+            Err(e) => eprintln!("warning: no 3-D picture of the best design `{name}`: {e}"),
+        }
     }
     let conv: Vec<(f64, f64)> = r.convergence.iter().map(|&(k, f)| (k as f64, f)).collect();
     if !conv.is_empty() {

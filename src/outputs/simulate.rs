@@ -1,16 +1,137 @@
-//! `mbopt simulate`'s outputs: result table text, CSV force series, plots (forces vs distance, layer
-//! histograms before/after, furrow profile, stress distribution), ParaView files of the tools (wear, load,
-//! stress per triangle) and particle/tool frames.
+//! `mbopt simulate`'s outputs: result table text, CSV force series, pictures (`outputs::pictures`: the
+//! mouldboard in 3-D, wear and stress maps, the bed's cross-section coloured by initial layer, forces vs
+//! travel with the steady window), plots (layer histograms before/after, furrow profile, stress
+//! distribution), ParaView files of the tools (wear, load, stress per triangle) and particle/tool frames
+//! (with each particle's initial layer and height, added once the run has told which particles were traced).
 
 use crate::io::{self, vtk};
 use crate::metrics::furrow::{surface_profile, ProfileGrid};
 use crate::metrics::inversion::{assign_tracers, InversionRegions, Layer, TargetSlice};
+use crate::outputs::pictures::{
+    cross_section::{write_cross_section, CrossSection, SliceBox},
+    forces::{write_forces, BottomForces, Forces},
+    maps::{write_stress_map, write_wear_map, StressPanel},
+    surface3d::write_surface_3d,
+};
+use crate::pipeline::SpeedResult;
 use crate::pipeline::{EvalDetail, EvalRequest, EvalResult};
 use crate::plot::charts::{
     histogram_chart, line_chart, HistogramChart, HistogramData, LineChart, Series,
 };
-use anyhow::Result;
+use anyhow::{Context, Result};
 use std::path::Path;
+
+/// The pictures `write_outputs` draws for each speed (stems; `<stem>.svg` and `<stem>.png`).
+pub const PICTURES: [&str; 5] = [
+    "surface_3d",
+    "wear_map",
+    "stress_map",
+    "cross_section",
+    "forces",
+];
+
+/// Who was traced in one run: per bed particle (index = bed order = a frame's `tag`) its initial layer
+/// (0 not traced, 1 top traced layer, 2 bottom traced layer) and furrow (0 none, 1 left, 2 centre), and the
+/// two target slices.
+pub struct TracedLayers {
+    pub layer: Vec<u8>,
+    pub furrow: Vec<u8>,
+    pub slices: Vec<SliceBox>,
+}
+
+/// The traced layers of the left and centre furrows of one speed's run, as the metrics assigned them
+/// (`scene::evaluate`: slices from each bottom's landside, one mean furrow width wide).
+pub fn traced_layers(req: &EvalRequest, sp: &SpeedResult, d: &EvalDetail) -> Result<TracedLayers> {
+    let m = &sp.metrics;
+    let bs = &d.bed.spec;
+    let a = d.spec.working_depth_m;
+    let regions: InversionRegions = req.fidelity.inversion.clone().unwrap_or_default();
+    let masses = d.bed.masses();
+    let n = d.bed.positions.len();
+    let (mut layer, mut furrow) = (vec![0u8; n], vec![0u8; n]);
+    let mut slices = Vec::new();
+    for (f, name, k, width) in [
+        (1u8, "left slice", 2usize, m.slice_width_left_m),
+        (2, "centre slice", 1, m.slice_width_centre_m),
+    ] {
+        let slice = TargetSlice {
+            x_left_m: m.bottoms[k].landside_x_m,
+            width_m: width,
+            bed_top_z_m: bs.depth_m,
+            working_depth_m: a,
+            y_min_m: m.traced_y_m.0,
+            y_max_m: m.traced_y_m.1,
+        };
+        let tracers = assign_tracers(&d.bed.positions, &masses, &slice, &regions)?;
+        for t in &tracers.particles {
+            layer[t.index] = match t.layer {
+                Layer::Top => 1,
+                Layer::Bottom => 2,
+            };
+            furrow[t.index] = f;
+        }
+        let (li, tf) = (regions.layer_interface, regions.traced_fraction);
+        let z_f = bs.depth_m - a;
+        let z_i = z_f + li * a;
+        slices.push(SliceBox {
+            name: name.into(),
+            x_left_m: slice.x_left_m,
+            width_m: width,
+            z_bottom_m: z_f,
+            z_top_m: bs.depth_m,
+            z_interface_m: z_i,
+            top_band_hi_m: z_i + tf * (1.0 - li) * a,
+            bottom_band_lo_m: z_i - tf * li * a,
+        });
+    }
+    Ok(TracedLayers {
+        layer,
+        furrow,
+        slices,
+    })
+}
+
+/// Add `initial_layer` (0 not traced, 1 top, 2 bottom; −1 for a tag outside the bed), `traced_furrow`
+/// (0 none, 1 left, 2 centre; −1 outside) and `initial_z_m` (settled height [m]; NaN outside) to a
+/// particle frame written by [`write_particles`], keyed by each particle's `tag` (its bed index): a frame
+/// need not hold every bed particle nor hold them in bed order.
+pub fn add_initial_fields(
+    path: &Path,
+    bed_positions: &[[f64; 3]],
+    layers: &TracedLayers,
+) -> std::io::Result<()> {
+    let mut data = vtk::read_vtp(path)?;
+    let tags: Vec<i64> = match data.point_data.iter().find(|f| f.name == "tag") {
+        Some(vtk::Field {
+            values: vtk::Values::I64(v),
+            ..
+        }) => v.clone(),
+        _ => {
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                format!("{}: no integer `tag` field", path.display()),
+            ))
+        }
+    };
+    let bed = |t: i64| usize::try_from(t).ok().filter(|&i| i < bed_positions.len());
+    let pick = |v: &[u8]| -> Vec<i64> {
+        tags.iter()
+            .map(|&t| bed(t).map_or(-1, |i| i64::from(v[i])))
+            .collect()
+    };
+    let z: Vec<f64> = tags
+        .iter()
+        .map(|&t| bed(t).map_or(f64::NAN, |i| bed_positions[i][2]))
+        .collect();
+    data.point_data
+        .retain(|f| !["initial_layer", "traced_furrow", "initial_z_m"].contains(&f.name.as_str()));
+    data.point_data
+        .push(vtk::Field::int("initial_layer", pick(&layers.layer)));
+    data.point_data
+        .push(vtk::Field::int("traced_furrow", pick(&layers.furrow)));
+    data.point_data.push(vtk::Field::scalar("initial_z_m", z));
+    vtk::write_vtp(path, &data)
+}
 
 /// A table of the result, shaped like the paper's.
 pub fn text_summary(req: &EvalRequest, r: &EvalResult) -> String {
@@ -126,9 +247,25 @@ fn chart_err(e: crate::plot::charts::ChartError) -> anyhow::Error {
 /// CSV, plots and tool VTP of a finished evaluation.
 pub fn write_outputs(out: &Path, req: &EvalRequest, r: &EvalResult, d: &EvalDetail) -> Result<()> {
     let w_archard = req.soil.tool.archard_w_per_pa;
+    let name = &req.design.design.name;
+    let profile = req
+        .design
+        .surface_spec()
+        .profile()
+        .with_context(|| format!("profile of `{name}`"))?;
+    write_surface_3d(
+        &d.spec.tool,
+        &profile,
+        &format!(
+            "`{name}` mouldboard, model scale {}",
+            req.design.design.scale
+        ),
+        &out.join("surface_3d"),
+    )?;
     for (k, (sp, run)) in r.speeds.iter().zip(&d.runs).enumerate() {
+        // `_0_5ms`, not `_0.5ms`: the chart writers put the extension in place of anything after a dot.
         let tag = if r.speeds.len() > 1 {
-            format!("_{}ms", sp.speed_m_s)
+            format!("_{}ms", sp.speed_m_s).replace('.', "_")
         } else {
             String::new()
         };
@@ -147,32 +284,46 @@ pub fn write_outputs(out: &Path, req: &EvalRequest, r: &EvalResult, d: &EvalDeta
             }
         }
         io::write_text(&out.join(format!("forces{tag}.csv")), &csv.finish())?;
-        for (c, label) in [(1usize, "draft"), (0, "lateral"), (2, "vertical")] {
-            line_chart(
-                &LineChart {
-                    title: format!("{label} force per bottom, v = {} m/s", sp.speed_m_s),
-                    x_label: "travel of the bottom into the bed [m]".into(),
-                    y_label: format!("{label} force, soil on tool [N]"),
-                    series: run
-                        .bottoms
-                        .iter()
-                        .map(|b| Series {
-                            name: b.name.clone(),
-                            points: b
-                                .travel_m
-                                .iter()
-                                .zip(&b.force_n)
-                                .map(|(t, f)| (*t, f[c]))
-                                .collect(),
-                        })
-                        .collect(),
-                },
-                &out.join(format!("{label}{tag}")),
-            )
-            .map_err(chart_err)?;
-        }
-        // Layer histograms of the left furrow's traced slice, before and after (paper Fig. 9).
         let m = &sp.metrics;
+        write_forces(
+            &Forces {
+                title: format!(
+                    "forces per bottom against travel, v = {} m/s (shaded: steady window; bar: mean ± SE)",
+                    sp.speed_m_s
+                ),
+                bottoms: run
+                    .bottoms
+                    .iter()
+                    .zip(&m.bottoms)
+                    .map(|(b, bm)| BottomForces {
+                        name: b.name.clone(),
+                        travel_m: &b.travel_m,
+                        force_n: &b.force_n,
+                        stats: [&bm.force.lateral, &bm.force.draft, &bm.force.vertical],
+                    })
+                    .collect(),
+            },
+            &out.join(format!("forces{tag}")),
+        )?;
+        let layers = traced_layers(req, sp, d)?;
+        write_cross_section(
+            &CrossSection {
+                title: format!(
+                    "`{}`: bed cross-section across the three furrows, v = {} m/s",
+                    req.design.design.name, sp.speed_m_s
+                ),
+                before: &d.bed.positions,
+                after: &run.final_positions,
+                radii: &d.bed.radii,
+                layer: &layers.layer,
+                y_range_m: m.traced_y_m,
+                bed_width_m: d.bed.spec.width_m,
+                bed_depth_m: d.bed.spec.depth_m,
+                slices: layers.slices.clone(),
+            },
+            &out.join(format!("cross_section{tag}")),
+        )?;
+        // Layer histograms of the left furrow's traced slice, before and after (paper Fig. 9).
         let bs = &d.bed.spec;
         let slice = TargetSlice {
             x_left_m: m.bottoms[2].landside_x_m,
@@ -288,7 +439,46 @@ pub fn write_outputs(out: &Path, req: &EvalRequest, r: &EvalResult, d: &EvalDeta
                 ],
             ),
         )?;
+        let tool = &d.spec.tool;
+        let wear: Vec<(String, Vec<f64>)> = run
+            .bottoms
+            .iter()
+            .map(|bt| {
+                let depth = (0..tool.triangles.len())
+                    .map(|t| w_archard * bt.tri_archard[t] / tool.triangle_area(t))
+                    .collect();
+                (bt.name.clone(), depth)
+            })
+            .collect();
+        write_wear_map(
+            tool,
+            &wear,
+            &format!(
+                "`{}`: Archard wear depth per bottom, v = {} m/s",
+                req.design.design.name, sp.speed_m_s
+            ),
+            &out.join(format!("wear_map{tag}")),
+        )?;
         if let Some(stress) = d.stress.get(k).filter(|s| !s.is_empty()) {
+            let margin_mm = req.stress.clone().unwrap_or_default().mount_margin_m * 1e3;
+            write_stress_map(
+                tool,
+                &stress
+                    .iter()
+                    .zip(&run.bottoms)
+                    .map(|(s, b)| StressPanel {
+                        name: b.name.clone(),
+                        von_mises_pa: s.field.von_mises_max_pa(),
+                        peak: s.design_peak.as_ref().map(|p| (p.point_m, p.von_mises_pa)),
+                    })
+                    .collect::<Vec<_>>(),
+                margin_mm,
+                &format!(
+                    "`{}`: von Mises stress per bottom, v = {} m/s",
+                    req.design.design.name, sp.speed_m_s
+                ),
+                &out.join(format!("stress_map{tag}")),
+            )?;
             histogram_chart(
                 &HistogramChart {
                     title: format!("von Mises stress per triangle, v = {} m/s", sp.speed_m_s),
