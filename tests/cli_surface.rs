@@ -35,6 +35,8 @@ fn surface_writes_every_output_for_the_shipped_designs() {
             format!("{name}.vtp"),
             "profile.svg".into(),
             "profile.png".into(),
+            "surface_3d.svg".into(),
+            "surface_3d.png".into(),
             "summary.json".into(),
         ] {
             let len = std::fs::metadata(out.join(&f))
@@ -42,6 +44,10 @@ fn surface_writes_every_output_for_the_shipped_designs() {
                 .unwrap_or(0);
             assert!(len > 100, "{f} missing or empty");
         }
+        assert_eq!(
+            mbopt::outputs::pictures::png_size(&out.join("surface_3d.png")),
+            Some(mbopt::outputs::pictures::surface3d::SIZE)
+        );
         let a = summary_area(&out);
         assert!(
             (a / paper_cm2 - 1.0).abs() < 0.02,
@@ -143,5 +149,48 @@ fn bad_files_are_refused_clearly_and_nothing_is_written() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
         !o.status.success() && err.contains("soil_soil.restitution") && err.contains("0.05 … 1")
+    );
+}
+
+/// STL/OBJ at full scale in millimetres: the mesh is the model mesh × 1000 / scale.
+#[test]
+fn surface_exports_full_scale_millimetres_on_request() {
+    let tmp = tempfile::tempdir().unwrap();
+    let extent = |dir: &Path, args: &[&str]| -> f64 {
+        let mut all = vec![
+            "surface",
+            "configs/modified.toml",
+            "--out",
+            dir.to_str().unwrap(),
+        ];
+        all.extend_from_slice(args);
+        let o = mbopt(&all);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let stl =
+            stl_io::read_stl(&mut std::fs::File::open(dir.join("modified.stl")).unwrap()).unwrap();
+        let xs = stl.vertices.iter().map(|v| v.0[0] as f64);
+        xs.clone().fold(f64::MIN, f64::max) - xs.fold(f64::MAX, f64::min)
+    };
+    let model_m = extent(&tmp.path().join("m"), &[]);
+    let full_mm = extent(&tmp.path().join("mm"), &["--units", "mm", "--full-scale"]);
+    // configs/modified.toml: scale 0.25.
+    assert!(
+        (full_mm / (model_m * 1e3 / 0.25) - 1.0).abs() < 1e-5,
+        "{model_m} m vs {full_mm} mm"
+    );
+    let obj = std::fs::read_to_string(tmp.path().join("mm/modified.obj")).unwrap();
+    assert!(obj
+        .lines()
+        .next()
+        .unwrap()
+        .contains("millimetres, full scale"));
+    // The VTP for ParaView stays in metres at model scale.
+    assert_eq!(
+        std::fs::read(tmp.path().join("m/modified.vtp"))
+            .unwrap()
+            .len(),
+        std::fs::read(tmp.path().join("mm/modified.vtp"))
+            .unwrap()
+            .len()
     );
 }

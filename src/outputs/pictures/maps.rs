@@ -49,7 +49,7 @@ impl Picture for SurfaceMap<'_> {
             .map_err(err)?;
         let (w, h) = root.dim_in_pixel();
         let (main, foot) = root.split_vertically(h as i32 - 34);
-        let (panels, bar) = main.split_horizontally(w as i32 - 150);
+        let (panels, bar) = main.split_horizontally(w as i32 - 175);
         let m = self.mesh;
         let bb = m.bounding_box().ok_or("empty mesh")?;
         let (x, z) = (
@@ -118,12 +118,21 @@ pub fn write_wear_map(
     title: &str,
     stem: &Path,
 ) -> Result<PictureFiles> {
-    let max = bottoms
+    let mut all: Vec<f64> = bottoms
         .iter()
         .flat_map(|b| b.1.iter().copied())
         .filter(|v| v.is_finite())
-        .fold(0.0f64, f64::max);
-    let (unit, f) = length_unit(max.max(1e-15));
+        .collect();
+    all.sort_by(f64::total_cmp);
+    let max = all.last().copied().unwrap_or(0.0);
+    // The share's corner triangles wear far more than the rest: end the scale at the 98th percentile so
+    // the pattern over the face stays readable (the note gives the maximum).
+    let top = all
+        .get(((all.len() as f64 * 0.98) as usize).min(all.len().saturating_sub(1)))
+        .copied()
+        .filter(|&v| v > 0.0)
+        .unwrap_or(max);
+    let (unit, f) = length_unit(top.max(1e-15));
     write(
         &SurfaceMap {
             title: title.into(),
@@ -137,10 +146,12 @@ pub fn write_wear_map(
                 })
                 .collect(),
             label: format!("Archard wear depth [{unit}]"),
-            range: (0.0, max * f),
-            note: "Archard wear depth W·Σ Fn |Δs| / area per triangle over the whole run; projection on \
-                   XOZ, as profile.svg; one colour scale for the three bottoms"
-                .into(),
+            range: (0.0, top * f),
+            note: format!(
+                "Archard wear depth W·Σ Fn |Δs| / area per triangle over the whole run; projection on XOZ, as \
+                 profile.svg; one scale for the three bottoms, ending at the 98th percentile (max {:.3} {unit})",
+                max * f
+            ),
         },
         stem,
     )

@@ -41,7 +41,8 @@ fn unit(a: V) -> V {
 pub struct Surface3d<'a> {
     pub title: String,
     pub mesh: &'a TriMesh,
-    /// Its XOZ profile: the first segment (O → A) is the cutting edge, the last (R → O) the landside.
+    /// Its XOZ profile: the first segment (O → A, up from the share point) is the landside, the last (R → O,
+    /// along z = 0) the cutting edge.
     pub profile: &'a Profile,
 }
 
@@ -136,15 +137,16 @@ impl Picture for Surface3d<'_> {
             .map(|t| (dot(m.triangle_centroid(t), c), t))
             .collect();
         order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        // Light from the upper left of the viewer, grazing enough to show the twist.
         let light = unit([
-            c[0] + 0.6 * u[0] - 0.4 * r[0],
-            c[1] + 0.6 * u[1] - 0.4 * r[1],
-            c[2] + 0.6 * u[2] - 0.4 * r[2],
+            0.6 * c[0] + 0.7 * u[0] - 0.8 * r[0],
+            0.6 * c[1] + 0.7 * u[1] - 0.8 * r[1],
+            0.6 * c[2] + 0.7 * u[2] - 0.8 * r[2],
         ]);
         for &(_, t) in &order {
             let n = m.triangle_normal(t);
             let lambert = dot(n, light).abs();
-            let shade = 0.28 + 0.72 * lambert;
+            let shade = 0.22 + 0.78 * lambert;
             // Working face (normal toward the soil, +Y) steel blue-grey; the back face warm grey.
             let base = if dot(n, c) >= 0.0 {
                 (170.0, 186.0, 206.0)
@@ -162,8 +164,8 @@ impl Picture for Surface3d<'_> {
         }
         // Cutting edge and landside.
         let marks = [
-            (0isize, RGBColor(200, 30, 30), "cutting edge"),
-            (-1, RGBColor(20, 60, 200), "landside"),
+            (-1isize, RGBColor(200, 30, 30), "cutting edge"),
+            (0, RGBColor(20, 60, 200), "landside"),
         ];
         for (seg, col, label) in marks {
             let edges = edges_on(m, self.profile, seg);
@@ -200,9 +202,15 @@ impl Picture for Surface3d<'_> {
                 BLACK.stroke_width(2),
             ))
             .map_err(err)?;
+            // Labels beyond the arrow's end, left of it when the arrow points left.
+            let lx = if ex < tx {
+                ex - 9 * name.len() as i32
+            } else {
+                ex + 4
+            };
             area.draw(&Text::new(
                 name.to_string(),
-                (ex + 3, ey - 8),
+                (lx, ey - 8),
                 TextStyle::from((FONT, 15).into_font()),
             ))
             .map_err(err)?;
@@ -248,8 +256,11 @@ mod tests {
     fn writes_both_files_at_their_size_and_finds_both_edges() {
         let spec = crate::geometry::paper::modified(0.25, 0.004);
         let s = spec.generate().unwrap();
-        assert!(!edges_on(&s.mesh, &s.profile, 0).is_empty(), "cutting edge");
-        assert!(!edges_on(&s.mesh, &s.profile, -1).is_empty(), "landside");
+        assert!(
+            !edges_on(&s.mesh, &s.profile, -1).is_empty(),
+            "cutting edge"
+        );
+        assert!(!edges_on(&s.mesh, &s.profile, 0).is_empty(), "landside");
         let dir = tempfile::tempdir().unwrap();
         let f = write_surface_3d(&s.mesh, &s.profile, "modified", &dir.path().join("s3d")).unwrap();
         assert_eq!(super::super::png_size(&f.png), Some(SIZE));
