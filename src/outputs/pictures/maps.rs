@@ -49,7 +49,7 @@ impl Picture for SurfaceMap<'_> {
             .map_err(err)?;
         let (w, h) = root.dim_in_pixel();
         let (main, foot) = root.split_vertically(h as i32 - 34);
-        let (panels, bar) = main.split_horizontally(w as i32 - 175);
+        let (panels, bar) = main.split_horizontally(w as i32 - 190);
         let m = self.mesh;
         let bb = m.bounding_box().ok_or("empty mesh")?;
         let (x, z) = (

@@ -121,7 +121,8 @@ pub(crate) fn colour_bar<DB: DrawingBackend>(
         .margin_top(45)
         .margin_bottom(55)
         .margin_left(8)
-        .set_label_area_size(LabelAreaPosition::Right, 100)
+        .margin_right(30)
+        .set_label_area_size(LabelAreaPosition::Right, 90)
         .build_cartesian_2d(0.0..1.0, lo..hi)
         .map_err(err)?;
     let n = 128;

@@ -187,7 +187,7 @@ impl Picture for Surface3d<'_> {
             }
         }
         // Axis triad (design frame) in the lower left corner.
-        let (tx, ty) = (70, h as i32 - 110);
+        let (tx, ty) = (130, h as i32 - 110);
         for (axis, name) in [
             ([1.0, 0.0, 0.0], "x (wing)"),
             ([0.0, 1.0, 0.0], "y (travel)"),
