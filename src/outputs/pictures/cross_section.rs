@@ -239,8 +239,7 @@ mod tests {
                 bottom_band_lo_m: 0.02,
             }],
         };
-        let dir = tempfile::tempdir().unwrap();
-        let f = write_cross_section(&c, &dir.path().join("cs")).unwrap();
+        let f = write_cross_section(&c, &super::super::test_dir().join("cs")).unwrap();
         assert_eq!(super::super::png_size(&f.png), Some(SIZE));
         assert!(std::fs::read_to_string(&f.svg).unwrap().contains("<circle"));
     }

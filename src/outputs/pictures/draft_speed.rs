@@ -63,6 +63,29 @@ impl DraftVsSpeed {
     }
 }
 
+/// `text` broken into lines of at most `width` characters (at spaces).
+fn wrap(text: &str, width: usize) -> Vec<String> {
+    let mut lines = vec![String::new()];
+    for word in text.split_whitespace() {
+        let last = lines.last_mut().expect("one line at least");
+        if !last.is_empty() && last.chars().count() + 1 + word.chars().count() > width {
+            lines.push(word.to_string());
+        } else {
+            if !last.is_empty() {
+                last.push(' ');
+            }
+            last.push_str(word);
+        }
+    }
+    lines
+}
+
+/// An open triangle (plotters' `TriangleMarker` is always filled), pixel offsets around its point.
+fn open_triangle(size: i32) -> Vec<(i32, i32)> {
+    let h = size * 87 / 100;
+    vec![(0, -size), (-h, size / 2), (h, size / 2), (0, -size)]
+}
+
 impl Picture for DraftVsSpeed {
     fn size(&self) -> (u32, u32) {
         SIZE
@@ -71,7 +94,8 @@ impl Picture for DraftVsSpeed {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult {
         root.fill(&WHITE).map_err(err)?;
         let (_, h) = root.dim_in_pixel();
-        let foot_h = 26 * self.notes.len() as i32 + 8;
+        let lines: Vec<String> = self.notes.iter().flat_map(|n| wrap(n, 110)).collect();
+        let foot_h = 22 * lines.len() as i32 + 8;
         let (main, foot) = root.split_vertically(h as i32 - foot_h);
         let xs: Vec<f64> = self
             .designs
@@ -166,7 +190,10 @@ impl Picture for DraftVsSpeed {
                         .draw_series(pts.iter().map(|p| TriangleMarker::new(*p, 8, col.filled())))
                         .map_err(err)?;
                     chart
-                        .draw_series(paper.map(|p| TriangleMarker::new(p, 9, col.stroke_width(2))))
+                        .draw_series(paper.map(|p| {
+                            EmptyElement::at(p)
+                                + PathElement::new(open_triangle(9), col.stroke_width(2))
+                        }))
                         .map_err(err)?;
                 }
             }
@@ -212,7 +239,13 @@ impl Picture for DraftVsSpeed {
             .legend(move |(x, y)| {
                 EmptyElement::at((x, y))
                     + Circle::new((5, 0), 5, grey.stroke_width(2))
-                    + TriangleMarker::new((16, 0), 6, grey.stroke_width(2))
+                    + PathElement::new(
+                        open_triangle(6)
+                            .into_iter()
+                            .map(|(x, y)| (x + 16, y))
+                            .collect::<Vec<_>>(),
+                        grey.stroke_width(2),
+                    )
             });
         chart
             .configure_series_labels()
@@ -222,10 +255,10 @@ impl Picture for DraftVsSpeed {
             .label_font((FONT, 14))
             .draw()
             .map_err(err)?;
-        for (i, n) in self.notes.iter().enumerate() {
+        for (i, n) in lines.iter().enumerate() {
             foot.draw(&Text::new(
                 n.clone(),
-                (20, 4 + 26 * i as i32),
+                (20, 4 + 22 * i as i32),
                 TextStyle::from((FONT, 15).into_font()),
             ))
             .map_err(err)?;
@@ -274,8 +307,7 @@ mod tests {
             designs,
             notes,
         };
-        let dir = tempfile::tempdir().unwrap();
-        let f = write_draft_vs_speed(&p, &dir.path().join("dvs")).unwrap();
+        let f = write_draft_vs_speed(&p, &super::super::test_dir().join("dvs")).unwrap();
         assert_eq!(super::super::png_size(&f.png), Some(SIZE));
         assert!(std::fs::read_to_string(&f.svg)
             .unwrap()

@@ -178,8 +178,7 @@ mod tests {
                 })
                 .collect(),
         };
-        let dir = tempfile::tempdir().unwrap();
-        let files = write_forces(&f, &dir.path().join("forces")).unwrap();
+        let files = write_forces(&f, &super::super::test_dir().join("forces")).unwrap();
         assert_eq!(super::super::png_size(&files.png), Some(SIZE));
         assert!(std::fs::read_to_string(&files.svg)
             .unwrap()

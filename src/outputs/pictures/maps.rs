@@ -229,8 +229,7 @@ mod tests {
             .iter()
             .map(|s| (s.to_string(), vals.clone()))
             .collect();
-        let dir = tempfile::tempdir().unwrap();
-        let f = write_wear_map(&m, &b, "wear", &dir.path().join("wear")).unwrap();
+        let f = write_wear_map(&m, &b, "wear", &super::super::test_dir().join("wear")).unwrap();
         assert_eq!(super::super::png_size(&f.png), Some(SIZE));
         assert!(std::fs::read_to_string(&f.svg).unwrap().contains("µm"));
         let s: Vec<StressPanel> = ["right", "centre", "left"]
@@ -241,7 +240,14 @@ mod tests {
                 peak: Some(([0.05, 0.0, 0.04], 2e6)),
             })
             .collect();
-        let f = write_stress_map(&m, &s, 4.0, "stress", &dir.path().join("stress")).unwrap();
+        let f = write_stress_map(
+            &m,
+            &s,
+            4.0,
+            "stress",
+            &super::super::test_dir().join("stress"),
+        )
+        .unwrap();
         assert_eq!(super::super::png_size(&f.png), Some(SIZE));
         assert!(std::fs::metadata(&f.svg).unwrap().len() > 1000);
     }

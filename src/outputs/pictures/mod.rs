@@ -174,6 +174,15 @@ pub(crate) fn equal_aspect(
     )
 }
 
+/// Where the picture tests write, so their output can be looked at after `cargo test`
+/// (`target/test-pictures/`).
+#[cfg(test)]
+pub(crate) fn test_dir() -> PathBuf {
+    let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/test-pictures");
+    let _ = std::fs::create_dir_all(&d);
+    d
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -261,8 +261,13 @@ mod tests {
             "cutting edge"
         );
         assert!(!edges_on(&s.mesh, &s.profile, 0).is_empty(), "landside");
-        let dir = tempfile::tempdir().unwrap();
-        let f = write_surface_3d(&s.mesh, &s.profile, "modified", &dir.path().join("s3d")).unwrap();
+        let f = write_surface_3d(
+            &s.mesh,
+            &s.profile,
+            "modified",
+            &super::super::test_dir().join("s3d"),
+        )
+        .unwrap();
         assert_eq!(super::super::png_size(&f.png), Some(SIZE));
         assert!(std::fs::metadata(&f.svg).unwrap().len() > 10_000);
     }
