@@ -25,9 +25,13 @@ fn main() -> anyhow::Result<()> {
     let out = PathBuf::from(args.next().expect("OUT_DIR CASE..."));
     let cases: Vec<Case> = args
         .map(|a| {
-            let (l, off) = a.split_once(':').map_or((a.as_str(), false), |(l, f)| (l, f == "off"));
+            let (l, off) = a
+                .split_once(':')
+                .map_or((a.as_str(), false), |(l, f)| (l, f == "off"));
             Case {
-                length_m: l.parse().expect("CASE: a bed length in metres, optionally :off"),
+                length_m: l
+                    .parse()
+                    .expect("CASE: a bed length in metres, optionally :off"),
                 freeze: !off,
             }
         })
@@ -39,9 +43,18 @@ fn main() -> anyhow::Result<()> {
     let evals = Evaluations::open(&out.join("cache"), &backend)?;
     let mut results: Vec<(String, &Case, EvalResult)> = Vec::new();
     for c in &cases {
-        let mut req =
-            EvalRequest::from_files(&root.join("configs/modified.toml"), &[1.0], "screening", None, 1)?;
-        let label = format!("{} m{}", c.length_m, if c.freeze { "" } else { ", no freezing" });
+        let mut req = EvalRequest::from_files(
+            &root.join("configs/modified.toml"),
+            &[1.0],
+            "screening",
+            None,
+            1,
+        )?;
+        let label = format!(
+            "{} m{}",
+            c.length_m,
+            if c.freeze { "" } else { ", no freezing" }
+        );
         req.fidelity.bed_length_m = c.length_m;
         req.fidelity.name = format!("screening-{}m", c.length_m);
         if !c.freeze {

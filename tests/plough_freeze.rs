@@ -14,7 +14,8 @@ use std::path::Path;
 fn freezing_changes_no_metric_beyond_its_noise_at_tiny() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let beds = tempfile::tempdir().unwrap();
-    let on = EvalRequest::from_files(&root.join("configs/modified.toml"), &[1.0], "tiny", None, 1).unwrap();
+    let on = EvalRequest::from_files(&root.join("configs/modified.toml"), &[1.0], "tiny", None, 1)
+        .unwrap();
     let mut off = on.clone();
     off.fidelity.freeze = Some(FreezeRule::off());
     let (a, _) = run_evaluation(&on, Some(beds.path()), &mut |_, _| {}).unwrap();

@@ -42,6 +42,8 @@ fn fail(code: i32) -> impl Fn(anyhow::Error) -> EvalExit {
 /// file and/or the evaluation cache. Exit codes: 0 done, 2 bad input, 3 evaluation failed, 4 I/O error.
 #[derive(clap::Args, Debug)]
 pub struct Args {
+    #[command(flatten)]
+    pub pool: super::args::ThreadArgs,
     /// Request file (JSON; docs/schema/eval-request.schema.json, example docs/eval-request.example.json).
     pub request: PathBuf,
     /// Result file [default: <request stem>.result.json beside the request, unless --eval-cache is given].

@@ -17,8 +17,9 @@ use std::time::Instant;
 /// shaped like the paper's and our relative changes beside the paper's.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Fidelity preset (micro, tiny, screening, standard, paper) or a fidelity file.
-    #[arg(long, default_value = "screening")]
+    #[command(flatten)]
+    pub pool: super::args::ThreadArgs,
+    #[arg(long, default_value = "screening", help = super::args::fidelity_help())]
     pub fidelity: String,
     /// Soil and tool material file [default: the paper's table].
     #[arg(long)]
@@ -95,7 +96,12 @@ pub fn run(args: &Args) -> Result<()> {
             modified: (&mod_req, &md),
         },
     )?;
-    draft_vs_speed(&lit, &md, &out.join("draft_vs_speed"))?;
+    draft_vs_speed(
+        &lit,
+        &md,
+        [lit_req.design.design.scale, mod_req.design.design.scale],
+        &out.join("draft_vs_speed"),
+    )?;
     print!("{report}");
     println!("wrote {}", out.display());
     Ok(())

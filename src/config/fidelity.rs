@@ -325,18 +325,36 @@ mod tests {
     #[test]
     fn freezing_and_stiffness_are_optional_and_checked() {
         let tiny = resolve("tiny").unwrap();
-        assert_eq!((tiny.fidelity.freeze.clone(), tiny.fidelity.youngs_modulus_pa), (None, None));
+        assert_eq!(
+            (
+                tiny.fidelity.freeze.clone(),
+                tiny.fidelity.youngs_modulus_pa
+            ),
+            (None, None)
+        );
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("f.toml");
         let text = toml::to_string(&tiny).unwrap();
         let (head, rest) = text.split_once("[fidelity]\n").unwrap();
         for (extra, field) in [
             ("youngs_modulus_pa = 1e7\n", None),
-            ("youngs_modulus_pa = 10.0\n", Some("fidelity.youngs_modulus_pa")),
+            (
+                "youngs_modulus_pa = 10.0\n",
+                Some("fidelity.youngs_modulus_pa"),
+            ),
             ("[fidelity.freeze]\nenabled = false\n", None),
-            ("[fidelity.freeze]\nrest_speed_m_s = 0.0\n", Some("fidelity.freeze.rest_speed_m_s")),
-            ("[fidelity.freeze]\nmargin_m = -0.1\n", Some("fidelity.freeze.margin_m")),
-            ("[fidelity.freeze]\nrest_time_s = 20.0\n", Some("fidelity.freeze.rest_time_s")),
+            (
+                "[fidelity.freeze]\nrest_speed_m_s = 0.0\n",
+                Some("fidelity.freeze.rest_speed_m_s"),
+            ),
+            (
+                "[fidelity.freeze]\nmargin_m = -0.1\n",
+                Some("fidelity.freeze.margin_m"),
+            ),
+            (
+                "[fidelity.freeze]\nrest_time_s = 20.0\n",
+                Some("fidelity.freeze.rest_time_s"),
+            ),
         ] {
             let body = if extra.starts_with('[') {
                 format!("{head}[fidelity]\n{rest}\n{extra}")
@@ -350,7 +368,10 @@ mod tests {
                     let e = e.to_string();
                     assert!(e.contains(f) && e.contains("allowed"), "{extra}: {e}");
                 }
-                (r, f) => panic!("{extra}: {:?} (expected an error naming {f:?})", r.map(drop)),
+                (r, f) => panic!(
+                    "{extra}: {:?} (expected an error naming {f:?})",
+                    r.map(drop)
+                ),
             }
         }
     }

@@ -13,21 +13,27 @@ use std::path::Path;
 /// `pareto_front.csv`: the refined non-dominated designs, by increasing draft, each with the standard errors
 /// of its draft and objective (empty where unknown).
 pub fn front_csv(plan: &StudyPlan, r: &ParetoReport) -> String {
-    let mut s = format!("{DRAFT_TOTAL},{DRAFT_TOTAL}_se,objective,objective_se");
-    for n in &r.variables {
-        s += &format!(",{n}");
-    }
-    s += "\n";
+    let mut header = vec![
+        DRAFT_TOTAL.to_string(),
+        format!("{DRAFT_TOTAL}_se"),
+        "objective".to_string(),
+        "objective_se".to_string(),
+    ];
+    header.extend(r.variables.iter().cloned());
+    let mut t = crate::io::csv::CsvTable::new(&header);
     for (d, f, x) in &r.front {
         let e = row_errors(plan, &r.rows, x, r.seed);
         let se = |v: Option<f64>| v.map_or(String::new(), |v| v.to_string());
-        s += &format!("{d},{},{f},{}", se(e.map(|e| e.0)), se(e.map(|e| e.1)));
-        for v in x {
-            s += &format!(",{v}");
-        }
-        s += "\n";
+        let mut row = vec![
+            format!("{d}"),
+            se(e.map(|e| e.0)),
+            format!("{f}"),
+            se(e.map(|e| e.1)),
+        ];
+        row.extend(x.iter().map(|v| format!("{v}")));
+        t.row(&row);
     }
-    s
+    t.finish()
 }
 
 /// Writes every output of a sweep into `out`.

@@ -1,6 +1,6 @@
 //! `mbopt search`'s outputs, every file written atomically into the study's output_dir:
-//! `evaluations.csv` / `evaluations.json`, `best.toml`, `convergence.svg/png`, `pareto.svg/png`,
-//! `summary.md` / `summary.json`.
+//! `evaluations.csv` / `evaluations.json`, `best.toml`, `best_surface_3d.svg/png`, `convergence.svg/png`,
+//! `pareto.svg/png`, `summary.md` / `summary.json`.
 
 use crate::config::design::DesignFile;
 use crate::objective::catalogue::{
@@ -26,26 +26,31 @@ fn opt(v: Option<f64>) -> String {
 /// each speed with its standard error (`<key>@<speed>m_s`, `<key>_se@<speed>m_s`; empty where a metric has
 /// none).
 pub fn evaluations_csv(names: &[String], speeds: &[f64], rows: &[EvaluationRow]) -> String {
-    let mut s = String::from("n,role,label,stage,seed,evaluated");
-    for n in names {
-        s += &format!(",{n}");
-    }
-    s += ",objective,feasible";
+    let mut header: Vec<String> = ["n", "role", "label", "stage", "seed", "evaluated"]
+        .map(String::from)
+        .to_vec();
+    header.extend(names.iter().cloned());
+    header.extend(["objective".to_string(), "feasible".to_string()]);
     for v in speeds {
         for m in &CATALOGUE {
-            s += &format!(",{k}@{v}m_s,{k}_se@{v}m_s", k = m.key);
+            header.push(format!("{k}@{v}m_s", k = m.key));
+            header.push(format!("{k}_se@{v}m_s", k = m.key));
         }
     }
-    s += ",failure\n";
+    header.push("failure".into());
+    let mut t = crate::io::csv::CsvTable::new(&header);
     for r in rows {
-        s += &format!(
-            "{},{},{},{},{},{}",
-            r.n, r.role, r.label, r.stage, r.seed, r.evaluated
-        );
-        for x in &r.x {
-            s += &format!(",{x}");
-        }
-        s += &format!(",{},{}", opt(r.objective), r.feasible);
+        let mut f: Vec<String> = vec![
+            r.n.to_string(),
+            r.role.to_string(),
+            r.label.to_string(),
+            r.stage.to_string(),
+            r.seed.to_string(),
+            r.evaluated.to_string(),
+        ];
+        f.extend(r.x.iter().map(|x| format!("{x}")));
+        f.push(opt(r.objective));
+        f.push(r.feasible.to_string());
         for v in speeds {
             for m in &CATALOGUE {
                 let x = r.summary.as_ref().and_then(|s| s.at_speed(m.key, *v));
@@ -53,17 +58,14 @@ pub fn evaluations_csv(names: &[String], speeds: &[f64], rows: &[EvaluationRow])
                     .summary
                     .as_ref()
                     .and_then(|s| s.std_error_at_speed(m.key, *v));
-                s += &format!(",{},{}", opt(x), opt(e));
+                f.push(opt(x));
+                f.push(opt(e));
             }
         }
-        let f = r
-            .failure
-            .clone()
-            .unwrap_or_default()
-            .replace(['"', '\n', ','], " ");
-        s += &format!(",\"{f}\"\n");
+        f.push(r.failure.clone().unwrap_or_default().replace('\n', " "));
+        t.row(&f);
     }
-    s
+    t.finish()
 }
 
 /// The design file of vector `x`, as TOML with a provenance header.
@@ -387,6 +389,19 @@ pub fn write_outputs(plan: &StudyPlan, r: &SearchReport, out: &Path) -> Result<(
             "best.toml",
             &design_toml(plan, x, &name, "Best design of an mbopt design search.")?,
         )?;
+        // The best design in 3-D (its geometry: the evaluations' wear and stress fields are not cached).
+        let d: DesignFile = plan.design_at(x, &name);
+        match d.surface_spec().generate() {
+            Ok(surface) => {
+                crate::outputs::pictures::surface3d::write_surface_3d(
+                    &surface.mesh,
+                    &surface.profile,
+                    &format!("best design `{name}`, model scale {}", d.design.scale),
+                    &out.join("best_surface_3d"),
+                )?;
+            }
+            Err(e) => eprintln!("warning: no 3-D picture of the best design `{name}`: {e}"),
+        }
     }
     let conv: Vec<(f64, f64)> = r.convergence.iter().map(|&(k, f)| (k as f64, f)).collect();
     if !conv.is_empty() {
