@@ -19,7 +19,8 @@ use super::SceneError;
 use crate::metrics::forces::{ForceSeries, ForceSource, ForceStats};
 use crate::metrics::furrow::{mean_furrow_width, FurrowRule, ProfileGrid};
 use crate::metrics::inversion::{
-    assign_tracers, plough_inversion, InversionRegions, PloughInversion, TargetSlice,
+    assign_tracers, inversion_index, plough_inversion, InversionRegions, PloughInversion,
+    TargetSlice, Tracers,
 };
 use crate::metrics::inversion_error::{inversion_error, InversionError};
 use crate::metrics::wear::{archard_wear, ArchardParams};
@@ -172,6 +173,19 @@ pub fn evaluate_with(
     let (sc, wc) = slice(1);
     let tl = assign_tracers(&bed.positions, &masses, &sl, regions)?;
     let tc = assign_tracers(&bed.positions, &masses, &sc, regions)?;
+    // A slice without tracers is named with its bounds (and the furrow width that sized it).
+    let named = |e: crate::metrics::MetricsError, furrow: &str, s: &TargetSlice, t: &Tracers| {
+        SceneError::Invalid(format!(
+            "{furrow} furrow: {e}; slice x {:.4} + {:.4} m (measured furrow width), y {:.4} … {:.4} m, {} tracers",
+            s.x_left_m,
+            s.width_m,
+            s.y_min_m,
+            s.y_max_m,
+            t.particles.len()
+        ))
+    };
+    inversion_index(&tl, &run.final_positions).map_err(|e| named(e, "left", &sl, &tl))?;
+    inversion_index(&tc, &run.final_positions).map_err(|e| named(e, "centre", &sc, &tc))?;
     let inversion = plough_inversion(&tl, &tc, &run.final_positions)?;
     let error = |t, i| inversion_error(t, &bed.positions, &run.final_positions, i, slab);
     let inversion_error = PloughInversionError {
