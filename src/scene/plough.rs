@@ -322,6 +322,8 @@ pub fn run_observed(
     let total = steps_move;
     let mut step = 0u64;
     let mut max_speed = 0.0f64;
+    // Fastest particle in the current state (read once per sample; the checks reuse it).
+    let mut v_now = max_speed_now(&sim);
     let mut next_check = 0u64;
     while step < steps_move {
         if step >= next_check {
@@ -342,7 +344,7 @@ pub fn run_observed(
             // Soil more than the margin behind the last bottom's rearmost point may freeze.
             let rear = place[2].1 + t * spec.speed_m_s - tool_length;
             window.freeze(&mut sim, &lay.freeze, rear - lay.freeze.margin_m)?;
-            let v_bound = (4.0 * spec.speed_m_s).max(2.0 * max_speed_now(&sim));
+            let v_bound = (4.0 * spec.speed_m_s).max(2.0 * v_now);
             let reach = contact_range + v_bound * check_every as f64 * dt;
             window.update_presence(&mut sim, reach)?;
             cost.observe(window.counts());
@@ -367,7 +369,8 @@ pub fn run_observed(
         step += n;
         cost.moving_particle_steps += n * window.counts().active as u64;
         cost.present_particle_steps += n * window.counts().present as u64;
-        max_speed = max_speed.max(max_speed_now(&sim));
+        v_now = max_speed_now(&sim);
+        max_speed = max_speed.max(v_now);
         let t_mid = sim.time() - 0.5 * n as f64 * dt;
         for k in 0..3 {
             let travel = place[k].1 + t_mid * spec.speed_m_s;

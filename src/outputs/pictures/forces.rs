@@ -45,10 +45,7 @@ impl Picture for Forces<'_> {
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult {
-        root.fill(&WHITE).map_err(err)?;
-        let root = root
-            .titled(&self.title, TextStyle::from((FONT, 24).into_font()))
-            .map_err(err)?;
+        let root = super::titled(root, &self.title)?;
         let rows = root.split_evenly((3, 1));
         let xr = span(self.bottoms.iter().flat_map(|b| b.travel_m.iter().copied()));
         for (area, (c, label)) in

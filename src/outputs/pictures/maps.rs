@@ -43,10 +43,7 @@ impl Picture for SurfaceMap<'_> {
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult {
-        root.fill(&WHITE).map_err(err)?;
-        let root = root
-            .titled(&self.title, TextStyle::from((FONT, 24).into_font()))
-            .map_err(err)?;
+        let root = super::titled(root, &self.title)?;
         let (w, h) = root.dim_in_pixel();
         let (main, foot) = root.split_vertically(h as i32 - 34);
         let (panels, bar) = main.split_horizontally(w as i32 - 190);

@@ -27,6 +27,16 @@ pub const BOTTOM_COLOURS: [RGBColor; 3] = [
 
 pub(crate) type DrawResult = Result<(), String>;
 
+/// Clears `root` to white and writes `title` across its top; returns the area below the title.
+pub(crate) fn titled<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+) -> Result<DrawingArea<DB, Shift>, String> {
+    root.fill(&WHITE).map_err(err)?;
+    root.titled(title, TextStyle::from((FONT, 24).into_font()))
+        .map_err(err)
+}
+
 pub(crate) fn err<E: std::fmt::Display>(e: E) -> String {
     e.to_string()
 }

@@ -101,10 +101,7 @@ impl Picture for Surface3d<'_> {
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult {
-        root.fill(&WHITE).map_err(err)?;
-        let area = root
-            .titled(&self.title, TextStyle::from((FONT, 24).into_font()))
-            .map_err(err)?;
+        let area = super::titled(root, &self.title)?;
         let (w, h) = area.dim_in_pixel();
         let (az, el) = (AZIMUTH_DEG.to_radians(), ELEVATION_DEG.to_radians());
         // Toward the camera; screen right and up.
