@@ -4,7 +4,8 @@
 use super::progress::with_progress;
 use crate::outputs::pareto::write_outputs;
 use crate::pipeline::Backend;
-use crate::study::executor::Executor;
+use crate::study::executor::rounds::Recording;
+use crate::study::executor::{Executor, LocalExecutor};
 use crate::study::pareto::{run_pareto, ParetoReport};
 use crate::study::plan::StudyDirs;
 use crate::study::{StudyEvaluator, StudyPlan};
@@ -43,14 +44,16 @@ pub fn execute_with<'a>(
 ) -> Result<ParetoReport> {
     let (ladder, per) = plan.pareto_ladder()?;
     let total = 2 + ladder.len() * per;
+    let (recording, rounds) =
+        Recording::new(executor.unwrap_or_else(|| Box::new(LocalExecutor::for_plan(plan))));
     let report = with_progress(&format!("pareto {}", plan.study.study.name), total, |cb| {
         let mut ev = StudyEvaluator::new(plan, backend, &dirs.cache, cb)?;
-        if let Some(x) = executor {
-            ev = ev.with_executor(x);
-        }
+        ev = ev.with_executor(Box::new(recording));
         run_pareto(&ev)
     })?;
     write_outputs(plan, &report, &dirs.out)?;
+    let log = rounds.lock().map(|l| l.clone()).unwrap_or_default();
+    crate::outputs::cost_model::write(&dirs.out, &plan.study.study.name, &log)?;
     eprintln!(
         "{} levels, {} evaluations ({} computed, {} from the cache, {} recomputed: cached by another engine), front of {} designs; outputs in {}",
         report.levels.len(),

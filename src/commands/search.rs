@@ -4,7 +4,8 @@
 use super::progress::with_progress;
 use crate::outputs::search::{summary_text, write_outputs};
 use crate::pipeline::Backend;
-use crate::study::executor::Executor;
+use crate::study::executor::rounds::Recording;
+use crate::study::executor::{Executor, LocalExecutor};
 use crate::study::plan::StudyDirs;
 use crate::study::search::{run_search, SearchReport};
 use crate::study::{StudyEvaluator, StudyPlan};
@@ -42,18 +43,20 @@ pub fn execute_with<'a>(
     backend: &'a dyn Backend,
     executor: Option<Box<dyn Executor + 'a>>,
 ) -> Result<SearchReport> {
+    let (recording, rounds) =
+        Recording::new(executor.unwrap_or_else(|| Box::new(LocalExecutor::for_plan(plan))));
     let report = with_progress(
         &format!("search {}", plan.study.study.name),
         plan.search_evaluations(),
         |cb| {
             let mut ev = StudyEvaluator::new(plan, backend, &dirs.cache, cb)?;
-            if let Some(x) = executor {
-                ev = ev.with_executor(x);
-            }
+            ev = ev.with_executor(Box::new(recording));
             run_search(&ev)
         },
     )?;
     write_outputs(plan, &report, &dirs.out)?;
+    let log = rounds.lock().map(|l| l.clone()).unwrap_or_default();
+    crate::outputs::cost_model::write(&dirs.out, &plan.study.study.name, &log)?;
     eprintln!(
         "{}",
         summary_text(&report)

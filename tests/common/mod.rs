@@ -100,3 +100,45 @@ impl Backend for SyntheticBackend {
         Ok(r)
     }
 }
+
+/// A small search study over the 1/8-scale anchors with `budget` evaluations, for the analytic backend;
+/// outputs in `dir/out`.
+#[allow(dead_code)]
+pub fn synthetic_study(dir: &std::path::Path, budget: u64) -> PathBuf {
+    let r = root();
+    let text = format!(
+        r#"[study]
+name = "slurm"
+literature_design = "{lit}"
+modified_design = "{m}"
+base = "modified"
+soil = "{soil}"
+fidelity = "micro"
+speeds_m_s = [1.0]
+seed = 1
+spread_seeds = [2, 3]
+max_evaluations = {budget}
+output_dir = "out"
+
+[variables]
+gamma0_deg = {{ min = 22.0, max = 40.0 }}
+theta0_deg = {{ min = 38.0, max = 52.0 }}
+dtheta_deg = {{ min = 8.0, max = 28.0 }}
+
+[objective]
+furrows = ["left", "centre"]
+combine_furrows = "mean"
+combine_speeds = "mean"
+
+[limits]
+draft_total_n = {{ max = 230.0, weight = 10.0 }}
+"#,
+        lit = r.join("studies/literature-tiny.toml").display(),
+        m = r.join("studies/modified-tiny.toml").display(),
+        soil = r.join("configs/soil-paper.toml").display(),
+    );
+    std::fs::create_dir_all(dir).unwrap();
+    let p = dir.join("study.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}

@@ -5,6 +5,7 @@
 //! executor: [`LocalExecutor`] computes in this process, [`slurm::SlurmExecutor`] submits a SLURM job
 //! array whose tasks run `mbopt eval … --eval-cache` into the same cache.
 
+pub mod rounds;
 pub mod slurm;
 
 use crate::optimize::EvalError;
@@ -39,6 +40,15 @@ pub fn cache_error(evaluations: &Evaluations, e: CacheError) -> EvalError {
 /// Evaluates in this process, `parallel` requests at a time on the rayon pool.
 pub struct LocalExecutor {
     pub parallel: usize,
+}
+
+impl LocalExecutor {
+    /// The study's own width: `parallel_evaluations` at a time.
+    pub fn for_plan(plan: &crate::study::StudyPlan) -> Self {
+        Self {
+            parallel: plan.study.study.parallel_evaluations.max(1) as usize,
+        }
+    }
 }
 
 impl Executor for LocalExecutor {
