@@ -11,10 +11,11 @@ use std::path::Path;
 /// Task slots the model is evaluated at.
 pub const SLOTS: [usize; 8] = [1, 2, 4, 8, 16, 32, 64, 128];
 
-/// Per-round overhead of the SLURM executor [s] with its default 2 s poll: submit 0.015 s, wait for the
-/// array to be scheduled and seen finished ≈ 2.8 s, collect 0.001 s (measured on the one-machine cluster,
-/// `slurm/round-*/round.json` of tests/slurm_search.rs); a shared cluster's queue wait comes on top.
-pub const SLURM_ROUND_OVERHEAD_S: f64 = 3.0;
+/// Per-round overhead of the SLURM executor [s]: on the one-machine cluster of `.ci/slurm-up` a round of
+/// tasks that take no time spent 0.015 s in `sbatch`, 2.8 s from submission until the array had left the
+/// queue (scheduling, task start, polling every 0.2 s) and 0.001 s collecting; the default 2 s poll adds
+/// 1 s on average. A shared cluster's queue wait comes on top.
+pub const SLURM_ROUND_OVERHEAD_S: f64 = 4.0;
 
 /// One row of the model.
 #[derive(Clone, Debug, Serialize)]
