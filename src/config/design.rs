@@ -25,6 +25,8 @@ pub mod bounds {
     pub const TURNING_Z_MM: (f64, f64) = (-200.0, 200.0);
     pub const TIP_START_DEG: (f64, f64) = (0.0, 90.0);
     pub const ELLIPSE_MM: (f64, f64) = (10.0, 600.0);
+    /// Profile family: 0 = circular tip arc (literature), 1 = quarter ellipse (modified).
+    pub const TIP_SHAPE: (f64, f64) = (0.0, 1.0);
     pub const EDGE_MM: (f64, f64) = (0.5, 50.0);
     pub const AREA_TOL: (f64, f64) = (1e-5, 0.05);
 }
@@ -62,21 +64,29 @@ pub struct DesignSection {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ProfileSection {
-    /// `literature` (Ibrahmi et al. 2017) or `modified` (founding paper).
+    /// `literature` (Ibrahmi et al. 2017), `modified` (founding paper) or `family` (the continuous family
+    /// containing both, `geometry/family.rs`; omitted fields take the modified design's values).
     pub kind: ProfileKind,
-    /// Literature: turning point O11, x [mm].
+    /// Literature, family: turning point O11, x [mm] (family default: b, i.e. R).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub turning_point_x_mm: Option<f64>,
-    /// Literature: turning point O11, z [mm].
+    /// Literature, family: turning point O11, z [mm] (family default: 0).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub turning_point_z_mm: Option<f64>,
-    /// Literature: polar angle of B1 about O11 where the tip arc starts [deg] (90 = at the apex).
+    /// Literature, family: polar angle of B1 about O11 where the tip arc starts [deg] (90 = at the apex;
+    /// family default 90).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tip_start_deg: Option<f64>,
-    /// Modified: lateral semi-axis of the tip ellipse [mm]; omitted = √(b² − a²) (through C).
+    /// Family: tip shape, 0 = circular arc through C (literature) … 1 = quarter ellipse (modified; default).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tip_shape: Option<f64>,
+    /// Modified: lateral semi-axis of the tip ellipse [mm]; omitted = √(b² − a²) (through C). Family: the
+    /// tip's extent from B1 to C along the tangent at B1 (the quarter ellipse's semi-axis at tip_shape = 1);
+    /// omitted = through C.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ellipse_x_mm: Option<f64>,
-    /// Modified: vertical semi-axis of the tip ellipse [mm]; omitted = R1 − a (through C).
+    /// Modified: vertical semi-axis of the tip ellipse [mm]; omitted = R1 − a (through C). Family: the tip's
+    /// extent from B1 to C along the inward normal at B1; omitted = through C.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ellipse_z_mm: Option<f64>,
 }
@@ -105,6 +115,57 @@ impl Default for MeshSection {
         MeshSection {
             edge_mm: default_edge(),
             area_tolerance: default_tol(),
+        }
+    }
+}
+
+/// A design's point in the profile family, every field explicit (full scale; `DesignFile::family_point`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct FamilyPoint {
+    pub turning_point_x_mm: f64,
+    pub turning_point_z_mm: f64,
+    pub tip_start_deg: f64,
+    pub tip_shape: f64,
+    pub ellipse_x_mm: f64,
+    pub ellipse_z_mm: f64,
+}
+
+impl FamilyPoint {
+    /// The field values by their design-file (and study-variable) names.
+    pub fn fields(&self) -> [(&'static str, f64); 6] {
+        [
+            ("turning_point_x_mm", self.turning_point_x_mm),
+            ("turning_point_z_mm", self.turning_point_z_mm),
+            ("tip_start_deg", self.tip_start_deg),
+            ("tip_shape", self.tip_shape),
+            ("ellipse_x_mm", self.ellipse_x_mm),
+            ("ellipse_z_mm", self.ellipse_z_mm),
+        ]
+    }
+
+    /// Write every field into a family profile section.
+    pub fn section(&self) -> ProfileSection {
+        ProfileSection {
+            kind: ProfileKind::Family,
+            turning_point_x_mm: Some(self.turning_point_x_mm),
+            turning_point_z_mm: Some(self.turning_point_z_mm),
+            tip_start_deg: Some(self.tip_start_deg),
+            tip_shape: Some(self.tip_shape),
+            ellipse_x_mm: Some(self.ellipse_x_mm),
+            ellipse_z_mm: Some(self.ellipse_z_mm),
+        }
+    }
+
+    /// The point a fraction `t` of the way to `other` (straight line in these parameters).
+    pub fn lerp(&self, other: &FamilyPoint, t: f64) -> FamilyPoint {
+        let l = |a: f64, b: f64| a + (b - a) * t;
+        FamilyPoint {
+            turning_point_x_mm: l(self.turning_point_x_mm, other.turning_point_x_mm),
+            turning_point_z_mm: l(self.turning_point_z_mm, other.turning_point_z_mm),
+            tip_start_deg: l(self.tip_start_deg, other.tip_start_deg),
+            tip_shape: l(self.tip_shape, other.tip_shape),
+            ellipse_x_mm: l(self.ellipse_x_mm, other.ellipse_x_mm),
+            ellipse_z_mm: l(self.ellipse_z_mm, other.ellipse_z_mm),
         }
     }
 }
@@ -199,6 +260,13 @@ impl DesignFile {
             "deg",
         )
         .opt_range(
+            "profile.tip_shape",
+            p.tip_shape,
+            TIP_SHAPE.0,
+            TIP_SHAPE.1,
+            "",
+        )
+        .opt_range(
             "profile.ellipse_x_mm",
             p.ellipse_x_mm,
             ELLIPSE_MM.0,
@@ -238,8 +306,9 @@ impl DesignFile {
             ],
         );
         let (wrong, kind): (&[(&str, Option<f64>)], &str) = match p.kind {
-            ProfileKind::Literature => (&mod_only, "modified"),
-            ProfileKind::Modified => (&lit_only, "literature"),
+            ProfileKind::Literature => (&mod_only, "modified\" or \"family"),
+            ProfileKind::Modified => (&lit_only, "literature\" or \"family"),
+            ProfileKind::Family => (&[], ""),
         };
         for (field, v) in wrong {
             c.rule(
@@ -249,6 +318,12 @@ impl DesignFile {
                 &format!("this field applies to profile kind = \"{kind}\" only; remove it"),
             );
         }
+        c.rule(
+            p.tip_shape.is_none() || p.kind == ProfileKind::Family,
+            "profile.tip_shape",
+            format!("{}", p.tip_shape.unwrap_or(0.0)),
+            "this field applies to profile kind = \"family\" only; remove it",
+        );
         if p.kind == ProfileKind::Literature {
             for (field, v) in lit_only {
                 c.rule(
@@ -260,6 +335,59 @@ impl DesignFile {
             }
         }
         c.finish()
+    }
+
+    /// The same profile as a `family` design (geometry/family.rs), drawn bit for bit alike: literature →
+    /// turning point and tip start as given, tip shape 0; modified → turning point R = (b, 0), tip start
+    /// 90°, tip shape 1, its semi-axes as the tip extents; a family design as it is. Omitted semi-axes stay
+    /// omitted (through the image of O, as both papers draw it).
+    pub fn as_family(&self) -> DesignFile {
+        let mut f = self.clone();
+        let p = &self.profile;
+        f.profile = match p.kind {
+            ProfileKind::Family => return f,
+            ProfileKind::Literature => ProfileSection {
+                kind: ProfileKind::Family,
+                tip_shape: Some(0.0),
+                ..p.clone()
+            },
+            ProfileKind::Modified => ProfileSection {
+                kind: ProfileKind::Family,
+                turning_point_x_mm: Some(self.design.b_mm),
+                turning_point_z_mm: Some(0.0),
+                tip_start_deg: Some(90.0),
+                tip_shape: Some(1.0),
+                ..p.clone()
+            },
+        };
+        f
+    }
+
+    /// The profile-family parameters of this design (full-scale mm, deg), defaults filled in:
+    /// `as_family`, with omitted extents computed through the image of O.
+    pub fn family_point(&self) -> FamilyPoint {
+        let f = self.as_family();
+        let (d, p) = (&f.design, &f.profile);
+        let t = [
+            p.turning_point_x_mm.unwrap_or(d.b_mm),
+            p.turning_point_z_mm.unwrap_or(0.0),
+        ];
+        let tip_start_deg = p.tip_start_deg.unwrap_or(90.0);
+        let (ex, ez) = crate::geometry::family::through_c_extents(
+            d.a_mm,
+            d.b_mm,
+            d.dh_mm,
+            t,
+            tip_start_deg.to_radians(),
+        );
+        FamilyPoint {
+            turning_point_x_mm: t[0],
+            turning_point_z_mm: t[1],
+            tip_start_deg,
+            tip_shape: p.tip_shape.unwrap_or(1.0),
+            ellipse_x_mm: p.ellipse_x_mm.unwrap_or(ex),
+            ellipse_z_mm: p.ellipse_z_mm.unwrap_or(ez),
+        }
     }
 
     /// SI, model-scale surface specification.
@@ -278,6 +406,16 @@ impl DesignFile {
             ProfileKind::Modified => ProfileSpec::Modified {
                 semi_x: p.ellipse_x_mm.map(|v| v * s),
                 semi_z: p.ellipse_z_mm.map(|v| v * s),
+            },
+            ProfileKind::Family => ProfileSpec::Family {
+                turning_point: [
+                    p.turning_point_x_mm.unwrap_or(d.b_mm) * s,
+                    p.turning_point_z_mm.unwrap_or(0.0) * s,
+                ],
+                tip_start: p.tip_start_deg.unwrap_or(90.0).to_radians(),
+                tip_shape: p.tip_shape.unwrap_or(1.0),
+                extent_x: p.ellipse_x_mm.map(|v| v * s),
+                extent_z: p.ellipse_z_mm.map(|v| v * s),
             },
         };
         SurfaceSpec {

@@ -20,8 +20,9 @@ pub struct Variable {
     pub fixed: Option<f64>,
 }
 
-/// The searchable variables (full-scale units as in design files) and their allowed ranges.
-pub const VARIABLES: [(&str, (f64, f64)); 7] = [
+/// The searchable variables (full-scale units as in design files) and their allowed ranges, in the order of
+/// a design vector.
+pub const VARIABLES: [(&str, (f64, f64)); 11] = [
     ("gamma0_deg", bounds::GAMMA0_DEG),
     ("theta0_deg", bounds::THETA0_DEG),
     ("dtheta_deg", bounds::DTHETA_DEG),
@@ -29,7 +30,22 @@ pub const VARIABLES: [(&str, (f64, f64)); 7] = [
     ("dh_mm", bounds::DH_MM),
     ("ellipse_x_mm", bounds::ELLIPSE_MM),
     ("ellipse_z_mm", bounds::ELLIPSE_MM),
+    ("turning_point_x_mm", bounds::TURNING_X_MM),
+    ("turning_point_z_mm", bounds::TURNING_Z_MM),
+    ("tip_start_deg", bounds::TIP_START_DEG),
+    ("tip_shape", bounds::TIP_SHAPE),
 ];
+
+/// The `study.base` values whose profile has the design variable `name` (every base has the wedge,
+/// directrix and Δh variables).
+pub fn bases_of(name: &str) -> &'static [&'static str] {
+    match name {
+        "ellipse_x_mm" | "ellipse_z_mm" => &["modified", "family"],
+        "turning_point_x_mm" | "turning_point_z_mm" | "tip_start_deg" => &["literature", "family"],
+        "tip_shape" => &["family"],
+        _ => &["modified", "literature", "family"],
+    }
+}
 
 /// How furrow or speed values are combined into one objective.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -87,7 +103,9 @@ pub struct StudySection {
     /// Anchor designs (first simplex points); the search varies the design of `base`.
     pub literature_design: PathBuf,
     pub modified_design: PathBuf,
-    /// Which anchor's profile kind and fixed fields the searched designs take: "modified" or "literature".
+    /// Which profile the searched designs take: "modified", "literature" (that anchor's kind and fixed
+    /// fields), or "family" (the profile family containing both anchors as distinct points; fields that are
+    /// not variables keep the literature design's values).
     pub base: String,
     pub soil: PathBuf,
     /// Fidelity preset name (`configs/fidelity/<name>.toml`) or a path to a fidelity file.
@@ -192,10 +210,10 @@ impl StudyFile {
         let s = &self.study;
         let mut c = Checker::new(path);
         c.rule(
-            s.base == "modified" || s.base == "literature",
+            ["modified", "literature", "family"].contains(&s.base.as_str()),
             "study.base",
             format!("\"{}\"", s.base),
-            "allowed: \"modified\" or \"literature\"",
+            "allowed: \"modified\", \"literature\" or \"family\"",
         )
         .rule(
             !s.speeds_m_s.is_empty(),
@@ -239,11 +257,19 @@ impl StudyFile {
                 continue;
             };
             let f = format!("variables.{name}");
+            let bases = bases_of(name);
             c.rule(
-                !name.starts_with("ellipse_") || s.base == "modified",
+                bases.contains(&s.base.as_str()),
                 &f,
                 format!("(with study.base = \"{}\")", s.base),
-                "the tip-ellipse semi-axes exist only for the modified profile: set study.base = \"modified\"",
+                &format!(
+                    "this profile variable exists only with study.base = {}",
+                    bases
+                        .iter()
+                        .map(|b| format!("\"{b}\""))
+                        .collect::<Vec<_>>()
+                        .join(" or ")
+                ),
             );
             match (var.min, var.max, var.fixed) {
                 (None, None, Some(x)) => {

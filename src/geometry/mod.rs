@@ -4,6 +4,7 @@
 //! fields of a design file and applies the model scale.
 
 pub mod directrix;
+pub mod family;
 pub mod literature;
 pub mod modified;
 pub mod profile;
@@ -31,6 +32,19 @@ pub enum ProfileSpec {
         /// Ellipse semi-axes [m]; `None` = through the image of O.
         semi_x: Option<f64>,
         semi_z: Option<f64>,
+    },
+    /// The family containing both (`family.rs`).
+    Family {
+        /// Turning point T (x, z) [m].
+        turning_point: [f64; 2],
+        /// Polar angle of B1 about T [rad].
+        tip_start: f64,
+        /// Tip shape k ∈ [0, 1] (0 circular arc, 1 quarter ellipse).
+        tip_shape: f64,
+        /// Tip extents from B1 to C along the tangent and the normal at B1 [m]; `None` = through the image
+        /// of O.
+        extent_x: Option<f64>,
+        extent_z: Option<f64>,
     },
 }
 
@@ -123,6 +137,23 @@ impl SurfaceSpec {
                     semi_z,
                 })?
             }
+            ProfileSpec::Family {
+                turning_point,
+                tip_start,
+                tip_shape,
+                extent_x,
+                extent_z,
+            } => family::family(&family::FamilyInputs {
+                a: self.a,
+                b: self.b,
+                dh: self.dh,
+                eps: self.eps,
+                turning_point,
+                tip_start,
+                tip_shape,
+                extent_x,
+                extent_z,
+            })?,
         })
     }
 

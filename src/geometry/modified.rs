@@ -80,6 +80,7 @@ pub fn modified(inp: &ModifiedInputs) -> Result<Profile, ProfileError> {
             semi_z: sz,
             start: PI / 2.0,
             end: 0.0,
+            tilt: 0.0,
         },
         Segment::Line { from: c, to: r },
         Segment::Line { from: r, to: o },

@@ -3,7 +3,8 @@
 //! A profile is a closed chain of segments (lines, circular arcs, elliptical arcs) starting at the share point
 //! O = (0, 0), running up the landside, over the top, down the wing and back along the cutting edge (z = 0).
 //! The two constructions (literature, Ibrahmi et al. 2017; modified, the founding paper) live in
-//! `literature.rs` and `modified.rs`; this module holds the shared pieces.
+//! `literature.rs` and `modified.rs`, the continuous family that contains both in `family.rs`; this module
+//! holds the shared pieces.
 
 use serde::Serialize;
 use std::f64::consts::PI;
@@ -26,14 +27,21 @@ pub enum Segment {
         start: f64,
         end: f64,
     },
-    /// Elliptical arc (axes along x and z) about `centre`, parameter angle from `start` to `end` [rad].
+    /// Elliptical arc about `centre`, parameter angle from `start` to `end` [rad]; its first axis (semi-axis
+    /// `semi_x`) is x turned counter-clockwise by `tilt` [rad], the second (`semi_z`) z turned likewise.
     Ellipse {
         centre: P2,
         semi_x: f64,
         semi_z: f64,
         start: f64,
         end: f64,
+        #[serde(skip_serializing_if = "is_zero")]
+        tilt: f64,
     },
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 impl Segment {
@@ -59,9 +67,16 @@ impl Segment {
                 semi_z,
                 start,
                 end,
+                tilt,
             } => {
                 let u = start + (end - start) * t;
-                [centre[0] + semi_x * u.cos(), centre[1] + semi_z * u.sin()]
+                let (ex, ez) = (semi_x * u.cos(), semi_z * u.sin());
+                if tilt == 0.0 {
+                    [centre[0] + ex, centre[1] + ez]
+                } else {
+                    let (s, c) = tilt.sin_cos();
+                    [centre[0] + c * ex - s * ez, centre[1] + s * ex + c * ez]
+                }
             }
         }
     }
@@ -104,6 +119,8 @@ impl Segment {
 pub enum ProfileKind {
     Literature,
     Modified,
+    /// The continuous family between the two (`family.rs`).
+    Family,
 }
 
 /// A labelled construction point (O, A, B, B1, C, E, O11, O12, …).
@@ -334,6 +351,7 @@ mod tests {
             semi_z: 1.0,
             start: PI / 2.0,
             end: 0.0,
+            tilt: 0.0,
         };
         assert!((e.length() - PI / 2.0).abs() < 1e-5);
     }

@@ -3,6 +3,7 @@
 //! statistics. No printing and no files here: commands pass callbacks and write the reports
 //! (`crate::outputs`).
 
+pub mod anchors;
 pub mod evaluator;
 pub mod executor;
 pub mod fidelity;

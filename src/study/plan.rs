@@ -8,6 +8,7 @@ use crate::config::soil::SoilFile;
 use crate::config::study::{StudyFile, VARIABLES};
 use crate::config::ConfigError;
 use crate::geometry::modified::default_semi_axes;
+use crate::geometry::profile::ProfileKind;
 use crate::objective::{self, EvalSummary};
 use crate::optimize::{
     DesignSpace, LinearConstraint, Outcome, Penalty, SearchSettings, SpaceError, Strategy, Variable,
@@ -53,7 +54,17 @@ pub struct StudyPlan {
     pub verify_fidelity: Option<FidelitySection>,
 }
 
+/// The value of study variable `name` in design `d`. Ellipse semi-axes of a literature or modified design:
+/// the file's, else the modified profile's through-C defaults (`default_semi_axes`); profile-family fields of
+/// a family design: `DesignFile::family_point`; of the other kinds, the file's field, else the modified
+/// design's value (turning point R, tip start 90°, tip shape 1 for modified and 0 for literature).
 fn value_of(d: &DesignFile, name: &str) -> f64 {
+    let p = &d.profile;
+    if p.kind == ProfileKind::Family {
+        if let Some((_, v)) = d.family_point().fields().iter().find(|(n, _)| *n == name) {
+            return *v;
+        }
+    }
     let (sx, sz) = default_semi_axes(d.design.a_mm, d.design.b_mm, d.design.dh_mm);
     match name {
         "gamma0_deg" => d.design.gamma0_deg,
@@ -61,21 +72,33 @@ fn value_of(d: &DesignFile, name: &str) -> f64 {
         "dtheta_deg" => d.design.dtheta_deg,
         "q_mm" => d.design.q_mm,
         "dh_mm" => d.design.dh_mm,
-        "ellipse_x_mm" => d.profile.ellipse_x_mm.unwrap_or(sx),
-        "ellipse_z_mm" => d.profile.ellipse_z_mm.unwrap_or(sz),
+        "ellipse_x_mm" => p.ellipse_x_mm.unwrap_or(sx),
+        "ellipse_z_mm" => p.ellipse_z_mm.unwrap_or(sz),
+        "turning_point_x_mm" => p.turning_point_x_mm.unwrap_or(d.design.b_mm),
+        "turning_point_z_mm" => p.turning_point_z_mm.unwrap_or(0.0),
+        "tip_start_deg" => p.tip_start_deg.unwrap_or(90.0),
+        "tip_shape" => match p.kind {
+            ProfileKind::Literature => 0.0,
+            _ => p.tip_shape.unwrap_or(1.0),
+        },
         _ => f64::NAN,
     }
 }
 
 fn set_value(d: &mut DesignFile, name: &str, v: f64) {
+    let p = &mut d.profile;
     match name {
         "gamma0_deg" => d.design.gamma0_deg = v,
         "theta0_deg" => d.design.theta0_deg = v,
         "dtheta_deg" => d.design.dtheta_deg = v,
         "q_mm" => d.design.q_mm = v,
         "dh_mm" => d.design.dh_mm = v,
-        "ellipse_x_mm" => d.profile.ellipse_x_mm = Some(v),
-        "ellipse_z_mm" => d.profile.ellipse_z_mm = Some(v),
+        "ellipse_x_mm" => p.ellipse_x_mm = Some(v),
+        "ellipse_z_mm" => p.ellipse_z_mm = Some(v),
+        "turning_point_x_mm" => p.turning_point_x_mm = Some(v),
+        "turning_point_z_mm" => p.turning_point_z_mm = Some(v),
+        "tip_start_deg" => p.tip_start_deg = Some(v),
+        "tip_shape" => p.tip_shape = Some(v),
         _ => {}
     }
 }
@@ -122,10 +145,12 @@ impl StudyPlan {
         let s = &study.study;
         let literature = DesignFile::load(&s.literature_design)?;
         let modified = DesignFile::load(&s.modified_design)?;
-        let base = if s.base == "modified" {
-            modified.clone()
-        } else {
-            literature.clone()
+        // "family": the literature design as a member of the profile family, so the search starts there and
+        // every profile-family variable it leaves fixed keeps the literature's value.
+        let base = match s.base.as_str() {
+            "modified" => modified.clone(),
+            "family" => literature.as_family(),
+            _ => literature.clone(),
         };
         let soil = SoilFile::load(&s.soil)?;
         let fidelity = FidelityFile::load(&study.fidelity_path(path)?)?.fidelity;
@@ -209,6 +234,11 @@ impl StudyPlan {
         self.space.names()
     }
 
+    /// Whether the searched designs are profile-family designs (`study.base = "family"`).
+    pub fn is_family(&self) -> bool {
+        self.base.profile.kind == ProfileKind::Family
+    }
+
     /// The base design with the variables set to `x` (full-scale units), named `name`.
     pub fn design_at(&self, x: &[f64], name: &str) -> DesignFile {
         let mut d = self.base.clone();
@@ -219,8 +249,18 @@ impl StudyPlan {
         d
     }
 
-    /// The variable values of a design file (ellipse semi-axes: the file's, else the through-C defaults).
+    /// The variable values of a design file. With `base = "family"` the design's point in the profile
+    /// family (`DesignFile::family_point`), so the literature and modified designs are distinct points and
+    /// `design_at(vector_of(d))` draws `d`'s profile; otherwise ellipse semi-axes are the file's, else the
+    /// through-C defaults (`value_of`).
     pub fn vector_of(&self, d: &DesignFile) -> Vec<f64> {
+        let f;
+        let d = if self.is_family() {
+            f = d.as_family();
+            &f
+        } else {
+            d
+        };
         self.names().iter().map(|n| value_of(d, n)).collect()
     }
 
