@@ -70,10 +70,6 @@ fn main() -> anyhow::Result<()> {
         ),
     )
     .map_err(|e| anyhow::anyhow!(e))?;
-    println!(
-        "wrote {}.svg and {}.png",
-        stem.display(),
-        stem.display()
-    );
+    println!("wrote {}.svg and {}.png", stem.display(), stem.display());
     Ok(())
 }

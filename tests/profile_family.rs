@@ -21,10 +21,22 @@ fn root() -> PathBuf {
 
 /// Canonical JSON of the existing design files, recorded before the family kind existed (cache keys).
 const BEFORE: [(&str, &str); 4] = [
-    ("configs/literature.toml", r#"{"design":{"name":"literature","gamma0_deg":30.0,"theta0_deg":45.0,"dtheta_deg":17.0,"q_mm":250.0,"a_mm":150.0,"b_mm":250.0,"dh_mm":9.42,"eps_deg":5.0,"scale":0.25},"profile":{"kind":"literature","turning_point_x_mm":225.6,"turning_point_z_mm":0.0,"tip_start_deg":90.0},"mesh":{"edge_mm":4.0,"area_tolerance":0.001}}"#),
-    ("configs/modified.toml", r#"{"design":{"name":"modified","gamma0_deg":30.0,"theta0_deg":45.0,"dtheta_deg":17.0,"q_mm":250.0,"a_mm":150.0,"b_mm":250.0,"dh_mm":9.42,"eps_deg":5.0,"scale":0.25},"profile":{"kind":"modified"},"mesh":{"edge_mm":4.0,"area_tolerance":0.001}}"#),
-    ("studies/literature-tiny.toml", r#"{"design":{"name":"literature-tiny","gamma0_deg":30.0,"theta0_deg":45.0,"dtheta_deg":17.0,"q_mm":250.0,"a_mm":150.0,"b_mm":250.0,"dh_mm":9.42,"eps_deg":5.0,"scale":0.12},"profile":{"kind":"literature","turning_point_x_mm":225.6,"turning_point_z_mm":0.0,"tip_start_deg":90.0},"mesh":{"edge_mm":4.0,"area_tolerance":0.001}}"#),
-    ("studies/modified-tiny.toml", r#"{"design":{"name":"modified-tiny","gamma0_deg":30.0,"theta0_deg":45.0,"dtheta_deg":17.0,"q_mm":250.0,"a_mm":150.0,"b_mm":250.0,"dh_mm":9.42,"eps_deg":5.0,"scale":0.12},"profile":{"kind":"modified"},"mesh":{"edge_mm":4.0,"area_tolerance":0.001}}"#),
+    (
+        "configs/literature.toml",
+        r#"{"design":{"name":"literature","gamma0_deg":30.0,"theta0_deg":45.0,"dtheta_deg":17.0,"q_mm":250.0,"a_mm":150.0,"b_mm":250.0,"dh_mm":9.42,"eps_deg":5.0,"scale":0.25},"profile":{"kind":"literature","turning_point_x_mm":225.6,"turning_point_z_mm":0.0,"tip_start_deg":90.0},"mesh":{"edge_mm":4.0,"area_tolerance":0.001}}"#,
+    ),
+    (
+        "configs/modified.toml",
+        r#"{"design":{"name":"modified","gamma0_deg":30.0,"theta0_deg":45.0,"dtheta_deg":17.0,"q_mm":250.0,"a_mm":150.0,"b_mm":250.0,"dh_mm":9.42,"eps_deg":5.0,"scale":0.25},"profile":{"kind":"modified"},"mesh":{"edge_mm":4.0,"area_tolerance":0.001}}"#,
+    ),
+    (
+        "studies/literature-tiny.toml",
+        r#"{"design":{"name":"literature-tiny","gamma0_deg":30.0,"theta0_deg":45.0,"dtheta_deg":17.0,"q_mm":250.0,"a_mm":150.0,"b_mm":250.0,"dh_mm":9.42,"eps_deg":5.0,"scale":0.12},"profile":{"kind":"literature","turning_point_x_mm":225.6,"turning_point_z_mm":0.0,"tip_start_deg":90.0},"mesh":{"edge_mm":4.0,"area_tolerance":0.001}}"#,
+    ),
+    (
+        "studies/modified-tiny.toml",
+        r#"{"design":{"name":"modified-tiny","gamma0_deg":30.0,"theta0_deg":45.0,"dtheta_deg":17.0,"q_mm":250.0,"a_mm":150.0,"b_mm":250.0,"dh_mm":9.42,"eps_deg":5.0,"scale":0.12},"profile":{"kind":"modified"},"mesh":{"edge_mm":4.0,"area_tolerance":0.001}}"#,
+    ),
 ];
 
 #[test]
@@ -63,7 +75,10 @@ fn pairs() -> Vec<(DesignFile, DesignFile)> {
         d
     };
     vec![
-        (load("configs/literature.toml"), load("configs/modified.toml")),
+        (
+            load("configs/literature.toml"),
+            load("configs/modified.toml"),
+        ),
         (
             full(load("configs/literature.toml")),
             full(load("configs/modified.toml")),
@@ -105,7 +120,11 @@ fn family_reproduces_both_published_designs() {
                 } else {
                     1e-4
                 };
-                assert!(r <= tol, "{} at scale {scale}: mesh area {r:e}", d.design.name);
+                assert!(
+                    r <= tol,
+                    "{} at scale {scale}: mesh area {r:e}",
+                    d.design.name
+                );
             }
         }
         // `as_family` draws both constructions bit for bit (same segments, so the same mesh).
@@ -123,7 +142,11 @@ fn family_reproduces_both_published_designs() {
         assert_eq!(q.ellipse_x_mm, 200.0);
         // Literature tip extents from B1 = (225.6, R1) to C = O11 + 225.6 (cos δ, sin δ) mm (full scale).
         let r1 = 150f64.hypot(250.0) + 9.42;
-        assert!((p.ellipse_x_mm - 225.6 * 0.8).abs() < 1e-9, "{}", p.ellipse_x_mm);
+        assert!(
+            (p.ellipse_x_mm - 225.6 * 0.8).abs() < 1e-9,
+            "{}",
+            p.ellipse_x_mm
+        );
         assert!((p.ellipse_z_mm - (r1 - 225.6 * 0.6)).abs() < 1e-9);
     }
 }
@@ -168,7 +191,10 @@ fn check(d: &DesignFile) -> Result<Option<f64>, String> {
 fn assert_joints(p: &Profile, what: &str) {
     for w in p.segments.windows(2) {
         let (e, s) = (w[0].at(1.0), w[1].at(0.0));
-        assert!((e[0] - s[0]).hypot(e[1] - s[1]) < 1e-12, "{what}: gap at a joint");
+        assert!(
+            (e[0] - s[0]).hypot(e[1] - s[1]) < 1e-12,
+            "{what}: gap at a joint"
+        );
     }
     let dir = |s: &Segment, t0: f64, t1: f64| {
         let (a, b) = (s.at(t0), s.at(t1));
@@ -262,17 +288,32 @@ fn design_files_take_the_family_fields_with_range_errors() {
         md.surface_spec().profile().unwrap(),
     );
     assert!(deviation(&a, &b) < 1e-12);
-    let d = load("kind = \"family\"\nturning_point_x_mm = 230.0\ntip_shape = 0.4\nellipse_x_mm = 190.0")
-        .unwrap();
+    let d = load(
+        "kind = \"family\"\nturning_point_x_mm = 230.0\ntip_shape = 0.4\nellipse_x_mm = 190.0",
+    )
+    .unwrap();
     assert_eq!(d.profile.tip_shape, Some(0.4));
-    let e = load("kind = \"family\"\ntip_shape = 1.5").unwrap_err().to_string();
-    assert!(e.contains("profile.tip_shape") && e.contains("0 … 1"), "{e}");
-    let e = load("kind = \"modified\"\ntip_shape = 0.5").unwrap_err().to_string();
-    assert!(e.contains("profile.tip_shape") && e.contains("\"family\" only"), "{e}");
+    let e = load("kind = \"family\"\ntip_shape = 1.5")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("profile.tip_shape") && e.contains("0 … 1"),
+        "{e}"
+    );
+    let e = load("kind = \"modified\"\ntip_shape = 0.5")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("profile.tip_shape") && e.contains("\"family\" only"),
+        "{e}"
+    );
     let e = load("kind = \"family\"\nturning_point_x_mm = 700.0")
         .unwrap_err()
         .to_string();
-    assert!(e.contains("profile.turning_point_x_mm") && e.contains("0 … 600"), "{e}");
+    assert!(
+        e.contains("profile.turning_point_x_mm") && e.contains("0 … 600"),
+        "{e}"
+    );
     // Out of the family's constructible set: refused with the constraint named.
     let d = load("kind = \"family\"\nellipse_z_mm = 320.0").unwrap();
     let e = d.surface_spec().generate().unwrap_err().to_string();
@@ -320,7 +361,9 @@ fn family_study_maps_both_anchors_to_distinct_points_that_rebuild_them() {
         }
     }
     // Distances: zero to itself; literature − modified per variable, as a fraction of the range.
-    assert!(distance_to_modified(&plan, &xm).iter().all(|d| d.difference == 0.0));
+    assert!(distance_to_modified(&plan, &xm)
+        .iter()
+        .all(|d| d.difference == 0.0));
     assert!(scaled_norm(&distance_to_literature(&plan, &xl)) == 0.0);
     let d = distance_to_modified(&plan, &xl);
     assert_eq!(d[5].name, "turning_point_x_mm");
@@ -336,7 +379,10 @@ fn profile_variables_need_a_base_that_has_them() {
     let mut s = StudyFile::load(&path).unwrap();
     s.study.base = "literature".into();
     let e = s.validate(&path).unwrap_err().to_string();
-    assert!(e.contains("variables.ellipse_x_mm") && e.contains("\"family\""), "{e}");
+    assert!(
+        e.contains("variables.ellipse_x_mm") && e.contains("\"family\""),
+        "{e}"
+    );
     s.study.base = "modified".into();
     let e = s.validate(&path).unwrap_err().to_string();
     assert!(e.contains("variables.tip_shape"), "{e}");
@@ -345,7 +391,10 @@ fn profile_variables_need_a_base_that_has_them() {
     assert!(e.contains("study.base") && e.contains("\"family\""), "{e}");
     // With base = "modified" the anchors stay one point, as before.
     let plan = StudyPlan::load(&root().join("studies/search.toml")).unwrap();
-    assert_eq!(plan.vector_of(&plan.literature), plan.vector_of(&plan.modified));
+    assert_eq!(
+        plan.vector_of(&plan.literature),
+        plan.vector_of(&plan.modified)
+    );
 }
 
 #[test]
@@ -357,13 +406,19 @@ fn profile_path_plot_is_written() {
         .map(|i| {
             let mut d = lit.clone();
             d.profile = p0.lerp(&p1, i as f64 / 4.0).section();
-            (format!("t = {}", i as f64 / 4.0), d.surface_spec().profile().unwrap())
+            (
+                format!("t = {}", i as f64 / 4.0),
+                d.surface_spec().profile().unwrap(),
+            )
         })
         .collect();
     let dir = tempfile::tempdir().unwrap();
     let stem = dir.path().join("path");
     mbopt::plot::profile::write_profile_path_plot(&stem, &members, "path").unwrap();
     let svg = std::fs::read_to_string(stem.with_extension("svg")).unwrap();
-    assert!(svg.contains("t = 0.5") && svg.contains("<polyline"), "svg content");
+    assert!(
+        svg.contains("t = 0.5") && svg.contains("<polyline"),
+        "svg content"
+    );
     assert!(std::fs::metadata(stem.with_extension("png")).unwrap().len() > 1000);
 }

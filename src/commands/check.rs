@@ -165,6 +165,24 @@ pub fn run(args: &Args) -> Result<()> {
                     println!("limit: {n} ≤ {} (penalty weight {})", l.max, l.weight);
                 }
             }
+            // The anchors as points of the search space, each pre-checked as the search builds it.
+            let plan = crate::study::StudyPlan::new(s.clone(), file)?;
+            for (n, d) in [
+                ("literature", &plan.literature),
+                ("modified", &plan.modified),
+            ] {
+                let x = plan.vector_of(d);
+                let at: Vec<String> = plan
+                    .names()
+                    .iter()
+                    .zip(&x)
+                    .map(|(v, x)| format!("{v} = {x:.4}"))
+                    .collect();
+                let pre = plan
+                    .precheck(&x)
+                    .map_or_else(|e| format!("refused: {e}"), |()| "constructible".into());
+                println!("anchor {n}: {} ({pre})", at.join(", "));
+            }
         }
     }
     println!("{}: ok", file.display());

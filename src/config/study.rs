@@ -37,13 +37,19 @@ pub const VARIABLES: [(&str, (f64, f64)); 11] = [
 ];
 
 /// The `study.base` values whose profile has the design variable `name` (every base has the wedge,
-/// directrix and Δh variables).
-pub fn bases_of(name: &str) -> &'static [&'static str] {
+/// directrix and Δh variables), and what the variable is.
+pub fn bases_of(name: &str) -> (&'static [&'static str], &'static str) {
     match name {
-        "ellipse_x_mm" | "ellipse_z_mm" => &["modified", "family"],
-        "turning_point_x_mm" | "turning_point_z_mm" | "tip_start_deg" => &["literature", "family"],
-        "tip_shape" => &["family"],
-        _ => &["modified", "literature", "family"],
+        "ellipse_x_mm" | "ellipse_z_mm" => (
+            &["modified", "family"],
+            "the tip-ellipse semi-axes of the modified profile (tip extents of the family) exist",
+        ),
+        "turning_point_x_mm" | "turning_point_z_mm" | "tip_start_deg" => (
+            &["literature", "family"],
+            "the turning point and tip start of the literature profile (and of the family) exist",
+        ),
+        "tip_shape" => (&["family"], "the tip shape of the profile family exists"),
+        _ => (&["modified", "literature", "family"], "it exists"),
     }
 }
 
@@ -257,13 +263,13 @@ impl StudyFile {
                 continue;
             };
             let f = format!("variables.{name}");
-            let bases = bases_of(name);
+            let (bases, what) = bases_of(name);
             c.rule(
                 bases.contains(&s.base.as_str()),
                 &f,
                 format!("(with study.base = \"{}\")", s.base),
                 &format!(
-                    "this profile variable exists only with study.base = {}",
+                    "{what} only with study.base = {}",
                     bases
                         .iter()
                         .map(|b| format!("\"{b}\""))

@@ -285,7 +285,10 @@ mod tests {
                 }
             }
             for n in ["O", "A", "B", "C", "E"] {
-                assert!(close(md.point(n).unwrap(), fam.point(n).unwrap(), 1e-12), "{n}");
+                assert!(
+                    close(md.point(n).unwrap(), fam.point(n).unwrap(), 1e-12),
+                    "{n}"
+                );
             }
         }
     }

@@ -213,7 +213,9 @@ where
             .draw_series(LineSeries::new(poly, colour.stroke_width(2)))
             .map_err(e)?
             .label(label.clone())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 15, y)], colour.stroke_width(2)));
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 15, y)], colour.stroke_width(2))
+            });
     }
     chart
         .configure_series_labels()

@@ -53,7 +53,10 @@ pub fn distance_to_literature(plan: &StudyPlan, x: &[f64]) -> Vec<VariableDistan
 
 /// Euclidean norm of the fractions: the distance in the unit cube the optimizer scales the space to.
 pub fn scaled_norm(d: &[VariableDistance]) -> f64 {
-    d.iter().map(|v| v.fraction * v.fraction).sum::<f64>().sqrt()
+    d.iter()
+        .map(|v| v.fraction * v.fraction)
+        .sum::<f64>()
+        .sqrt()
 }
 
 /// A Markdown table of the distances (for summary.md), headed by the anchor's name.

@@ -6,11 +6,14 @@
 //! the spread seeds, so best, literature and modified are compared on fresh beds; (4) the optional
 //! `[verify]` step at a finer fidelity (`super::verify`).
 //!
-//! Anchors in variable space: both published designs share Table 1's γ0, θ0, Δθ, q and Δh; the literature
-//! anchor takes the modified profile's tip-ellipse semi-axes from their through-C defaults
-//! (`default_semi_axes`), which is what the modified design file itself uses, so with the default files
-//! the two anchors are the same point of the search space. The optimizer then gets that point once; the
-//! literature design is still evaluated as itself (its own profile) as a reference.
+//! Anchors in variable space: both published designs share Table 1's γ0, θ0, Δθ, q and Δh. With
+//! `base = "modified"` the literature anchor takes the modified profile's tip-ellipse semi-axes from their
+//! through-C defaults (`default_semi_axes`), which is what the modified design file itself uses, so with the
+//! default files the two anchors are the same point of the search space; the optimizer then gets that point
+//! once, and the literature design is still evaluated as itself (its own profile) as a reference. With
+//! `base = "family"` (the profile family, `crate::geometry::family`) each anchor is its own point
+//! (`DesignFile::family_point`: turning point, tip shape and tip extents differ) and `design_at` of its
+//! vector draws its profile; `super::anchors` gives a vector's distance to either anchor per variable.
 
 use super::evaluator::{history_rows, EvaluationRow, StudyEvaluator};
 use super::plan::StudyPlan;
