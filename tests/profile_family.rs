@@ -248,7 +248,8 @@ fn study_bound_corners_mesh_or_are_refused_by_name() {
     // Corners of the profile variables of studies/from-literature.toml, at tip starts 90° and 60°, with the
     // wedge at its corners too, at 1/8 scale.
     let lit = DesignFile::load(&root().join("studies/literature-tiny.toml")).unwrap();
-    let (mut valid, mut refused) = (0, 0);
+    // Meshed corners with B1 at the apex and at 60°.
+    let mut valid = [0; 2];
     for mask in 0u32..(1 << 7) {
         let pick = |k: u32, lo: f64, hi: f64| if mask & (1 << k) != 0 { hi } else { lo };
         let mut d = lit.as_family();
@@ -261,13 +262,34 @@ fn study_bound_corners_mesh_or_are_refused_by_name() {
         p.ellipse_z_mm = Some(pick(5, 130.0, 185.0));
         p.tip_start_deg = Some(pick(6, 90.0, 60.0));
         match check(&d) {
-            Ok(Some(_)) => valid += 1,
-            Ok(None) => refused += 1,
+            Ok(Some(_)) => valid[(mask >> 6) as usize] += 1,
+            Ok(None) => {}
             Err(e) => panic!("{:?}: {e}", d.profile),
         }
     }
-    // Every corner with B1 at the apex meshes.
-    assert!(valid >= 64, "{valid} meshed, {refused} refused");
+    // Every corner with B1 at the apex meshes; at 60° the quarter with both extents at their maxima is
+    // refused by name (C below the cutting edge: "the profile dips below the cutting edge").
+    assert_eq!(valid, [64, 48], "meshed corners");
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig { cases: 32, .. Default::default() })]
+    /// Random family members inside the shipped study's bounds, with the turning point also off the
+    /// cutting-edge line and the tip start below the apex, at 1/4 scale: valid or refused by name.
+    #[test]
+    fn random_members_mesh_or_are_refused_by_name(t in proptest::array::uniform6(0.0f64..1.0)) {
+        let lit = DesignFile::load(&root().join("configs/literature.toml")).unwrap();
+        let mut d = lit.as_family();
+        let l = |k: usize, lo: f64, hi: f64| lo + t[k] * (hi - lo);
+        let p = &mut d.profile;
+        p.turning_point_x_mm = Some(l(0, 215.0, 260.0));
+        p.turning_point_z_mm = Some(l(1, -20.0, 20.0));
+        p.tip_start_deg = Some(l(2, 60.0, 90.0));
+        p.tip_shape = Some(t[3]);
+        p.ellipse_x_mm = Some(l(4, 160.0, 220.0));
+        p.ellipse_z_mm = Some(l(5, 130.0, 185.0));
+        proptest::prop_assert!(check(&d).is_ok(), "{:?}: {:?}", d.profile, check(&d));
+    }
 }
 
 #[test]
