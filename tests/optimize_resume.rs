@@ -76,6 +76,7 @@ impl Evaluator for Problem {
                 value: x[0] * x[0] + x[1] * x[1],
                 limit: 2.0,
             }],
+            objective_se: None,
         })
     }
 }

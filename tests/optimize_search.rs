@@ -64,6 +64,7 @@ impl Evaluator for Analytic {
                     limit: *l,
                 })
                 .collect(),
+            objective_se: None,
         })
     }
 }
@@ -295,6 +296,7 @@ impl Evaluator for FailsRight {
             return Ok(Outcome::Evaluated {
                 objective: f64::NAN,
                 constraints: vec![],
+                objective_se: None,
             });
         }
         self.0.evaluate(x)
@@ -508,6 +510,7 @@ fn ball_trust_region_and_fixed_variables() {
                     r
                 })
                 .collect(),
+            ..Default::default()
         };
         evals_to(&h2, &[1.0, 1.0], TOL)
     };

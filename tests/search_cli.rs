@@ -170,10 +170,27 @@ fn search_writes_every_output_and_best_toml_is_a_design_file() {
     assert_eq!(s["backend"], "synthetic");
     let evals = s["result"]["evaluations"].as_u64().unwrap();
     assert!((5..=14).contains(&evals), "{evals}");
-    // CSV: header + 2 anchors × 3 seeds + every search record + 2 fresh-seed re-evaluations.
+    // CSV: header + 2 anchors × 3 seeds + every search record on each of its beds + 2 fresh-seed
+    // re-evaluations.
     let csv = std::fs::read_to_string(out.join("evaluations.csv")).unwrap();
-    let records = s["history"]["records"].as_array().unwrap().len();
+    let records: usize = s["history"]["records"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| 1 + r["beds"].as_array().map_or(0, |b| b.len()))
+        .sum();
     assert_eq!(csv.lines().count(), 1 + 6 + records + 2);
+    // The verdict: both paired differences with their intervals, and the detectable difference.
+    let v = &s["verdict"];
+    for k in ["best_minus_modified", "best_minus_literature"] {
+        for f in ["mean", "std_error", "ci95_low", "ci95_high", "resolved"] {
+            assert!(!v[k][f].is_null(), "verdict.{k}.{f}");
+        }
+        let (lo, hi) = (v[k]["ci95_low"].as_f64().unwrap(), v[k]["ci95_high"].as_f64().unwrap());
+        assert!(lo <= hi);
+    }
+    assert!(v["detectable_difference"].as_f64().unwrap() > 0.0);
+    assert!(s["scatter"]["dof"].as_u64().unwrap() >= 1, "replicates ran");
     // best.toml is a valid, constructible design file with the reported variables.
     let best = mbopt::config::design::DesignFile::load(&out.join("best.toml")).unwrap();
     let bx = s["best_x"].as_array().unwrap();
@@ -184,7 +201,7 @@ fn search_writes_every_output_and_best_toml_is_a_design_file() {
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let md = std::fs::read_to_string(out.join("summary.md")).unwrap();
-    for w in ["| best |", "| literature |", "| modified |", "Seed spread"] {
+    for w in ["| best |", "| literature |", "| modified |", "Seed spread", "## Verdict"] {
         assert!(md.contains(w), "summary.md lacks {w}");
     }
 }

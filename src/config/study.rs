@@ -133,6 +133,64 @@ pub struct VerifySection {
     pub seeds: Vec<u64>,
 }
 
+/// `[search]` (optional; every field has a default): how the search treats noise
+/// (`crate::optimize::noise`). A candidate is compared with the incumbent on shared beds, one bed
+/// added at a time while the paired gain's 95 % interval straddles 0 and could still resolve, up to
+/// `max_beds_per_candidate`; the design-to-design scatter on one bed comes from `noise_replicates`
+/// jittered copies of the base anchor on the study seed.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SearchSection {
+    /// Most beds (seeds) a candidate and the incumbent are compared on, 1 … 64.
+    #[serde(default = "default_max_beds")]
+    pub max_beds_per_candidate: u64,
+    /// Jittered copies of the base anchor for the scatter estimate: 0 (none, scatter 0) or 2 … 64.
+    #[serde(default = "default_replicates")]
+    pub noise_replicates: u64,
+    /// Jitter of each variable, as a fraction of its range, (0, 0.05].
+    #[serde(default = "default_jitter")]
+    pub jitter_fraction: f64,
+    /// Seeds of beds 1, 2, … of the comparisons (bed 0 is `study.seed`); omitted: `study.seed + 1000·k`.
+    /// At least `max_beds_per_candidate − 1`, distinct, none of them the study seed, a spread seed or a
+    /// verification seed (those beds must stay fresh).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bed_seeds: Option<Vec<u64>>,
+}
+
+fn default_max_beds() -> u64 {
+    4
+}
+
+fn default_replicates() -> u64 {
+    4
+}
+
+fn default_jitter() -> f64 {
+    1e-3
+}
+
+impl Default for SearchSection {
+    fn default() -> Self {
+        Self {
+            max_beds_per_candidate: default_max_beds(),
+            noise_replicates: default_replicates(),
+            jitter_fraction: default_jitter(),
+            bed_seeds: None,
+        }
+    }
+}
+
+impl SearchSection {
+    /// Seed of comparison bed `k` (0: the study seed).
+    pub fn bed_seed(&self, study_seed: u64, k: usize) -> u64 {
+        match (k, &self.bed_seeds) {
+            (0, _) => study_seed,
+            (_, Some(v)) if k - 1 < v.len() => v[k - 1],
+            _ => study_seed.wrapping_add(1000 * k as u64),
+        }
+    }
+}
+
 /// A whole study file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -144,6 +202,8 @@ pub struct StudyFile {
     pub limits: Limits,
     #[serde(default)]
     pub pareto: ParetoSection,
+    #[serde(default)]
+    pub search: SearchSection,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub verify: Option<VerifySection>,
     /// `[executor]`: where the evaluations run (`config::executor`); flags override it.
@@ -299,6 +359,48 @@ impl StudyFile {
                 "verify.seeds",
                 "[]".into(),
                 "list at least one seed",
+            );
+        }
+        let q = &self.search;
+        c.int_range(
+            "search.max_beds_per_candidate",
+            q.max_beds_per_candidate,
+            1,
+            64,
+        )
+        .rule(
+            q.noise_replicates == 0 || (2..=64).contains(&q.noise_replicates),
+            "search.noise_replicates",
+            format!("{}", q.noise_replicates),
+            "allowed: 0 (no scatter estimate) or 2 … 64",
+        )
+        .rule(
+            q.jitter_fraction > 0.0 && q.jitter_fraction <= 0.05,
+            "search.jitter_fraction",
+            format!("{}", q.jitter_fraction),
+            "allowed: (0, 0.05] of each variable's range",
+        );
+        let fresh: Vec<u64> = std::iter::once(s.seed)
+            .chain(s.spread_seeds.iter().copied())
+            .chain(self.verify.iter().flat_map(|v| v.seeds.iter().copied()))
+            .collect();
+        let beds: Vec<u64> = (1..q.max_beds_per_candidate as usize)
+            .map(|k| q.bed_seed(s.seed, k))
+            .collect();
+        if let Some(v) = &q.bed_seeds {
+            c.rule(
+                v.len() + 1 >= q.max_beds_per_candidate as usize,
+                "search.bed_seeds",
+                format!("{} seeds", v.len()),
+                "list at least max_beds_per_candidate − 1 seeds (bed 0 is study.seed)",
+            );
+        }
+        for (k, b) in beds.iter().enumerate() {
+            c.rule(
+                !fresh.contains(b) && !beds[..k].contains(b),
+                "search.bed_seeds",
+                format!("{b}"),
+                "comparison beds must be distinct and differ from study.seed, study.spread_seeds and verify.seeds",
             );
         }
         c.finish()?;

@@ -123,6 +123,7 @@ pub fn outcome(o: &Objective, l: &Limits, s: &EvalSummary) -> Outcome {
     Outcome::Evaluated {
         objective,
         constraints,
+        objective_se: objective_std_error(o, s),
     }
 }
 

@@ -43,6 +43,9 @@ pub enum Outcome {
     Evaluated {
         objective: f64,
         constraints: Vec<ConstraintValue>,
+        /// Standard error of the objective within this evaluation (measurement), if known.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        objective_se: Option<f64>,
     },
     /// The design was evaluated but the evaluation failed (e.g. unstable simulation): penalized.
     Failed { reason: String },
@@ -54,6 +57,49 @@ impl Outcome {
         match self {
             Outcome::Evaluated { objective, .. } => Some(*objective),
             Outcome::Failed { .. } => None,
+        }
+    }
+
+    /// Standard error of the objective within its evaluation (0 when unknown or failed).
+    pub fn objective_se(&self) -> f64 {
+        match self {
+            Outcome::Evaluated { objective_se, .. } => objective_se.unwrap_or(0.0),
+            Outcome::Failed { .. } => 0.0,
+        }
+    }
+
+    /// Mean of several beds' outcomes of one design: objective, its standard error
+    /// (√Σse²/n) and each constraint value averaged; `Failed` if any bed failed.
+    pub fn mean_over(beds: &[&Outcome]) -> Outcome {
+        let Some(first) = beds.first() else {
+            return Outcome::Failed {
+                reason: "no bed evaluated".into(),
+            };
+        };
+        if beds.len() == 1 {
+            return (*first).clone();
+        }
+        if let Some(f) = beds.iter().find(|o| matches!(o, Outcome::Failed { .. })) {
+            return (*f).clone();
+        }
+        let n = beds.len() as f64;
+        let objective = beds.iter().filter_map(|o| o.objective()).sum::<f64>() / n;
+        let se = beds.iter().map(|o| o.objective_se().powi(2)).sum::<f64>().sqrt() / n;
+        let mut constraints = first.constraints().to_vec();
+        for c in constraints.iter_mut() {
+            c.value = beds
+                .iter()
+                .filter_map(|o| o.constraint(&c.name).map(|k| k.value))
+                .sum::<f64>()
+                / n;
+        }
+        Outcome::Evaluated {
+            objective,
+            constraints,
+            objective_se: beds
+                .iter()
+                .any(|o| matches!(o, Outcome::Evaluated { objective_se: Some(_), .. }))
+                .then_some(se),
         }
     }
 
@@ -95,6 +141,7 @@ impl Outcome {
         if let Outcome::Evaluated {
             objective,
             constraints,
+            objective_se,
         } = &self
         {
             for c in constraints {
@@ -108,6 +155,11 @@ impl Outcome {
             if !objective.is_finite() {
                 return Ok(Outcome::Failed {
                     reason: format!("objective is {objective}"),
+                });
+            }
+            if objective_se.is_some_and(|e| !(e.is_finite() && e >= 0.0)) {
+                return Ok(Outcome::Failed {
+                    reason: format!("objective standard error is {objective_se:?}"),
                 });
             }
             if let Some(c) = constraints.iter().find(|c| !c.value.is_finite()) {
@@ -140,6 +192,14 @@ pub trait Evaluator: Sync {
     /// rayon pool (order-independent, so deterministic on any thread count).
     fn evaluate_batch(&self, xs: &[Vec<f64>]) -> Vec<Result<Outcome, EvalError>> {
         xs.par_iter().map(|x| self.evaluate(x)).collect()
+    }
+
+    /// Evaluates designs on beds: `(x, k)` is design `x` on bed `k` (every design's k-th bed is
+    /// the same: common random numbers); bed 0 is what [`Self::evaluate`] answers. The default
+    /// is a design-only evaluator: every bed answers as bed 0.
+    fn evaluate_on_beds(&self, xs: &[(Vec<f64>, usize)]) -> Vec<Result<Outcome, EvalError>> {
+        let only: Vec<Vec<f64>> = xs.iter().map(|(x, _)| x.clone()).collect();
+        self.evaluate_batch(&only)
     }
 }
 
@@ -218,6 +278,7 @@ impl Penalty {
             Outcome::Evaluated {
                 objective,
                 constraints,
+                ..
             } => {
                 -objective
                     + constraints
@@ -241,6 +302,7 @@ mod tests {
                 value: draft,
                 limit: 1000.0,
             }],
+            objective_se: None,
         }
     }
 
@@ -276,6 +338,7 @@ mod tests {
                 value: 1.0,
                 limit: 0.0,
             }],
+            objective_se: None,
         };
         assert!(bad.sanitized().is_err());
         let o = out(0.5, 900.0);

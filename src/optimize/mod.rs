@@ -36,6 +36,7 @@
 pub mod evaluator;
 pub mod history;
 mod nelder_mead;
+pub mod noise;
 pub mod pareto;
 mod qp;
 pub mod search;
@@ -44,7 +45,8 @@ pub mod space;
 pub mod trust_qp;
 
 pub use evaluator::{ConstraintValue, EvalError, Evaluator, Outcome, Penalty, PenaltyError};
-pub use history::{History, Proposer, Record};
+pub use history::{Comparison, History, Proposer, Record};
+pub use noise::{paired_gain, BedPair, NoiseSettings, PairedGain, Scatter};
 pub use pareto::{epsilon_sweep, history_front, non_dominated, SweepLevel};
 pub use search::{
     search, search_into, Precheck, SearchError, SearchProblem, SearchResult, StopReason,

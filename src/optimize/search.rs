@@ -15,8 +15,9 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use super::evaluator::{EvalError, Evaluator, Outcome, PenaltyError};
-use super::history::{History, Proposer, Record};
+use super::history::{Comparison, History, Proposer, Record};
 use super::nelder_mead::{run_phase, simplex_around, PhaseEnd};
+use super::noise::{next_action, paired_gain, BedPair, NextAction, Scatter};
 use super::settings::{SearchSettings, Strategy};
 use super::space::{DesignSpace, SpaceError};
 use super::trust_qp::{fit_linear_model, trust_step, LinearModel, TrustNorm, TrustProblem};
@@ -105,6 +106,11 @@ struct Oracle<'a, 'h, E: Evaluator> {
     used: usize,
     calls: usize,
     stop: Option<Stop>,
+    /// The design the search stands on: moves only when a candidate's gain is resolved
+    /// (`Self::challenge`).
+    incumbent: Option<usize>,
+    /// Design-to-design scatter on one bed.
+    tau: Scatter,
 }
 
 /// Back-off of every linearized constraint (fraction of its limit), so that a step ending on a
@@ -206,6 +212,15 @@ impl<E: Evaluator> Oracle<'_, '_, E> {
         for (k, j) in dup {
             out[k] = idx_of_pending[j];
         }
+        for i in idx_of_pending.into_iter().flatten() {
+            if self.history.records[i].proposer != Proposer::Replicate {
+                let r = self.challenge(i);
+                self.history.records[i].incumbent = self.incumbent;
+                r?;
+            } else {
+                self.history.records[i].incumbent = self.incumbent;
+            }
+        }
         if let Some(Stop::Budget) = self.stop {
             return Err(Stop::Budget);
         }
@@ -227,22 +242,137 @@ impl<E: Evaluator> Oracle<'_, '_, E> {
             evaluated,
             proposer,
             stage: self.stage,
+            beds: vec![],
+            incumbent: self.incumbent,
         });
         self.history.records.len() - 1
     }
 
+    /// Mean outcome over the record's beds, under the limit overrides.
     fn outcome(&self, i: usize) -> Outcome {
         self.history.records[i]
-            .outcome
+            .mean_outcome()
             .with_limits(&self.s.limit_overrides)
+    }
+
+    /// Evaluates records `rs` on bed `k` (each has beds 0..k already) as one batch.
+    fn add_bed(&mut self, rs: &[usize], k: usize) -> Result<(), Stop> {
+        if self.used + rs.len() > self.s.budget {
+            self.stop = Some(Stop::Budget);
+            return Err(Stop::Budget);
+        }
+        let xs: Vec<(Vec<f64>, usize)> = rs
+            .iter()
+            .map(|&r| (self.history.records[r].x.clone(), k))
+            .collect();
+        let results = self.p.evaluator.evaluate_on_beds(&xs);
+        for (&r, res) in rs.iter().zip(results) {
+            let o = res.map_err(|source| {
+                Stop::Error(SearchError::Evaluation { record: r, source })
+            })?;
+            let o = o.sanitized().map_err(|reason| {
+                Stop::Error(SearchError::InvalidOutcome { record: r, reason })
+            })?;
+            self.history.records[r].beds.push(o);
+            self.used += 1;
+        }
+        Ok(())
+    }
+
+    /// Paired bed data of records `a` and `b` over their shared beds (`None` if a bed failed).
+    fn pairs(&self, a: usize, b: usize) -> Option<Vec<BedPair>> {
+        let (ra, rb) = (&self.history.records[a], &self.history.records[b]);
+        let n = ra.bed_count().min(rb.bed_count());
+        (0..n)
+            .map(|k| {
+                let (oa, ob) = (ra.bed(k)?, rb.bed(k)?);
+                Some(BedPair {
+                    a: oa.objective()?,
+                    se_a: oa.objective_se(),
+                    b: ob.objective()?,
+                    se_b: ob.objective_se(),
+                })
+            })
+            .collect()
+    }
+
+    /// Candidate `c` against the incumbent: feasibility first (a feasible design beats an
+    /// infeasible one; two infeasible ones by penalty cost); two feasible ones by the paired gain
+    /// over shared beds, adding beds to both while [`next_action`] asks for them. Only a resolved
+    /// gain moves the incumbent; every apparent gain (positive mean on the first look) is logged
+    /// in `history.comparisons`.
+    fn challenge(&mut self, c: usize) -> Result<(), Stop> {
+        let Some(i) = self.incumbent else {
+            self.incumbent = Some(c);
+            return Ok(());
+        };
+        let (oc, oi) = (self.outcome(c), self.outcome(i));
+        match (oi.is_feasible(), oc.is_feasible()) {
+            (true, false) => return Ok(()),
+            (false, true) => {
+                self.incumbent = Some(c);
+                return Ok(());
+            }
+            (false, false) => {
+                if self.s.penalty.cost(&oc) < self.s.penalty.cost(&oi) {
+                    self.incumbent = Some(c);
+                }
+                return Ok(());
+            }
+            (true, true) => {}
+        }
+        let mut first = true;
+        loop {
+            let Some(g) = self.pairs(c, i).and_then(|p| paired_gain(&p, &self.tau)) else {
+                return Ok(());
+            };
+            if first && g.mean <= 0.0 {
+                return Ok(());
+            }
+            first = false;
+            let log = |o: &mut Self, accepted: bool| {
+                o.history.comparisons.push(Comparison {
+                    candidate: c,
+                    incumbent: i,
+                    gain: g,
+                    accepted,
+                })
+            };
+            match next_action(&g, self.s.noise.max_beds) {
+                NextAction::Gain => {
+                    let feasible = self.outcome(c).is_feasible();
+                    if feasible {
+                        self.incumbent = Some(c);
+                    }
+                    log(self, feasible);
+                    return Ok(());
+                }
+                NextAction::NoGain => {
+                    log(self, false);
+                    return Ok(());
+                }
+                NextAction::MoreBeds => {
+                    let k = g.n;
+                    let need: Vec<usize> = [c, i]
+                        .into_iter()
+                        .filter(|&r| self.history.records[r].bed_count() == k)
+                        .collect();
+                    if let Err(stop) = self.add_bed(&need, k) {
+                        log(self, false);
+                        return Err(stop);
+                    }
+                }
+            }
+        }
     }
 
     fn cost_of(&self, i: usize) -> f64 {
         self.s.penalty.cost(&self.outcome(i))
     }
 
+    /// The incumbent and whether it is feasible.
     fn best(&self) -> Option<(usize, bool)> {
-        self.history.best(&self.s.penalty, &self.s.limit_overrides)
+        self.incumbent.map(|i| (i, self.outcome(i).is_feasible()))
     }
 
     /// Extended Nelder–Mead cost of a raw scaled point.
@@ -308,6 +438,10 @@ pub fn search_into<E: Evaluator>(
     for (i, r) in history.records.iter().enumerate() {
         memo.entry(bits(&r.x)).or_insert(i);
     }
+    let incumbent = history
+        .best(&s.penalty, &s.limit_overrides)
+        .map(|b| b.0);
+    let tau = history.scatter.unwrap_or_else(Scatter::none);
     let mut o = Oracle {
         p,
         s,
@@ -317,6 +451,8 @@ pub fn search_into<E: Evaluator>(
         used: 0,
         calls: 0,
         stop: None,
+        incumbent,
+        tau,
     };
     let mut radius = s.trust.radius0;
     let mut counts = (0usize, 0usize);
@@ -350,6 +486,9 @@ fn drive<E: Evaluator>(
     radius: &mut f64,
     counts: &mut (usize, usize),
 ) -> Result<(), Stop> {
+    if o.s.noise.replicates >= 2 && o.history.scatter.is_none() {
+        estimate_scatter(o, &anchors[0])?;
+    }
     // First simplex: the anchors (up to n + 1), completed by axis steps from the first one.
     let given: Vec<Vec<f64>> = anchors.iter().skip(1).take(n).cloned().collect();
     let (verts, added) = simplex_around(&anchors[0], &given, o.s.initial_step);
@@ -427,6 +566,62 @@ fn drive<E: Evaluator>(
     }
 }
 
+/// Deterministic jitter factor in ±[½, 1] of component `i` of replicate `j` (splitmix64
+/// finalizer): distinct replicates in any dimension.
+fn jitter_factor(j: usize, i: usize) -> f64 {
+    let mut h = (j as u64 + 1).wrapping_mul(0x9e37_79b9_7f4a_7c15) ^ (i as u64 + 1);
+    h = (h ^ (h >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    h = (h ^ (h >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    h ^= h >> 31;
+    let m = 0.5 + 0.5 * ((h >> 11) as f64 / (1u64 << 53) as f64);
+    if h & 1 == 0 {
+        m
+    } else {
+        -m
+    }
+}
+
+/// The anchor and `noise.replicates` jitters of it (every scaled coordinate moved by ½–1 ×
+/// `jitter` either way, towards the inside of the cube) on bed 0, as one batch; their objectives give the scatter τ̂²
+/// ([`Scatter::estimate`]).
+fn estimate_scatter<E: Evaluator>(o: &mut Oracle<E>, anchor: &[f64]) -> Result<(), Stop> {
+    let z = o.s.noise.clone();
+    let mut batch = vec![anchor.to_vec()];
+    let mut proposers = vec![Proposer::Anchor];
+    for j in 0..z.replicates {
+        let u: Vec<f64> = anchor
+            .iter()
+            .enumerate()
+            .map(|(i, &a)| {
+                let d = jitter_factor(j, i) * z.jitter;
+                if (0.0..=1.0).contains(&(a + d)) {
+                    a + d
+                } else {
+                    a - d
+                }
+            })
+            .collect();
+        batch.push(o.p.space.project(&u).map_err(|e| Stop::Error(e.into()))?);
+        proposers.push(Proposer::Replicate);
+    }
+    let ix = o.evaluate(&batch, &proposers)?;
+    let mut seen = std::collections::BTreeSet::new();
+    let values: Vec<(f64, Option<f64>)> = ix
+        .into_iter()
+        .flatten()
+        .filter(|i| seen.insert(*i))
+        .filter_map(|i| {
+            let r = &o.history.records[i];
+            let f = r.outcome.objective().filter(|_| r.evaluated)?;
+            Some((f, Some(r.outcome.objective_se())))
+        })
+        .collect();
+    let tau = Scatter::estimate(&values).unwrap_or_else(Scatter::none);
+    o.history.scatter = Some(tau);
+    o.tau = tau;
+    Ok(())
+}
+
 /// Simplex for the next phase: the best design and the nearest evaluated designs around it.
 fn restart_simplex<E: Evaluator>(o: &mut Oracle<E>, radius: f64) -> Result<Vec<Vec<f64>>, Stop> {
     let (b, _) = o.best().ok_or(Stop::Budget)?;
@@ -435,7 +630,7 @@ fn restart_simplex<E: Evaluator>(o: &mut Oracle<E>, radius: f64) -> Result<Vec<V
         .history
         .records
         .iter()
-        .filter(|r| r.evaluated)
+        .filter(|r| r.evaluated && r.proposer != Proposer::Replicate)
         .map(|r| r.u.clone())
         .collect();
     let (verts, added) = simplex_around(&centre, &cands, radius.max(o.s.trust.radius_min * 10.0));
@@ -482,7 +677,10 @@ fn trust_phase<E: Evaluator>(
             .iter()
             .enumerate()
             .filter(|(i, r)| {
-                *i != c && r.evaluated && matches!(r.outcome, Outcome::Evaluated { .. })
+                *i != c
+                    && r.evaluated
+                    && r.proposer != Proposer::Replicate
+                    && matches!(r.outcome, Outcome::Evaluated { .. })
             })
             .map(|(i, r)| {
                 (
@@ -551,7 +749,16 @@ fn trust_phase<E: Evaluator>(
         let accepted = match (centre_feasible, o.history.records[i].evaluated) {
             (_, false) => None,
             (true, true) => {
-                let gain = ot.objective().unwrap_or(f64::NEG_INFINITY) - fc;
+                // A gain only when the challenge resolved it (the trial is the incumbent now);
+                // its size is the paired mean over the shared beds.
+                let gain = o
+                    .history
+                    .comparisons
+                    .iter()
+                    .rev()
+                    .find(|k| k.candidate == i && k.accepted)
+                    .filter(|_| o.incumbent == Some(i))
+                    .map_or(f64::NEG_INFINITY, |k| k.gain.mean);
                 (ot.is_feasible() && gain >= t.min_gain)
                     .then_some(gain / step.predicted)
                     .filter(|rho| *rho >= t.eta_accept)

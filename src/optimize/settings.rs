@@ -5,6 +5,7 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use super::evaluator::Penalty;
+use super::noise::NoiseSettings;
 use super::search::SearchError;
 use super::trust_qp::TrustNorm;
 
@@ -90,6 +91,10 @@ pub struct SearchSettings {
     pub nm_sd_tolerance: f64,
     /// Constraint limits replacing the evaluator's (ε-constraint sweeps); empty otherwise.
     pub limit_overrides: BTreeMap<String, f64>,
+    /// Beds per comparison and the scatter estimate (`super::noise`); the default (one bed, no
+    /// replicates) treats every evaluation as exact.
+    #[serde(default)]
+    pub noise: NoiseSettings,
 }
 
 impl SearchSettings {
@@ -106,6 +111,7 @@ impl SearchSettings {
             projection_weight: 10.0,
             nm_sd_tolerance: 1e-12,
             limit_overrides: BTreeMap::new(),
+            noise: NoiseSettings::default(),
         }
     }
 
@@ -175,6 +181,20 @@ impl SearchSettings {
             if !(l > 0.0 && l.is_finite()) {
                 return bad("limit_overrides", l, "(0, ∞)");
             }
+        }
+        let z = &self.noise;
+        if !(1..=64).contains(&z.max_beds) {
+            return bad("noise.max_beds", z.max_beds as f64, "1 to 64");
+        }
+        if z.replicates == 1 || z.replicates > 64 {
+            return bad(
+                "noise.replicates",
+                z.replicates as f64,
+                "0 (no scatter estimate) or 2 to 64",
+            );
+        }
+        if !(z.jitter > 0.0 && z.jitter <= 0.05) {
+            return bad("noise.jitter", z.jitter, "(0, 0.05]");
         }
         self.penalty.validate()?;
         Ok(())

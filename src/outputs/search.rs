@@ -13,6 +13,7 @@ use crate::plot::charts::{
     line_chart, scatter_chart, LabelledPoint, LineChart, ScatterChart, Series,
 };
 use crate::study::search::{SearchReport, LOCAL_RADIUS};
+use crate::study::verdict::Verdict;
 use crate::study::verify::Verification;
 use crate::study::{EvaluationRow, StudyPlan};
 use anyhow::{Context, Result};
@@ -210,6 +211,43 @@ pub fn verification_text(v: &Verification) -> String {
     s
 }
 
+/// The verdict section of `summary.md`: the sentence, both paired differences and the noise behind them.
+pub fn verdict_text(v: &Verdict, r: &SearchReport) -> String {
+    let mut s = format!("\n## Verdict\n\n{}.\n\n", v.sentence("`best`"));
+    if v.best_is_modified {
+        s += "The best design is the modified anchor itself: no candidate's gain over it was resolved during the search.\n\n";
+    }
+    s += "| paired over fresh seeds | mean | SE | 95 % CI | beds | resolved |\n|---|---|---|---|---|---|\n";
+    for (name, g) in [
+        ("best − modified", &v.best_minus_modified),
+        ("best − literature", &v.best_minus_literature),
+    ] {
+        if let Some(g) = g {
+            s += &format!(
+                "| {name} | {} | {} | {} … {} | {} | {} |\n",
+                fmt(g.mean),
+                fmt(g.std_error),
+                fmt(g.ci95_low),
+                fmt(g.ci95_high),
+                g.n,
+                g.resolved
+            );
+        }
+    }
+    s += &format!(
+        "\nNoise: within-evaluation standard errors plus the design-to-design scatter on one bed τ̂ = {} \
+         (replicates: sample variance {}, mean within-evaluation variance {}, {} dof); seed spread at the anchors σ = {}. \
+         Detectable difference (t·SE of best − modified): {}.\n",
+        fmt(v.scatter.std()),
+        fmt(v.scatter.sample_variance),
+        fmt(v.scatter.within_variance),
+        v.scatter.dof,
+        fmt(r.seed_spread),
+        v.detectable_difference.map_or("–".into(), fmt)
+    );
+    s
+}
+
 /// `summary.md`: best vs literature vs modified with the seed spread.
 pub fn summary_text(r: &SearchReport) -> String {
     let mut s = format!(
@@ -294,6 +332,9 @@ pub fn summary_text(r: &SearchReport) -> String {
             o.is_feasible()
         );
     }
+    if let Some(v) = &r.verdict {
+        s += &verdict_text(v, r);
+    }
     s += &format!(
         "\nBest − modified on the fresh seeds: {} (σ = {}): {}.\n",
         fmt(r.gain_fresh_over_modified.unwrap_or(f64::NAN)),
@@ -344,18 +385,30 @@ pub fn summary_text(r: &SearchReport) -> String {
         s += "\n";
     }
     s += &format!(
-        "\nStop: {:?}; trust-region steps {} proposed, {} accepted; final radius {:.3e}.\n\n## Improvements (feasible, study seed)\n\n| evaluation | objective | gain over modified | seed spread σ |\n|---|---|---|---|\n",
+        "\nStop: {:?}; trust-region steps {} proposed, {} accepted; final radius {:.3e}.\n\n## Improvements (resolved gains of the incumbent)\n\n\
+         Each is a candidate whose paired gain over the incumbent on shared beds had its 95 % lower bound above 0.\n\n\
+         | record | objective (mean over its beds) | gain over the incumbent | 95 % CI | beds |\n|---|---|---|---|---|\n",
         r.result.stop, r.result.trust_steps, r.result.trust_accepted, r.result.trust_radius
     );
     for i in &r.improvements {
         s += &format!(
-            "| {} | {} | {} | {} |\n",
+            "| {} | {} | {} ± {} | {} … {} | {} |\n",
             i.evaluation,
             fmt(i.objective),
-            fmt(i.gain_over_modified),
-            fmt(i.seed_spread)
+            fmt(i.gain.mean),
+            fmt(i.gain.std_error),
+            fmt(i.gain.ci95_low),
+            fmt(i.gain.ci95_high),
+            i.gain.n
         );
     }
+    let challenges = r.history.comparisons.len();
+    let extra: usize = r.history.records.iter().map(|x| x.beds.len()).sum();
+    s += &format!(
+        "\n{challenges} apparent gains challenged the incumbent, {} resolved; {extra} evaluations on extra beds (seeds {:?}).\n",
+        r.improvements.len(),
+        r.bed_seeds
+    );
     s
 }
 

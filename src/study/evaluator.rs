@@ -168,6 +168,26 @@ impl Evaluator for StudyEvaluator<'_> {
             .map(|r| r.map(|s| self.plan.outcome(&s)))
             .collect()
     }
+
+    /// Bed k is the seed `[search]` names for it (`SearchSection::bed_seed`), the same for every
+    /// design; bed 0 is [`Self::seed`].
+    fn evaluate_on_beds(&self, xs: &[(Vec<f64>, usize)]) -> Vec<Result<Outcome, EvalError>> {
+        let reqs: Vec<EvalRequest> = xs
+            .iter()
+            .map(|(x, k)| self.plan.request_at(x, self.bed_seed(*k)))
+            .collect();
+        self.summaries(&reqs)
+            .into_iter()
+            .map(|r| r.map(|s| self.plan.outcome(&s)))
+            .collect()
+    }
+}
+
+impl StudyEvaluator<'_> {
+    /// Seed of comparison bed `k` (0: [`Self::seed`]).
+    pub fn bed_seed(&self, k: usize) -> u64 {
+        self.plan.study.search.bed_seed(self.seed, k)
+    }
 }
 
 /// One evaluated design of a study report (a row of `evaluations.csv`).
@@ -200,27 +220,31 @@ pub fn history_rows(
 ) -> anyhow::Result<Vec<EvaluationRow>> {
     let mut rows = Vec::new();
     for r in &history.records {
-        let summary = if r.evaluated {
-            ev.cached_summary(&ev.plan.request_at(&r.x, ev.seed))
-        } else {
-            None
-        };
-        rows.push(EvaluationRow {
-            n: 0,
-            role: role.into(),
-            label: format!("{:?}", r.proposer).to_lowercase(),
-            stage: r.stage,
-            seed: ev.seed,
-            x: r.x.clone(),
-            evaluated: r.evaluated,
-            objective: r.outcome.objective(),
-            feasible: r.outcome.is_feasible(),
-            failure: match &r.outcome {
-                Outcome::Failed { reason } => Some(reason.clone()),
-                _ => None,
-            },
-            summary,
-        });
+        for k in 0..r.bed_count().max(1) {
+            let o = r.bed(k).expect("bed evaluated");
+            let seed = ev.bed_seed(k);
+            let summary = if r.evaluated {
+                ev.cached_summary(&ev.plan.request_at(&r.x, seed))
+            } else {
+                None
+            };
+            rows.push(EvaluationRow {
+                n: 0,
+                role: role.into(),
+                label: format!("{:?}", r.proposer).to_lowercase(),
+                stage: r.stage,
+                seed,
+                x: r.x.clone(),
+                evaluated: r.evaluated,
+                objective: o.objective(),
+                feasible: o.is_feasible(),
+                failure: match o {
+                    Outcome::Failed { reason } => Some(reason.clone()),
+                    _ => None,
+                },
+                summary,
+            });
+        }
     }
     Ok(rows)
 }

@@ -12,6 +12,7 @@ pub mod plan;
 pub mod reproduce;
 pub mod search;
 pub mod stats;
+pub mod verdict;
 pub mod verify;
 
 pub use evaluator::{EvaluationRow, ProgressState, StudyEvaluator};

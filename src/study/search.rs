@@ -20,7 +20,8 @@ use crate::config::design::DesignFile;
 use crate::config::fidelity::FidelitySection;
 use crate::config::study::StudyFile;
 use crate::objective::objective_std_error;
-use crate::optimize::{EvalError, History, Outcome};
+use super::verdict::Verdict;
+use crate::optimize::{EvalError, History, NoiseSettings, Outcome, PairedGain, Proposer, Scatter};
 use crate::pipeline::{EvalRequest, Provenance};
 use serde::{Deserialize, Serialize};
 
@@ -35,21 +36,24 @@ pub struct AnchorStats {
     pub outcome: Outcome,
     /// Standard error of the study-seed objective within its one evaluation (tracer counting and slabs).
     pub std_error: Option<f64>,
+    /// Standard error of the objective per seed (aligned with `seeds`).
+    #[serde(default)]
+    pub std_errors: Vec<Option<f64>>,
     /// Mean and sample std of the objective over the fresh (spread) seeds.
     /// (`None` when no fresh seed gave an objective).
     pub fresh_mean: Option<f64>,
     pub fresh_std: f64,
 }
 
-/// A new best feasible design during the search, with the seed spread to judge it by.
+/// A resolved gain: the search's incumbent moved to a new design.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Improvement {
-    /// Search evaluation number (1-based, in proposal order).
+    /// Search record number (1-based, in proposal order) of the new incumbent.
     pub evaluation: usize,
+    /// Its mean objective over the beds it was evaluated on.
     pub objective: f64,
-    /// Gain over the best modified-anchor objective on the study seed.
-    pub gain_over_modified: f64,
-    pub seed_spread: f64,
+    /// Paired gain over the previous incumbent on their shared beds (lower 95 % bound > 0).
+    pub gain: PairedGain,
 }
 
 /// Radius, in scaled units (each variable's range = 1), of the neighbourhood of the best design whose
@@ -65,7 +69,7 @@ pub fn local_scatter(history: &History, best: usize) -> Option<Stat> {
     let v: Vec<f64> = history
         .records
         .iter()
-        .filter(|r| r.evaluated && r.stage == b.stage)
+        .filter(|r| r.evaluated && r.stage == b.stage && r.proposer != Proposer::Replicate)
         .filter(|r| {
             r.u.iter()
                 .zip(&b.u)
@@ -96,6 +100,15 @@ pub struct SearchReport {
     pub executor: String,
     /// Pooled sample std of the objective over the anchors' seeds (study seed + spread seeds).
     pub seed_spread: f64,
+    /// Design-to-design scatter on the study seed's bed, from the replicates (`[search]`).
+    #[serde(default)]
+    pub scatter: Option<Scatter>,
+    /// Seeds of the comparison beds 0, 1, … (`[search]`).
+    #[serde(default)]
+    pub bed_seeds: Vec<u64>,
+    /// Best − modified and best − literature over the fresh (spread) seeds, with the detectable difference.
+    #[serde(default)]
+    pub verdict: Option<Verdict>,
     pub literature: AnchorStats,
     pub modified: AnchorStats,
     pub result: crate::optimize::SearchResult,
@@ -105,6 +118,9 @@ pub struct SearchReport {
     pub best_std_error: Option<f64>,
     /// Best design on the spread seeds: objective per seed, mean, sample std.
     pub best_fresh: Vec<Option<f64>>,
+    /// Standard error of each of `best_fresh`.
+    #[serde(default)]
+    pub best_fresh_se: Vec<Option<f64>>,
     pub best_fresh_mean: Option<f64>,
     pub best_fresh_std: f64,
     /// Best − modified on fresh seeds, and whether that exceeds the seed spread while feasible.
@@ -180,11 +196,13 @@ pub fn anchor_stats(ev: &StudyEvaluator) -> anyhow::Result<(Vec<AnchorStats>, Ve
     let mut it = res.into_iter();
     for (name, _, x) in an {
         let mut obj = Vec::new();
+        let mut std_errors = Vec::new();
         let mut outcome = None;
         let mut std_error = None;
         for &seed in &seeds {
             let s = it.next().expect("one result per request").map_err(stop)?;
             let o = plan.outcome(&s);
+            std_errors.push(objective_std_error(&plan.study.objective, &s));
             if seed == st.seed && outcome.is_none() {
                 outcome = Some(o.clone());
                 std_error = objective_std_error(&plan.study.objective, &s);
@@ -212,6 +230,7 @@ pub fn anchor_stats(ev: &StudyEvaluator) -> anyhow::Result<(Vec<AnchorStats>, Ve
             objective: obj,
             outcome: outcome.expect("study seed evaluated"),
             std_error,
+            std_errors,
             fresh_mean: mean(&fresh),
             fresh_std: sample_std(&fresh),
         });
@@ -230,7 +249,15 @@ pub fn run_search(ev: &StudyEvaluator) -> anyhow::Result<SearchReport> {
         .map(|a| a.objective.iter().flatten().copied().collect())
         .collect();
     let spread = pooled_std(&groups);
-    let settings = plan.settings(st.max_evaluations as usize, spread);
+    let mut settings = plan.settings(st.max_evaluations as usize, spread);
+    // Gains are judged by the paired test over shared beds (`[search]`), not by a fixed threshold.
+    let q = &plan.study.search;
+    settings.trust.min_gain = 0.0;
+    settings.noise = NoiseSettings {
+        max_beds: q.max_beds_per_candidate as usize,
+        replicates: q.noise_replicates as usize,
+        jitter: q.jitter_fraction,
+    };
     // Anchor vectors, base kind first, bit-identical duplicates once.
     let mut anchor_x: Vec<Vec<f64>> = Vec::new();
     let base_first = if st.base == "modified" {
@@ -257,29 +284,32 @@ pub fn run_search(ev: &StudyEvaluator) -> anyhow::Result<SearchReport> {
     let mut history = History::default();
     let result = crate::optimize::search_into(&problem, &settings, &mut history, 0)
         .map_err(|e| anyhow::anyhow!("{e}; rerun the same command to resume from the cache"))?;
-    let modified_f = stats[1].outcome.objective().unwrap_or(f64::NEG_INFINITY);
+    // Convergence: the incumbent's mean objective after each evaluated record; improvements: the
+    // resolved gains that moved it.
     let mut convergence = Vec::new();
-    let mut improvements = Vec::new();
-    let mut best: Option<f64> = None;
     let mut k = 0;
     for r in history.records.iter().filter(|r| r.evaluated) {
         k += 1;
-        if r.outcome.is_feasible() {
-            let f = r.outcome.objective().unwrap_or(f64::NEG_INFINITY);
-            if best.is_none_or(|b| f > b) {
-                best = Some(f);
-                improvements.push(Improvement {
-                    evaluation: k,
-                    objective: f,
-                    gain_over_modified: f - modified_f,
-                    seed_spread: spread,
-                });
+        if let Some(i) = r.incumbent {
+            let o = history.records[i].mean_outcome();
+            if o.is_feasible() {
+                convergence.push((k, o.objective().unwrap_or(f64::NAN)));
             }
         }
-        if let Some(b) = best {
-            convergence.push((k, b));
-        }
     }
+    let improvements: Vec<Improvement> = history
+        .comparisons
+        .iter()
+        .filter(|c| c.accepted)
+        .map(|c| Improvement {
+            evaluation: c.candidate + 1,
+            objective: history.records[c.candidate]
+                .mean_outcome()
+                .objective()
+                .unwrap_or(f64::NAN),
+            gain: c.gain,
+        })
+        .collect();
     rows.extend(history_rows(ev, &history, "search")?);
     let best_x = result.best.map(|i| history.records[i].x.clone());
     let best_outcome = result.best.map(|i| history.records[i].outcome.clone());
@@ -289,6 +319,7 @@ pub fn run_search(ev: &StudyEvaluator) -> anyhow::Result<SearchReport> {
     });
     let local_scatter = result.best.and_then(|i| local_scatter(&history, i));
     let mut best_fresh = Vec::new();
+    let mut best_fresh_se = Vec::new();
     if let Some(x) = &best_x {
         let reqs: Vec<EvalRequest> = st
             .spread_seeds
@@ -299,6 +330,7 @@ pub fn run_search(ev: &StudyEvaluator) -> anyhow::Result<SearchReport> {
             let sum = r.map_err(stop)?;
             let o = plan.outcome(&sum);
             best_fresh.push(o.objective());
+            best_fresh_se.push(objective_std_error(&plan.study.objective, &sum));
             rows.push(EvaluationRow {
                 n: 0,
                 role: "final".into(),
@@ -319,6 +351,26 @@ pub fn run_search(ev: &StudyEvaluator) -> anyhow::Result<SearchReport> {
     let gain = best_fresh_mean.zip(stats[1].fresh_mean).map(|(b, m)| b - m);
     // stats[1].objective: study seed first, then the spread seeds, aligned with `best_fresh`.
     let paired_gain_fresh = Stat::paired(&best_fresh, stats[1].objective.get(1..).unwrap_or(&[]));
+    let with_se = |v: &[Option<f64>], e: &[Option<f64>]| -> Vec<Option<(f64, f64)>> {
+        v.iter()
+            .zip(e)
+            .map(|(v, e)| v.map(|v| (v, e.unwrap_or(0.0))))
+            .collect()
+    };
+    let scatter = history.scatter;
+    let verdict = best_x.as_ref().map(|x| {
+        let fresh = |a: &AnchorStats| with_se(&a.objective[1..], &a.std_errors[1..]);
+        Verdict::of(
+            &plan.fidelity.name,
+            &st.spread_seeds,
+            &with_se(&best_fresh, &best_fresh_se),
+            &fresh(&stats[1]),
+            &fresh(&stats[0]),
+            scatter.unwrap_or_else(Scatter::none),
+            x.iter().zip(&stats[1].x).all(|(a, b)| a.to_bits() == b.to_bits()),
+        )
+    });
+    let bed_seeds: Vec<u64> = (0..settings.noise.max_beds).map(|k| ev.bed_seed(k)).collect();
     let verification = match (&plan.verify_fidelity, &plan.study.verify, &best_x) {
         (Some(fidelity), Some(v), Some(x)) => Some(verify(ev, fidelity, &v.seeds, x, &mut rows)?),
         _ => None,
@@ -339,6 +391,9 @@ pub fn run_search(ev: &StudyEvaluator) -> anyhow::Result<SearchReport> {
         backend: ev.backend_name().into(),
         executor: ev.executor_name().into(),
         seed_spread: spread,
+        scatter,
+        bed_seeds,
+        verdict,
         literature,
         modified,
         beats_modified_by_more_than_spread: result.best_feasible
@@ -350,6 +405,7 @@ pub fn run_search(ev: &StudyEvaluator) -> anyhow::Result<SearchReport> {
         best_fresh_std: sample_std(&fresh),
         best_fresh_mean,
         best_fresh,
+        best_fresh_se,
         best_x,
         best_outcome,
         best_std_error,
@@ -378,12 +434,15 @@ mod local_scatter_tests {
                 Some(objective) => Outcome::Evaluated {
                     objective,
                     constraints: vec![],
+                    objective_se: None,
                 },
                 None => Outcome::Failed { reason: "x".into() },
             },
             evaluated,
             proposer: Proposer::Anchor,
             stage: 0,
+            beds: vec![],
+            incumbent: None,
         }
     }
 
@@ -400,6 +459,7 @@ mod local_scatter_tests {
                 rec([0.5, 0.51], None, true),       // failed: no objective
                 rec([0.51, 0.5], Some(9.0), false), // never evaluated
             ],
+            ..Default::default()
         };
         let s = local_scatter(&h, 0).unwrap();
         assert_eq!(s.n, 3);
@@ -407,6 +467,7 @@ mod local_scatter_tests {
         assert!((s.std - 0.1).abs() < 1e-12, "{}", s.std);
         let few = History {
             records: h.records[..2].to_vec(),
+            ..Default::default()
         };
         assert!(local_scatter(&few, 0).is_none());
     }
