@@ -416,3 +416,57 @@ fn verify_section_reevaluates_best_and_anchors_at_the_finer_fidelity() {
         assert!(err.contains(want) && err.contains("bad.toml"), "{err}");
     }
 }
+
+#[test]
+fn promotion_levels_rank_the_best_candidates_at_finer_fidelities() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = study(dir.path(), 14);
+    let micro = root().join("configs/fidelity/micro.toml");
+    let tiny = root().join("configs/fidelity/tiny.toml");
+    let text = std::fs::read_to_string(&p).unwrap()
+        + &format!(
+            "\n[[promote]]\nfidelity = \"{}\"\ncandidates = 3\nseeds = [4, 5]\n\n[[promote]]\nfidelity = \"{}\"\ncandidates = 2\nseeds = [6, 7]\n",
+            micro.display(),
+            tiny.display()
+        );
+    std::fs::write(&p, text).unwrap();
+    search(&p, 0).unwrap();
+    let out = dir.path().join("out");
+    let s = summary(&out);
+    let pr = &s["promotion"];
+    let levels = pr["levels"].as_array().unwrap();
+    assert_eq!(levels.len(), 2);
+    assert_eq!(levels[0]["designs"].as_array().unwrap().len(), 3);
+    assert_eq!(levels[1]["designs"].as_array().unwrap().len(), 2);
+    // Level 2 takes level 1's best two, in level 1's ranking order.
+    let r0 = levels[0]["ranking"].as_array().unwrap();
+    for k in 0..2 {
+        let i = r0[k].as_u64().unwrap() as usize;
+        assert_eq!(levels[1]["designs"][k]["x"], levels[0]["designs"][i]["x"]);
+    }
+    let tau = levels[0]["kendall_tau"].as_f64().unwrap();
+    assert!((-1.0..=1.0).contains(&tau));
+    // The final best is level 2's top, verified with both anchors at the finest level (tiny).
+    let top = levels[1]["ranking"][0].as_u64().unwrap() as usize;
+    assert_eq!(pr["final_best"], levels[1]["designs"][top]["x"]);
+    assert_eq!(s["best_x"], pr["final_best"]);
+    assert_eq!(s["verification"]["fidelity"]["name"], "tiny");
+    assert_eq!(s["verdict"]["fidelity"], "tiny");
+    assert_eq!(s["verdict"]["seeds"], serde_json::json!([6, 7]));
+    let csv = std::fs::read_to_string(out.join("evaluations.csv")).unwrap();
+    assert_eq!(csv.lines().filter(|l| l.contains(",promote,")).count(), 3 * 2 + 2 * 2);
+    let md = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    assert!(md.contains("## Promotion"), "{md}");
+    // A level promoting more designs than the one before is refused with its field.
+    let t = std::fs::read_to_string(&p)
+        .unwrap()
+        .replace("candidates = 2", "candidates = 5");
+    let q = dir.path().join("bad.toml");
+    std::fs::write(&q, t).unwrap();
+    let o = mbopt(&["search", q.to_str().unwrap()]).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("promote[1].candidates") && err.contains("bad.toml"),
+        "{err}"
+    );
+}

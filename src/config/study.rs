@@ -191,6 +191,21 @@ impl SearchSection {
     }
 }
 
+/// `[[promote]]` (optional, in order, each finer than the one before): after the search, the best
+/// `candidates` designs of the previous level (the search's, at the study fidelity, for the first)
+/// re-evaluated at `fidelity` on `seeds`; the best of the last level is the final best, verified with
+/// both anchors at the finest level (`[verify]` if given, else the last promotion level).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PromoteLevel {
+    /// Fidelity preset name or path to a `.toml` fidelity file (relative to the study file).
+    pub fidelity: String,
+    /// Designs promoted to this level, 2 … 32 (at most the previous level's).
+    pub candidates: u64,
+    /// Bed seeds of this level, shared by its designs.
+    pub seeds: Vec<u64>,
+}
+
 /// A whole study file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -204,6 +219,8 @@ pub struct StudyFile {
     pub pareto: ParetoSection,
     #[serde(default)]
     pub search: SearchSection,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub promote: Vec<PromoteLevel>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub verify: Option<VerifySection>,
     /// `[executor]`: where the evaluations run (`config::executor`); flags override it.
@@ -229,6 +246,9 @@ impl StudyFile {
         rebase(&mut f.study.fidelity);
         if let Some(v) = &mut f.verify {
             rebase(&mut v.fidelity);
+        }
+        for p in &mut f.promote {
+            rebase(&mut p.fidelity);
         }
         for p in [
             &mut f.study.literature_design,
@@ -361,6 +381,21 @@ impl StudyFile {
                 "list at least one seed",
             );
         }
+        for (i, p) in self.promote.iter().enumerate() {
+            c.int_range(&format!("promote[{i}].candidates"), p.candidates, 2, 32)
+                .rule(
+                    i == 0 || p.candidates <= self.promote[i - 1].candidates,
+                    &format!("promote[{i}].candidates"),
+                    format!("{}", p.candidates),
+                    "at most the previous level's candidates",
+                )
+                .rule(
+                    !p.seeds.is_empty(),
+                    &format!("promote[{i}].seeds"),
+                    "[]".into(),
+                    "list at least one seed",
+                );
+        }
         let q = &self.search;
         c.int_range(
             "search.max_beds_per_candidate",
@@ -411,6 +446,9 @@ impl StudyFile {
         if let Some(p) = self.verify_fidelity_path(path)? {
             super::fidelity::FidelityFile::load(&p)?;
         }
+        for p in self.promote_fidelity_paths(path)? {
+            super::fidelity::FidelityFile::load(&p)?;
+        }
         Ok(())
     }
 
@@ -420,6 +458,15 @@ impl StudyFile {
             .as_ref()
             .map(|v| self.preset_path(path, "verify.fidelity", &v.fidelity))
             .transpose()
+    }
+
+    /// The fidelity files of the `[[promote]]` levels, in order (resolved like `study.fidelity`).
+    pub fn promote_fidelity_paths(&self, path: &Path) -> Result<Vec<PathBuf>, ConfigError> {
+        self.promote
+            .iter()
+            .enumerate()
+            .map(|(i, p)| self.preset_path(path, &format!("promote[{i}].fidelity"), &p.fidelity))
+            .collect()
     }
 
     /// The fidelity file of `study.fidelity`: a path ending in `.toml` (relative to the study file), or a

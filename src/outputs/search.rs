@@ -13,6 +13,7 @@ use crate::plot::charts::{
     line_chart, scatter_chart, LabelledPoint, LineChart, ScatterChart, Series,
 };
 use crate::study::search::{SearchReport, LOCAL_RADIUS};
+use crate::study::promote::Promotion;
 use crate::study::verdict::Verdict;
 use crate::study::verify::Verification;
 use crate::study::{EvaluationRow, StudyPlan};
@@ -211,6 +212,58 @@ pub fn verification_text(v: &Verification) -> String {
     s
 }
 
+/// The `[[promote]]` section of `summary.md`: each level's designs, ranking and agreement with the
+/// level before.
+pub fn promotion_text(p: &Promotion, names: &[String]) -> String {
+    let mut s = format!(
+        "\n## Promotion\n\n{} screen candidates (study fidelity; the search's incumbent first).\n",
+        p.screen.len()
+    );
+    let vars = |x: &[f64]| {
+        names
+            .iter()
+            .zip(x)
+            .map(|(n, v)| format!("{n} {v:.2}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    for (i, l) in p.levels.iter().enumerate() {
+        s += &format!(
+            "\n### Level {} — fidelity `{}`, seeds {:?}\n\n| rank | design | mean objective | previous rank | difference to the previous top here (95 % CI) | there | signs agree |\n|---|---|---|---|---|---|---|\n",
+            i + 1,
+            l.fidelity,
+            l.seeds
+        );
+        for (rank, &j) in l.ranking.iter().enumerate() {
+            let d = &l.designs[j];
+            let diff = l.differences.iter().find(|x| x.design == j);
+            let g = |g: Option<&crate::optimize::PairedGain>| {
+                g.map_or("–".into(), |g| {
+                    format!("{} ({} … {})", fmt(g.mean), fmt(g.ci95_low), fmt(g.ci95_high))
+                })
+            };
+            s += &format!(
+                "| {} | {} | {} | {} | {} | {} | {} |\n",
+                rank + 1,
+                vars(&d.x),
+                d.mean.map_or("–".into(), fmt),
+                j + 1,
+                g(diff.and_then(|x| x.this.as_ref())),
+                g(diff.and_then(|x| x.previous.as_ref())),
+                diff.and_then(|x| x.signs_agree)
+                    .map_or("–".into(), |b| b.to_string())
+            );
+        }
+        s += &format!(
+            "\nKendall τ of the ranking against the previous level: {}; signs of the differences to the previous top agree in {} of {}.\n",
+            l.kendall_tau.map_or("–".into(), |t| format!("{t:.3}")),
+            l.sign_agreement.0,
+            l.sign_agreement.1
+        );
+    }
+    s
+}
+
 /// The verdict section of `summary.md`: the sentence, both paired differences and the noise behind them.
 pub fn verdict_text(v: &Verdict, r: &SearchReport) -> String {
     let mut s = format!("\n## Verdict\n\n{}.\n\n", v.sentence("`best`"));
@@ -369,6 +422,9 @@ pub fn summary_text(r: &SearchReport) -> String {
                 "within the seed spread σ"
             }
         );
+    }
+    if let Some(p) = &r.promotion {
+        s += &promotion_text(p, &r.variables);
     }
     if let Some(v) = &r.verification {
         s += &verification_text(v);

@@ -9,6 +9,7 @@ pub mod fidelity;
 pub mod paper_data;
 pub mod pareto;
 pub mod plan;
+pub mod promote;
 pub mod reproduce;
 pub mod search;
 pub mod stats;

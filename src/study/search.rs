@@ -20,6 +20,7 @@ use crate::config::design::DesignFile;
 use crate::config::fidelity::FidelitySection;
 use crate::config::study::StudyFile;
 use crate::objective::objective_std_error;
+use super::promote::{promote, Promotion};
 use super::verdict::Verdict;
 use crate::optimize::{EvalError, History, NoiseSettings, Outcome, PairedGain, Proposer, Scatter};
 use crate::pipeline::{EvalRequest, Provenance};
@@ -106,9 +107,16 @@ pub struct SearchReport {
     /// Seeds of the comparison beds 0, 1, … (`[search]`).
     #[serde(default)]
     pub bed_seeds: Vec<u64>,
-    /// Best − modified and best − literature over the fresh (spread) seeds, with the detectable difference.
+    /// Best − modified and best − literature at the finest level compared (the verification if the study
+    /// has one, else `screen_verdict`), with the detectable difference.
     #[serde(default)]
     pub verdict: Option<Verdict>,
+    /// The same over the fresh (spread) seeds at the study fidelity.
+    #[serde(default)]
+    pub screen_verdict: Option<Verdict>,
+    /// `[[promote]]`: the levels and the final best.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub promotion: Option<Promotion>,
     pub literature: AnchorStats,
     pub modified: AnchorStats,
     pub result: crate::optimize::SearchResult,
@@ -311,13 +319,22 @@ pub fn run_search(ev: &StudyEvaluator) -> anyhow::Result<SearchReport> {
         })
         .collect();
     rows.extend(history_rows(ev, &history, "search")?);
-    let best_x = result.best.map(|i| history.records[i].x.clone());
-    let best_outcome = result.best.map(|i| history.records[i].outcome.clone());
+    let promotion = match result.best {
+        Some(b) => promote(ev, &history, b, &mut rows)?,
+        None => None,
+    };
+    // The final best: the last promotion level's, else the search's incumbent.
+    let best_rec = match &promotion {
+        Some(p) => history.records.iter().position(|r| r.x == p.final_best),
+        None => result.best,
+    };
+    let best_x = best_rec.map(|i| history.records[i].x.clone());
+    let best_outcome = best_rec.map(|i| history.records[i].mean_outcome());
     let best_std_error = best_x.as_ref().and_then(|x| {
         let s = ev.cached_summary(&plan.request_at(x, ev.seed))?;
         objective_std_error(&plan.study.objective, &s)
     });
-    let local_scatter = result.best.and_then(|i| local_scatter(&history, i));
+    let local_scatter = best_rec.and_then(|i| local_scatter(&history, i));
     let mut best_fresh = Vec::new();
     let mut best_fresh_se = Vec::new();
     if let Some(x) = &best_x {
@@ -358,7 +375,7 @@ pub fn run_search(ev: &StudyEvaluator) -> anyhow::Result<SearchReport> {
             .collect()
     };
     let scatter = history.scatter;
-    let verdict = best_x.as_ref().map(|x| {
+    let screen_verdict = best_x.as_ref().map(|x| {
         let fresh = |a: &AnchorStats| with_se(&a.objective[1..], &a.std_errors[1..]);
         Verdict::of(
             &plan.fidelity.name,
@@ -371,10 +388,23 @@ pub fn run_search(ev: &StudyEvaluator) -> anyhow::Result<SearchReport> {
         )
     });
     let bed_seeds: Vec<u64> = (0..settings.noise.max_beds).map(|k| ev.bed_seed(k)).collect();
-    let verification = match (&plan.verify_fidelity, &plan.study.verify, &best_x) {
-        (Some(fidelity), Some(v), Some(x)) => Some(verify(ev, fidelity, &v.seeds, x, &mut rows)?),
+    // The finest level: `[verify]`, else the last promotion level.
+    let finest = match (&plan.verify_fidelity, &plan.study.verify, &promotion) {
+        (Some(f), Some(v), _) => Some((f.clone(), v.seeds.clone())),
+        (_, _, Some(p)) => Some((
+            p.finest.clone(),
+            plan.study.promote.last().map(|l| l.seeds.clone()).unwrap_or_default(),
+        )),
         _ => None,
     };
+    let verification = match (&finest, &best_x) {
+        (Some((fidelity, seeds)), Some(x)) => Some(verify(ev, fidelity, seeds, x, &mut rows)?),
+        _ => None,
+    };
+    let verdict = verification
+        .as_ref()
+        .and_then(|v| v.verdict.clone())
+        .or_else(|| screen_verdict.clone());
     for (i, r) in rows.iter_mut().enumerate() {
         r.n = i + 1;
     }
@@ -394,6 +424,8 @@ pub fn run_search(ev: &StudyEvaluator) -> anyhow::Result<SearchReport> {
         scatter,
         bed_seeds,
         verdict,
+        screen_verdict,
+        promotion,
         literature,
         modified,
         beats_modified_by_more_than_spread: result.best_feasible

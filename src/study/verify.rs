@@ -1,9 +1,14 @@
 //! The `[verify]` step of a search: the best design and both published designs re-ploughed at a finer
-//! fidelity on each verification seed, paired by bed.
+//! fidelity on each verification seed, paired by bed, with the verdict at that fidelity
+//! (`super::verdict`; the design-to-design scatter is measured at the study fidelity only, so here the
+//! intervals rest on the standard errors and, from three seeds on, the spread of the differences).
 
 use super::evaluator::{EvaluationRow, StudyEvaluator};
 use super::search::stop;
 use super::stats::Stat;
+use super::verdict::Verdict;
+use crate::objective::objective_std_error;
+use crate::optimize::Scatter;
 use crate::config::fidelity::FidelitySection;
 use crate::objective::catalogue::DRAFT_TOTAL;
 use serde::{Deserialize, Serialize};
@@ -13,6 +18,9 @@ use serde::{Deserialize, Serialize};
 pub struct VerifiedDesign {
     pub name: String,
     pub objective: Vec<Option<f64>>,
+    /// Standard error of each objective.
+    #[serde(default)]
+    pub std_error: Vec<Option<f64>>,
     pub feasible: Vec<bool>,
     pub draft_total_n: Vec<Option<f64>>,
 }
@@ -28,6 +36,9 @@ pub struct Verification {
     pub best_minus_modified: Option<Stat>,
     pub best_minus_literature: Option<Stat>,
     pub modified_minus_literature: Option<Stat>,
+    /// Best − modified and best − literature with their 95 % intervals at this fidelity.
+    #[serde(default)]
+    pub verdict: Option<Verdict>,
 }
 
 /// The `[verify]` step: the best design (`x`) and the two published designs as their files (so their
@@ -59,6 +70,7 @@ pub fn verify(
         .map(|(n, _)| VerifiedDesign {
             name: n.to_string(),
             objective: vec![],
+            std_error: vec![],
             feasible: vec![],
             draft_total_n: vec![],
         })
@@ -69,6 +81,8 @@ pub fn verify(
         let o = plan.outcome(&sum);
         let d = &mut out[i];
         d.objective.push(o.objective());
+        d.std_error
+            .push(objective_std_error(&plan.study.objective, &sum));
         d.feasible.push(o.is_feasible());
         d.draft_total_n
             .push(o.constraint(DRAFT_TOTAL).map(|c| c.value));
@@ -87,7 +101,26 @@ pub fn verify(
         });
     }
     let diff = |a: usize, b: usize| Stat::paired(&out[a].objective, &out[b].objective);
+    let vals = |d: &VerifiedDesign| -> Vec<Option<(f64, f64)>> {
+        d.objective
+            .iter()
+            .zip(&d.std_error)
+            .map(|(o, e)| o.map(|o| (o, e.unwrap_or(0.0))))
+            .collect()
+    };
+    let verdict = Verdict::of(
+        &fidelity.name,
+        seeds,
+        &vals(&out[0]),
+        &vals(&out[2]),
+        &vals(&out[1]),
+        Scatter::none(),
+        x.iter()
+            .zip(&plan.vector_of(&plan.modified))
+            .all(|(a, b)| a.to_bits() == b.to_bits()),
+    );
     Ok(Verification {
+        verdict: Some(verdict),
         fidelity: fidelity.clone(),
         seeds: seeds.to_vec(),
         best_minus_modified: diff(0, 2),
