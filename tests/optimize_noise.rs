@@ -143,7 +143,10 @@ fn check_every_gain_resolved(h: &History, r: &SearchResult) -> (usize, usize) {
             })
             .collect();
         assert_eq!(paired_gain(&beds, &tau).unwrap(), c.gain);
-        assert_eq!(c.incumbent, incumbent, "challenges are against the incumbent");
+        assert_eq!(
+            c.incumbent, incumbent,
+            "challenges are against the incumbent"
+        );
         if c.accepted {
             assert!(c.gain.ci95_low > 0.0, "{c:?}");
             incumbent = c.candidate;
@@ -175,7 +178,10 @@ fn real_steps_far_above_the_noise_are_found_and_every_gain_is_resolved() {
     assert_eq!(ev.calls.load(Ordering::SeqCst), r.evaluations);
     // The true gain found is ≥ 4.2 of 4.32 (the last 0.1 is near the noise: 3 pair SDs).
     assert!(bowl(&best.x) - bowl(&[0.4, 0.0]) > 4.2, "{:?}", best.x);
-    assert!(h.records.iter().any(|r| !r.beds.is_empty()), "extra beds were used");
+    assert!(
+        h.records.iter().any(|r| !r.beds.is_empty()),
+        "extra beds were used"
+    );
 }
 
 #[test]

@@ -186,7 +186,10 @@ fn search_writes_every_output_and_best_toml_is_a_design_file() {
         for f in ["mean", "std_error", "ci95_low", "ci95_high", "resolved"] {
             assert!(!v[k][f].is_null(), "verdict.{k}.{f}");
         }
-        let (lo, hi) = (v[k]["ci95_low"].as_f64().unwrap(), v[k]["ci95_high"].as_f64().unwrap());
+        let (lo, hi) = (
+            v[k]["ci95_low"].as_f64().unwrap(),
+            v[k]["ci95_high"].as_f64().unwrap(),
+        );
         assert!(lo <= hi);
     }
     assert!(v["detectable_difference"].as_f64().unwrap() > 0.0);
@@ -201,7 +204,13 @@ fn search_writes_every_output_and_best_toml_is_a_design_file() {
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let md = std::fs::read_to_string(out.join("summary.md")).unwrap();
-    for w in ["| best |", "| literature |", "| modified |", "Seed spread", "## Verdict"] {
+    for w in [
+        "| best |",
+        "| literature |",
+        "| modified |",
+        "Seed spread",
+        "## Verdict",
+    ] {
         assert!(md.contains(w), "summary.md lacks {w}");
     }
 }
@@ -454,7 +463,10 @@ fn promotion_levels_rank_the_best_candidates_at_finer_fidelities() {
     assert_eq!(s["verdict"]["fidelity"], "tiny");
     assert_eq!(s["verdict"]["seeds"], serde_json::json!([6, 7]));
     let csv = std::fs::read_to_string(out.join("evaluations.csv")).unwrap();
-    assert_eq!(csv.lines().filter(|l| l.contains(",promote,")).count(), 3 * 2 + 2 * 2);
+    assert_eq!(
+        csv.lines().filter(|l| l.contains(",promote,")).count(),
+        3 * 2 + 2 * 2
+    );
     let md = std::fs::read_to_string(out.join("summary.md")).unwrap();
     assert!(md.contains("## Promotion"), "{md}");
     // A level promoting more designs than the one before is refused with its field.

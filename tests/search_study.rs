@@ -120,19 +120,33 @@ fn bad_study_files_name_file_field_value_and_range() {
         ),
         (
             Box::new(|s: String| s + "\n[search]\nnoise_replicates = 1\n"),
-            vec!["search.noise_replicates", "1", "0 (no scatter estimate) or 2 … 64"],
+            vec![
+                "search.noise_replicates",
+                "1",
+                "0 (no scatter estimate) or 2 … 64",
+            ],
         ),
         (
             Box::new(|s: String| s + "\n[search]\njitter_fraction = 0.1\n"),
             vec!["search.jitter_fraction", "0.1", "(0, 0.05]"],
         ),
         (
-            Box::new(|s: String| s + "\n[search]\nmax_beds_per_candidate = 3\nbed_seeds = [40, 3]\n"),
-            vec!["search.bed_seeds", "3", "differ from study.seed, study.spread_seeds"],
+            Box::new(|s: String| {
+                s + "\n[search]\nmax_beds_per_candidate = 3\nbed_seeds = [40, 3]\n"
+            }),
+            vec![
+                "search.bed_seeds",
+                "3",
+                "differ from study.seed, study.spread_seeds",
+            ],
         ),
         (
             Box::new(|s: String| s + "\n[search]\nmax_beds_per_candidate = 3\nbed_seeds = [40]\n"),
-            vec!["search.bed_seeds", "1 seeds", "at least max_beds_per_candidate − 1"],
+            vec![
+                "search.bed_seeds",
+                "1 seeds",
+                "at least max_beds_per_candidate − 1",
+            ],
         ),
     ];
     for (k, (edit, want)) in cases.iter().enumerate() {

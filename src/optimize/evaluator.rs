@@ -84,7 +84,12 @@ impl Outcome {
         }
         let n = beds.len() as f64;
         let objective = beds.iter().filter_map(|o| o.objective()).sum::<f64>() / n;
-        let se = beds.iter().map(|o| o.objective_se().powi(2)).sum::<f64>().sqrt() / n;
+        let se = beds
+            .iter()
+            .map(|o| o.objective_se().powi(2))
+            .sum::<f64>()
+            .sqrt()
+            / n;
         let mut constraints = first.constraints().to_vec();
         for c in constraints.iter_mut() {
             c.value = beds
@@ -98,7 +103,15 @@ impl Outcome {
             constraints,
             objective_se: beds
                 .iter()
-                .any(|o| matches!(o, Outcome::Evaluated { objective_se: Some(_), .. }))
+                .any(|o| {
+                    matches!(
+                        o,
+                        Outcome::Evaluated {
+                            objective_se: Some(_),
+                            ..
+                        }
+                    )
+                })
                 .then_some(se),
         }
     }

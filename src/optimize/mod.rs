@@ -25,6 +25,16 @@
 //! simplex of the nearest evaluated designs around the best one, for a few iterations; then
 //! sub-steps resume. `Strategy::PenaltyNelderMead` runs Nelder–Mead alone (the baseline).
 //!
+//! **Noise** (`noise`). Every design's k-th bed is the same (common random numbers). The search
+//! stands on an incumbent that moves only on a resolved gain: a feasible candidate that looks
+//! better is compared with it paired over shared beds, beds added to both while the 95 % interval
+//! straddles 0 and could still resolve (up to `NoiseSettings::max_beds`); the design-to-design
+//! scatter on one bed comes from jittered replicates of the first anchor. The trust region is
+//! centred on the incumbent and accepts a step only if the trial became the incumbent;
+//! Nelder–Mead sees each design's mean over its beds. Every bed evaluation counts against the
+//! budget. With the default settings (one bed, no replicates) every evaluation is taken as exact
+//! and the incumbent is the best design so far.
+//!
 //! **Bookkeeping.** Every proposal is a [`Record`] (physical and scaled vector, outcome, whether
 //! it was evaluated, which step proposed it); a bit-identical design is never evaluated twice;
 //! every choice depends only on outcomes in a fixed order, so a search is deterministic on any

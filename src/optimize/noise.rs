@@ -249,8 +249,13 @@ mod tests {
     /// ν = V² / ((0.016667)²/3) = 7.68 → t(7) = 2.365; CI 0.4 ± 0.386202 = [0.013798, 0.786202].
     #[test]
     fn paired_ci_matches_hand_computation() {
-        let tau = Scatter::estimate(&[(1.0, Some(0.1)), (1.2, Some(0.1)), (0.8, Some(0.1)), (1.0, Some(0.1))])
-            .unwrap();
+        let tau = Scatter::estimate(&[
+            (1.0, Some(0.1)),
+            (1.2, Some(0.1)),
+            (0.8, Some(0.1)),
+            (1.0, Some(0.1)),
+        ])
+        .unwrap();
         assert!((tau.variance - 0.016_666_666_7).abs() < 1e-9, "{tau:?}");
         assert_eq!(tau.dof, 3);
         let g = paired_gain(&[bed(1.3, 1.0, 0.1), bed(1.5, 1.0, 0.1)], &tau).unwrap();
@@ -262,9 +267,15 @@ mod tests {
         assert!(g.is_gain() && g.resolved);
         // Three beds whose differences scatter more than the model says: the sample variance is used
         // with 2 dof. d = 0, 1, 2: s = 1, SE = 1/√3 = 0.57735, t(2) = 4.303.
-        let g = paired_gain(&[bed(1.0, 1.0, 0.0), bed(2.0, 1.0, 0.0), bed(3.0, 1.0, 0.0)], &Scatter::none())
-            .unwrap();
-        assert!((g.std_error - 0.577_350_27).abs() < 1e-8 && g.t == 4.303, "{g:?}");
+        let g = paired_gain(
+            &[bed(1.0, 1.0, 0.0), bed(2.0, 1.0, 0.0), bed(3.0, 1.0, 0.0)],
+            &Scatter::none(),
+        )
+        .unwrap();
+        assert!(
+            (g.std_error - 0.577_350_27).abs() < 1e-8 && g.t == 4.303,
+            "{g:?}"
+        );
         assert!(!g.resolved);
         // No noise at all: any positive difference is a gain.
         let g = paired_gain(&[bed(1.0 + 1e-9, 1.0, 0.0)], &Scatter::none()).unwrap();
@@ -274,9 +285,7 @@ mod tests {
     #[test]
     fn sequential_rule_adds_beds_only_while_a_gain_is_possible() {
         let tau = Scatter::none();
-        let g = |d: f64, n: usize| {
-            paired_gain(&vec![bed(1.0 + d, 1.0, 0.1); n], &tau).unwrap()
-        };
+        let g = |d: f64, n: usize| paired_gain(&vec![bed(1.0 + d, 1.0, 0.1); n], &tau).unwrap();
         // SE on one bed 0.1414, half-width 0.277: d = 0.5 is a gain at once.
         assert_eq!(next_action(&g(0.5, 1), 4), NextAction::Gain);
         // d = 0.2 is not yet resolved; at 4 beds the half-width would be 0.139 < 0.2: more beds.

@@ -267,12 +267,11 @@ impl<E: Evaluator> Oracle<'_, '_, E> {
             .collect();
         let results = self.p.evaluator.evaluate_on_beds(&xs);
         for (&r, res) in rs.iter().zip(results) {
-            let o = res.map_err(|source| {
-                Stop::Error(SearchError::Evaluation { record: r, source })
-            })?;
-            let o = o.sanitized().map_err(|reason| {
-                Stop::Error(SearchError::InvalidOutcome { record: r, reason })
-            })?;
+            let o =
+                res.map_err(|source| Stop::Error(SearchError::Evaluation { record: r, source }))?;
+            let o = o
+                .sanitized()
+                .map_err(|reason| Stop::Error(SearchError::InvalidOutcome { record: r, reason }))?;
             self.history.records[r].beds.push(o);
             self.used += 1;
         }
@@ -438,9 +437,7 @@ pub fn search_into<E: Evaluator>(
     for (i, r) in history.records.iter().enumerate() {
         memo.entry(bits(&r.x)).or_insert(i);
     }
-    let incumbent = history
-        .best(&s.penalty, &s.limit_overrides)
-        .map(|b| b.0);
+    let incumbent = history.best(&s.penalty, &s.limit_overrides).map(|b| b.0);
     let tau = history.scatter.unwrap_or_else(Scatter::none);
     let mut o = Oracle {
         p,

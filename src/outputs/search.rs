@@ -12,8 +12,8 @@ use crate::pipeline::Provenance;
 use crate::plot::charts::{
     line_chart, scatter_chart, LabelledPoint, LineChart, ScatterChart, Series,
 };
-use crate::study::search::{SearchReport, LOCAL_RADIUS};
 use crate::study::promote::Promotion;
+use crate::study::search::{SearchReport, LOCAL_RADIUS};
 use crate::study::verdict::Verdict;
 use crate::study::verify::Verification;
 use crate::study::{EvaluationRow, StudyPlan};
@@ -239,7 +239,12 @@ pub fn promotion_text(p: &Promotion, names: &[String]) -> String {
             let diff = l.differences.iter().find(|x| x.design == j);
             let g = |g: Option<&crate::optimize::PairedGain>| {
                 g.map_or("–".into(), |g| {
-                    format!("{} ({} … {})", fmt(g.mean), fmt(g.ci95_low), fmt(g.ci95_high))
+                    format!(
+                        "{} ({} … {})",
+                        fmt(g.mean),
+                        fmt(g.ci95_low),
+                        fmt(g.ci95_high)
+                    )
                 })
             };
             s += &format!(

@@ -118,7 +118,8 @@ fn screen(history: &History, best: usize, k: usize) -> Vec<LevelDesign> {
         .filter(|(i, r)| *i != best && r.evaluated && r.proposer != Proposer::Replicate)
         .filter_map(|(i, r)| {
             let o = r.mean_outcome();
-            o.is_feasible().then(|| (o.objective().unwrap_or(f64::NAN), i))
+            o.is_feasible()
+                .then(|| (o.objective().unwrap_or(f64::NAN), i))
         })
         .collect();
     order.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
@@ -235,7 +236,10 @@ pub fn promote(
                 }
             })
             .collect();
-        let judged = differences.iter().filter(|d| d.signs_agree.is_some()).count();
+        let judged = differences
+            .iter()
+            .filter(|d| d.signs_agree.is_some())
+            .count();
         let agree = differences
             .iter()
             .filter(|d| d.signs_agree == Some(true))
@@ -268,7 +272,10 @@ mod tests {
     #[test]
     fn kendall_tau_by_hand() {
         // Same order: 1; reversed: −1; one swap of three (pairs: 3, one discordant): (2 − 1)/3.
-        assert_eq!(kendall_tau(&[3.0, 2.0, 1.0], &[30.0, 20.0, 10.0]), Some(1.0));
+        assert_eq!(
+            kendall_tau(&[3.0, 2.0, 1.0], &[30.0, 20.0, 10.0]),
+            Some(1.0)
+        );
         assert_eq!(kendall_tau(&[3.0, 2.0, 1.0], &[1.0, 2.0, 3.0]), Some(-1.0));
         let t = kendall_tau(&[3.0, 2.0, 1.0], &[2.0, 3.0, 1.0]).unwrap();
         assert!((t - 1.0 / 3.0).abs() < 1e-12);

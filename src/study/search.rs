@@ -1,10 +1,12 @@
 //! The design search of a study (docs/design.md §8–9), as `mbopt search` runs it: (1) both anchors (the
-//! literature and modified design files) on the study seed and on every spread seed; the pooled sample
-//! standard deviation of the objective over those seeds is the seed spread σ, reported beside every
-//! improvement and used as the trust-region `min_gain`; (2) the optimizer (`crate::optimize::search`)
-//! with every design on the study seed's bed (common random numbers); (3) the best design re-evaluated on
-//! the spread seeds, so best, literature and modified are compared on fresh beds; (4) the optional
-//! `[verify]` step at a finer fidelity (`super::verify`).
+//! literature and modified design files) on the study seed and on every spread seed (the pooled sample
+//! standard deviation over those seeds is the seed spread σ, reported); (2) the optimizer
+//! (`crate::optimize::search`) with the `[search]` noise settings: every design's k-th bed is the same seed
+//! (bed 0 the study seed), candidates compared with the incumbent over shared beds, only resolved gains
+//! accepted, the design-to-design scatter from jittered replicates; (3) the optional `[[promote]]` levels
+//! (`super::promote`); (4) the final best on the spread seeds, so best, literature and modified are compared
+//! on fresh beds (the verdict, `super::verdict`); (5) the finest level's verification (`super::verify`:
+//! `[verify]`, else the last promotion level).
 //!
 //! Anchors in variable space: both published designs share Table 1's γ0, θ0, Δθ, q and Δh; the literature
 //! anchor takes the modified profile's tip-ellipse semi-axes from their through-C defaults
@@ -14,14 +16,14 @@
 
 use super::evaluator::{history_rows, EvaluationRow, StudyEvaluator};
 use super::plan::StudyPlan;
+use super::promote::{promote, Promotion};
 use super::stats::{pooled_std, sample_std, Stat};
+use super::verdict::Verdict;
 use super::verify::{verify, Verification};
 use crate::config::design::DesignFile;
 use crate::config::fidelity::FidelitySection;
 use crate::config::study::StudyFile;
 use crate::objective::objective_std_error;
-use super::promote::{promote, Promotion};
-use super::verdict::Verdict;
 use crate::optimize::{EvalError, History, NoiseSettings, Outcome, PairedGain, Proposer, Scatter};
 use crate::pipeline::{EvalRequest, Provenance};
 use serde::{Deserialize, Serialize};
@@ -384,16 +386,24 @@ pub fn run_search(ev: &StudyEvaluator) -> anyhow::Result<SearchReport> {
             &fresh(&stats[1]),
             &fresh(&stats[0]),
             scatter.unwrap_or_else(Scatter::none),
-            x.iter().zip(&stats[1].x).all(|(a, b)| a.to_bits() == b.to_bits()),
+            x.iter()
+                .zip(&stats[1].x)
+                .all(|(a, b)| a.to_bits() == b.to_bits()),
         )
     });
-    let bed_seeds: Vec<u64> = (0..settings.noise.max_beds).map(|k| ev.bed_seed(k)).collect();
+    let bed_seeds: Vec<u64> = (0..settings.noise.max_beds)
+        .map(|k| ev.bed_seed(k))
+        .collect();
     // The finest level: `[verify]`, else the last promotion level.
     let finest = match (&plan.verify_fidelity, &plan.study.verify, &promotion) {
         (Some(f), Some(v), _) => Some((f.clone(), v.seeds.clone())),
         (_, _, Some(p)) => Some((
             p.finest.clone(),
-            plan.study.promote.last().map(|l| l.seeds.clone()).unwrap_or_default(),
+            plan.study
+                .promote
+                .last()
+                .map(|l| l.seeds.clone())
+                .unwrap_or_default(),
         )),
         _ => None,
     };

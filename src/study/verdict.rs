@@ -112,7 +112,9 @@ mod tests {
         let g = v.best_minus_modified.unwrap();
         assert!((g.mean - 0.3).abs() < 1e-12 && (g.std_error - 0.05).abs() < 1e-12);
         assert!((v.detectable_difference.unwrap() - 0.098).abs() < 1e-12);
-        assert!(v.sentence("X").starts_with("design X beats the modified design by 0.3000"));
+        assert!(v
+            .sentence("X")
+            .starts_with("design X beats the modified design by 0.3000"));
         // The literature design failed on the second bed: one pair.
         assert_eq!(v.best_minus_literature.unwrap().n, 1);
         let tie = Verdict::of(
@@ -125,8 +127,8 @@ mod tests {
             false,
         );
         assert!(tie.best_minus_literature.is_none());
-        assert!(tie
-            .sentence("X")
-            .starts_with("no design within these bounds beats the modified design by more than 0.1480"));
+        assert!(tie.sentence("X").starts_with(
+            "no design within these bounds beats the modified design by more than 0.1480"
+        ));
     }
 }

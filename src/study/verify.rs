@@ -7,10 +7,10 @@ use super::evaluator::{EvaluationRow, StudyEvaluator};
 use super::search::stop;
 use super::stats::Stat;
 use super::verdict::Verdict;
-use crate::objective::objective_std_error;
-use crate::optimize::Scatter;
 use crate::config::fidelity::FidelitySection;
 use crate::objective::catalogue::DRAFT_TOTAL;
+use crate::objective::objective_std_error;
+use crate::optimize::Scatter;
 use serde::{Deserialize, Serialize};
 
 /// One design of the verification: per verification seed, its objective and whether it met the limits.
