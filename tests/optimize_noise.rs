@@ -319,3 +319,26 @@ fn killed_noisy_search_resumes_without_redoing_evaluations() {
         assert_eq!(r, r_ref);
     }
 }
+
+#[test]
+fn exact_settings_ignore_standard_errors() {
+    // One bed, no replicates: the incumbent is the best so far even when every evaluation reports a
+    // standard error far above the differences (as a deterministic search, e.g. `mbopt pareto`).
+    let ev = Noisy::new(bowl, 0.0, 0.0, 3);
+    struct Loud<'a>(&'a Noisy);
+    impl Evaluator for Loud<'_> {
+        fn evaluate(&self, x: &[f64]) -> Result<Outcome, EvalError> {
+            let mut o = self.0.at(x, 0);
+            if let Outcome::Evaluated { objective_se, .. } = &mut o {
+                *objective_se = Some(100.0);
+            }
+            Ok(o)
+        }
+    }
+    let mut s = settings(40);
+    s.noise = NoiseSettings::default();
+    let (h, r) = run(&Loud(&ev), &s).unwrap();
+    let best = h.best(&s.penalty, &s.limit_overrides).unwrap().0;
+    assert_eq!(r.best, Some(best));
+    assert!(r.trust_accepted > 0 && h.comparisons.iter().any(|c| c.accepted));
+}

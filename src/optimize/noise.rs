@@ -45,6 +45,14 @@ impl Default for NoiseSettings {
     }
 }
 
+impl NoiseSettings {
+    /// One bed and no replicates: every evaluation is taken as exact (standard errors ignored), so
+    /// the incumbent is simply the best design so far.
+    pub fn is_exact(&self) -> bool {
+        self.max_beds == 1 && self.replicates == 0
+    }
+}
+
 /// The design-to-design scatter on one bed, estimated from replicates.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Scatter {

@@ -278,18 +278,26 @@ impl<E: Evaluator> Oracle<'_, '_, E> {
         Ok(())
     }
 
-    /// Paired bed data of records `a` and `b` over their shared beds (`None` if a bed failed).
+    /// Paired bed data of records `a` and `b` over their shared beds (`None` if a bed failed);
+    /// standard errors 0 when the noise settings take evaluations as exact.
     fn pairs(&self, a: usize, b: usize) -> Option<Vec<BedPair>> {
         let (ra, rb) = (&self.history.records[a], &self.history.records[b]);
         let n = ra.bed_count().min(rb.bed_count());
+        let se = |o: &Outcome| {
+            if self.s.noise.is_exact() {
+                0.0
+            } else {
+                o.objective_se()
+            }
+        };
         (0..n)
             .map(|k| {
                 let (oa, ob) = (ra.bed(k)?, rb.bed(k)?);
                 Some(BedPair {
                     a: oa.objective()?,
-                    se_a: oa.objective_se(),
+                    se_a: se(oa),
                     b: ob.objective()?,
-                    se_b: ob.objective_se(),
+                    se_b: se(ob),
                 })
             })
             .collect()
