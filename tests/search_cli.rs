@@ -170,10 +170,30 @@ fn search_writes_every_output_and_best_toml_is_a_design_file() {
     assert_eq!(s["backend"], "synthetic");
     let evals = s["result"]["evaluations"].as_u64().unwrap();
     assert!((5..=14).contains(&evals), "{evals}");
-    // CSV: header + 2 anchors × 3 seeds + every search record + 2 fresh-seed re-evaluations.
+    // CSV: header + 2 anchors × 3 seeds + every search record on each of its beds + 2 fresh-seed
+    // re-evaluations.
     let csv = std::fs::read_to_string(out.join("evaluations.csv")).unwrap();
-    let records = s["history"]["records"].as_array().unwrap().len();
+    let records: usize = s["history"]["records"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| 1 + r["beds"].as_array().map_or(0, |b| b.len()))
+        .sum();
     assert_eq!(csv.lines().count(), 1 + 6 + records + 2);
+    // The verdict: both paired differences with their intervals, and the detectable difference.
+    let v = &s["verdict"];
+    for k in ["best_minus_modified", "best_minus_literature"] {
+        for f in ["mean", "std_error", "ci95_low", "ci95_high", "resolved"] {
+            assert!(!v[k][f].is_null(), "verdict.{k}.{f}");
+        }
+        let (lo, hi) = (
+            v[k]["ci95_low"].as_f64().unwrap(),
+            v[k]["ci95_high"].as_f64().unwrap(),
+        );
+        assert!(lo <= hi);
+    }
+    assert!(v["detectable_difference"].as_f64().unwrap() > 0.0);
+    assert!(s["scatter"]["dof"].as_u64().unwrap() >= 1, "replicates ran");
     // best.toml is a valid, constructible design file with the reported variables.
     let best = mbopt::config::design::DesignFile::load(&out.join("best.toml")).unwrap();
     let bx = s["best_x"].as_array().unwrap();
@@ -184,7 +204,13 @@ fn search_writes_every_output_and_best_toml_is_a_design_file() {
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let md = std::fs::read_to_string(out.join("summary.md")).unwrap();
-    for w in ["| best |", "| literature |", "| modified |", "Seed spread"] {
+    for w in [
+        "| best |",
+        "| literature |",
+        "| modified |",
+        "Seed spread",
+        "## Verdict",
+    ] {
         assert!(md.contains(w), "summary.md lacks {w}");
     }
 }
@@ -398,4 +424,61 @@ fn verify_section_reevaluates_best_and_anchors_at_the_finer_fidelity() {
         };
         assert!(err.contains(want) && err.contains("bad.toml"), "{err}");
     }
+}
+
+#[test]
+fn promotion_levels_rank_the_best_candidates_at_finer_fidelities() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = study(dir.path(), 14);
+    let micro = root().join("configs/fidelity/micro.toml");
+    let tiny = root().join("configs/fidelity/tiny.toml");
+    let text = std::fs::read_to_string(&p).unwrap()
+        + &format!(
+            "\n[[promote]]\nfidelity = \"{}\"\ncandidates = 3\nseeds = [4, 5]\n\n[[promote]]\nfidelity = \"{}\"\ncandidates = 2\nseeds = [6, 7]\n",
+            micro.display(),
+            tiny.display()
+        );
+    std::fs::write(&p, text).unwrap();
+    search(&p, 0).unwrap();
+    let out = dir.path().join("out");
+    let s = summary(&out);
+    let pr = &s["promotion"];
+    let levels = pr["levels"].as_array().unwrap();
+    assert_eq!(levels.len(), 2);
+    assert_eq!(levels[0]["designs"].as_array().unwrap().len(), 3);
+    assert_eq!(levels[1]["designs"].as_array().unwrap().len(), 2);
+    // Level 2 takes level 1's best two, in level 1's ranking order.
+    let r0 = levels[0]["ranking"].as_array().unwrap();
+    for k in 0..2 {
+        let i = r0[k].as_u64().unwrap() as usize;
+        assert_eq!(levels[1]["designs"][k]["x"], levels[0]["designs"][i]["x"]);
+    }
+    let tau = levels[0]["kendall_tau"].as_f64().unwrap();
+    assert!((-1.0..=1.0).contains(&tau));
+    // The final best is level 2's top, verified with both anchors at the finest level (tiny).
+    let top = levels[1]["ranking"][0].as_u64().unwrap() as usize;
+    assert_eq!(pr["final_best"], levels[1]["designs"][top]["x"]);
+    assert_eq!(s["best_x"], pr["final_best"]);
+    assert_eq!(s["verification"]["fidelity"]["name"], "tiny");
+    assert_eq!(s["verdict"]["fidelity"], "tiny");
+    assert_eq!(s["verdict"]["seeds"], serde_json::json!([6, 7]));
+    let csv = std::fs::read_to_string(out.join("evaluations.csv")).unwrap();
+    assert_eq!(
+        csv.lines().filter(|l| l.contains(",promote,")).count(),
+        3 * 2 + 2 * 2
+    );
+    let md = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    assert!(md.contains("## Promotion"), "{md}");
+    // A level promoting more designs than the one before is refused with its field.
+    let t = std::fs::read_to_string(&p)
+        .unwrap()
+        .replace("candidates = 2", "candidates = 5");
+    let q = dir.path().join("bad.toml");
+    std::fs::write(&q, t).unwrap();
+    let o = mbopt(&["search", q.to_str().unwrap()]).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("promote[1].candidates") && err.contains("bad.toml"),
+        "{err}"
+    );
 }

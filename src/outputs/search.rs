@@ -12,7 +12,9 @@ use crate::pipeline::Provenance;
 use crate::plot::charts::{
     line_chart, scatter_chart, LabelledPoint, LineChart, ScatterChart, Series,
 };
+use crate::study::promote::Promotion;
 use crate::study::search::{SearchReport, LOCAL_RADIUS};
+use crate::study::verdict::Verdict;
 use crate::study::verify::Verification;
 use crate::study::{EvaluationRow, StudyPlan};
 use anyhow::{Context, Result};
@@ -210,6 +212,100 @@ pub fn verification_text(v: &Verification) -> String {
     s
 }
 
+/// The `[[promote]]` section of `summary.md`: each level's designs, ranking and agreement with the
+/// level before.
+pub fn promotion_text(p: &Promotion, names: &[String]) -> String {
+    let mut s = format!(
+        "\n## Promotion\n\n{} screen candidates (study fidelity; the search's incumbent first).\n",
+        p.screen.len()
+    );
+    let vars = |x: &[f64]| {
+        names
+            .iter()
+            .zip(x)
+            .map(|(n, v)| format!("{n} {v:.2}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    for (i, l) in p.levels.iter().enumerate() {
+        s += &format!(
+            "\n### Level {} — fidelity `{}`, seeds {:?}\n\n| rank | design | mean objective | previous rank | difference to the previous top here (95 % CI) | there | signs agree |\n|---|---|---|---|---|---|---|\n",
+            i + 1,
+            l.fidelity,
+            l.seeds
+        );
+        for (rank, &j) in l.ranking.iter().enumerate() {
+            let d = &l.designs[j];
+            let diff = l.differences.iter().find(|x| x.design == j);
+            let g = |g: Option<&crate::optimize::PairedGain>| {
+                g.map_or("–".into(), |g| {
+                    format!(
+                        "{} ({} … {})",
+                        fmt(g.mean),
+                        fmt(g.ci95_low),
+                        fmt(g.ci95_high)
+                    )
+                })
+            };
+            s += &format!(
+                "| {} | {} | {} | {} | {} | {} | {} |\n",
+                rank + 1,
+                vars(&d.x),
+                d.mean.map_or("–".into(), fmt),
+                j + 1,
+                g(diff.and_then(|x| x.this.as_ref())),
+                g(diff.and_then(|x| x.previous.as_ref())),
+                diff.and_then(|x| x.signs_agree)
+                    .map_or("–".into(), |b| b.to_string())
+            );
+        }
+        s += &format!(
+            "\nKendall τ of the ranking against the previous level: {}; signs of the differences to the previous top agree in {} of {}.\n",
+            l.kendall_tau.map_or("–".into(), |t| format!("{t:.3}")),
+            l.sign_agreement.0,
+            l.sign_agreement.1
+        );
+    }
+    s
+}
+
+/// The verdict section of `summary.md`: the sentence, both paired differences and the noise behind them.
+pub fn verdict_text(v: &Verdict, r: &SearchReport) -> String {
+    let mut s = format!("\n## Verdict\n\n{}.\n\n", v.sentence("`best`"));
+    if v.best_is_modified {
+        s += "The best design is the modified anchor itself: no candidate's gain over it was resolved during the search.\n\n";
+    }
+    s += "| paired over fresh seeds | mean | SE | 95 % CI | beds | resolved |\n|---|---|---|---|---|---|\n";
+    for (name, g) in [
+        ("best − modified", &v.best_minus_modified),
+        ("best − literature", &v.best_minus_literature),
+    ] {
+        if let Some(g) = g {
+            s += &format!(
+                "| {name} | {} | {} | {} … {} | {} | {} |\n",
+                fmt(g.mean),
+                fmt(g.std_error),
+                fmt(g.ci95_low),
+                fmt(g.ci95_high),
+                g.n,
+                g.resolved
+            );
+        }
+    }
+    s += &format!(
+        "\nNoise: within-evaluation standard errors plus the design-to-design scatter on one bed τ̂ = {} \
+         (replicates: sample variance {}, mean within-evaluation variance {}, {} dof); seed spread at the anchors σ = {}. \
+         Detectable difference (t·SE of best − modified): {}.\n",
+        fmt(v.scatter.std()),
+        fmt(v.scatter.sample_variance),
+        fmt(v.scatter.within_variance),
+        v.scatter.dof,
+        fmt(r.seed_spread),
+        v.detectable_difference.map_or("–".into(), fmt)
+    );
+    s
+}
+
 /// `summary.md`: best vs literature vs modified with the seed spread.
 pub fn summary_text(r: &SearchReport) -> String {
     let mut s = format!(
@@ -294,6 +390,9 @@ pub fn summary_text(r: &SearchReport) -> String {
             o.is_feasible()
         );
     }
+    if let Some(v) = &r.verdict {
+        s += &verdict_text(v, r);
+    }
     s += &format!(
         "\nBest − modified on the fresh seeds: {} (σ = {}): {}.\n",
         fmt(r.gain_fresh_over_modified.unwrap_or(f64::NAN)),
@@ -329,6 +428,9 @@ pub fn summary_text(r: &SearchReport) -> String {
             }
         );
     }
+    if let Some(p) = &r.promotion {
+        s += &promotion_text(p, &r.variables);
+    }
     if let Some(v) = &r.verification {
         s += &verification_text(v);
     }
@@ -344,18 +446,30 @@ pub fn summary_text(r: &SearchReport) -> String {
         s += "\n";
     }
     s += &format!(
-        "\nStop: {:?}; trust-region steps {} proposed, {} accepted; final radius {:.3e}.\n\n## Improvements (feasible, study seed)\n\n| evaluation | objective | gain over modified | seed spread σ |\n|---|---|---|---|\n",
+        "\nStop: {:?}; trust-region steps {} proposed, {} accepted; final radius {:.3e}.\n\n## Improvements (resolved gains of the incumbent)\n\n\
+         Each is a candidate whose paired gain over the incumbent on shared beds had its 95 % lower bound above 0.\n\n\
+         | record | objective (mean over its beds) | gain over the incumbent | 95 % CI | beds |\n|---|---|---|---|---|\n",
         r.result.stop, r.result.trust_steps, r.result.trust_accepted, r.result.trust_radius
     );
     for i in &r.improvements {
         s += &format!(
-            "| {} | {} | {} | {} |\n",
+            "| {} | {} | {} ± {} | {} … {} | {} |\n",
             i.evaluation,
             fmt(i.objective),
-            fmt(i.gain_over_modified),
-            fmt(i.seed_spread)
+            fmt(i.gain.mean),
+            fmt(i.gain.std_error),
+            fmt(i.gain.ci95_low),
+            fmt(i.gain.ci95_high),
+            i.gain.n
         );
     }
+    let challenges = r.history.comparisons.len();
+    let extra: usize = r.history.records.iter().map(|x| x.beds.len()).sum();
+    s += &format!(
+        "\n{challenges} apparent gains challenged the incumbent, {} resolved; {extra} evaluations on extra beds (seeds {:?}).\n",
+        r.improvements.len(),
+        r.bed_seeds
+    );
     s
 }
 

@@ -10,9 +10,11 @@ pub mod fidelity;
 pub mod paper_data;
 pub mod pareto;
 pub mod plan;
+pub mod promote;
 pub mod reproduce;
 pub mod search;
 pub mod stats;
+pub mod verdict;
 pub mod verify;
 
 pub use evaluator::{EvaluationRow, ProgressState, StudyEvaluator};

@@ -1,10 +1,12 @@
 //! The design search of a study (docs/design.md §8–9), as `mbopt search` runs it: (1) both anchors (the
-//! literature and modified design files) on the study seed and on every spread seed; the pooled sample
-//! standard deviation of the objective over those seeds is the seed spread σ, reported beside every
-//! improvement and used as the trust-region `min_gain`; (2) the optimizer (`crate::optimize::search`)
-//! with every design on the study seed's bed (common random numbers); (3) the best design re-evaluated on
-//! the spread seeds, so best, literature and modified are compared on fresh beds; (4) the optional
-//! `[verify]` step at a finer fidelity (`super::verify`).
+//! literature and modified design files) on the study seed and on every spread seed (the pooled sample
+//! standard deviation over those seeds is the seed spread σ, reported); (2) the optimizer
+//! (`crate::optimize::search`) with the `[search]` noise settings: every design's k-th bed is the same seed
+//! (bed 0 the study seed), candidates compared with the incumbent over shared beds, only resolved gains
+//! accepted, the design-to-design scatter from jittered replicates; (3) the optional `[[promote]]` levels
+//! (`super::promote`); (4) the final best on the spread seeds, so best, literature and modified are compared
+//! on fresh beds (the verdict, `super::verdict`); (5) the finest level's verification (`super::verify`:
+//! `[verify]`, else the last promotion level).
 //!
 //! Anchors in variable space: both published designs share Table 1's γ0, θ0, Δθ, q and Δh. With
 //! `base = "modified"` the literature anchor takes the modified profile's tip-ellipse semi-axes from their
@@ -17,13 +19,15 @@
 
 use super::evaluator::{history_rows, EvaluationRow, StudyEvaluator};
 use super::plan::StudyPlan;
+use super::promote::{promote, Promotion};
 use super::stats::{pooled_std, sample_std, Stat};
+use super::verdict::Verdict;
 use super::verify::{verify, Verification};
 use crate::config::design::DesignFile;
 use crate::config::fidelity::FidelitySection;
 use crate::config::study::StudyFile;
 use crate::objective::objective_std_error;
-use crate::optimize::{EvalError, History, Outcome};
+use crate::optimize::{EvalError, History, NoiseSettings, Outcome, PairedGain, Proposer, Scatter};
 use crate::pipeline::{EvalRequest, Provenance};
 use serde::{Deserialize, Serialize};
 
@@ -38,21 +42,24 @@ pub struct AnchorStats {
     pub outcome: Outcome,
     /// Standard error of the study-seed objective within its one evaluation (tracer counting and slabs).
     pub std_error: Option<f64>,
+    /// Standard error of the objective per seed (aligned with `seeds`).
+    #[serde(default)]
+    pub std_errors: Vec<Option<f64>>,
     /// Mean and sample std of the objective over the fresh (spread) seeds.
     /// (`None` when no fresh seed gave an objective).
     pub fresh_mean: Option<f64>,
     pub fresh_std: f64,
 }
 
-/// A new best feasible design during the search, with the seed spread to judge it by.
+/// A resolved gain: the search's incumbent moved to a new design.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Improvement {
-    /// Search evaluation number (1-based, in proposal order).
+    /// Search record number (1-based, in proposal order) of the new incumbent.
     pub evaluation: usize,
+    /// Its mean objective over the beds it was evaluated on.
     pub objective: f64,
-    /// Gain over the best modified-anchor objective on the study seed.
-    pub gain_over_modified: f64,
-    pub seed_spread: f64,
+    /// Paired gain over the previous incumbent on their shared beds (lower 95 % bound > 0).
+    pub gain: PairedGain,
 }
 
 /// Radius, in scaled units (each variable's range = 1), of the neighbourhood of the best design whose
@@ -68,7 +75,7 @@ pub fn local_scatter(history: &History, best: usize) -> Option<Stat> {
     let v: Vec<f64> = history
         .records
         .iter()
-        .filter(|r| r.evaluated && r.stage == b.stage)
+        .filter(|r| r.evaluated && r.stage == b.stage && r.proposer != Proposer::Replicate)
         .filter(|r| {
             r.u.iter()
                 .zip(&b.u)
@@ -99,6 +106,22 @@ pub struct SearchReport {
     pub executor: String,
     /// Pooled sample std of the objective over the anchors' seeds (study seed + spread seeds).
     pub seed_spread: f64,
+    /// Design-to-design scatter on the study seed's bed, from the replicates (`[search]`).
+    #[serde(default)]
+    pub scatter: Option<Scatter>,
+    /// Seeds of the comparison beds 0, 1, … (`[search]`).
+    #[serde(default)]
+    pub bed_seeds: Vec<u64>,
+    /// Best − modified and best − literature at the finest level compared (the verification if the study
+    /// has one, else `screen_verdict`), with the detectable difference.
+    #[serde(default)]
+    pub verdict: Option<Verdict>,
+    /// The same over the fresh (spread) seeds at the study fidelity.
+    #[serde(default)]
+    pub screen_verdict: Option<Verdict>,
+    /// `[[promote]]`: the levels and the final best.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub promotion: Option<Promotion>,
     pub literature: AnchorStats,
     pub modified: AnchorStats,
     pub result: crate::optimize::SearchResult,
@@ -108,6 +131,9 @@ pub struct SearchReport {
     pub best_std_error: Option<f64>,
     /// Best design on the spread seeds: objective per seed, mean, sample std.
     pub best_fresh: Vec<Option<f64>>,
+    /// Standard error of each of `best_fresh`.
+    #[serde(default)]
+    pub best_fresh_se: Vec<Option<f64>>,
     pub best_fresh_mean: Option<f64>,
     pub best_fresh_std: f64,
     /// Best − modified on fresh seeds, and whether that exceeds the seed spread while feasible.
@@ -183,11 +209,13 @@ pub fn anchor_stats(ev: &StudyEvaluator) -> anyhow::Result<(Vec<AnchorStats>, Ve
     let mut it = res.into_iter();
     for (name, _, x) in an {
         let mut obj = Vec::new();
+        let mut std_errors = Vec::new();
         let mut outcome = None;
         let mut std_error = None;
         for &seed in &seeds {
             let s = it.next().expect("one result per request").map_err(stop)?;
             let o = plan.outcome(&s);
+            std_errors.push(objective_std_error(&plan.study.objective, &s));
             if seed == st.seed && outcome.is_none() {
                 outcome = Some(o.clone());
                 std_error = objective_std_error(&plan.study.objective, &s);
@@ -215,6 +243,7 @@ pub fn anchor_stats(ev: &StudyEvaluator) -> anyhow::Result<(Vec<AnchorStats>, Ve
             objective: obj,
             outcome: outcome.expect("study seed evaluated"),
             std_error,
+            std_errors,
             fresh_mean: mean(&fresh),
             fresh_std: sample_std(&fresh),
         });
@@ -233,7 +262,15 @@ pub fn run_search(ev: &StudyEvaluator) -> anyhow::Result<SearchReport> {
         .map(|a| a.objective.iter().flatten().copied().collect())
         .collect();
     let spread = pooled_std(&groups);
-    let settings = plan.settings(st.max_evaluations as usize, spread);
+    let mut settings = plan.settings(st.max_evaluations as usize, spread);
+    // Gains are judged by the paired test over shared beds (`[search]`), not by a fixed threshold.
+    let q = &plan.study.search;
+    settings.trust.min_gain = 0.0;
+    settings.noise = NoiseSettings {
+        max_beds: q.max_beds_per_candidate as usize,
+        replicates: q.noise_replicates as usize,
+        jitter: q.jitter_fraction,
+    };
     // Anchor vectors, base kind first, bit-identical duplicates once.
     let mut anchor_x: Vec<Vec<f64>> = Vec::new();
     let base_first = if st.base == "modified" {
@@ -260,38 +297,51 @@ pub fn run_search(ev: &StudyEvaluator) -> anyhow::Result<SearchReport> {
     let mut history = History::default();
     let result = crate::optimize::search_into(&problem, &settings, &mut history, 0)
         .map_err(|e| anyhow::anyhow!("{e}; rerun the same command to resume from the cache"))?;
-    let modified_f = stats[1].outcome.objective().unwrap_or(f64::NEG_INFINITY);
+    // Convergence: the incumbent's mean objective after each evaluated record; improvements: the
+    // resolved gains that moved it.
     let mut convergence = Vec::new();
-    let mut improvements = Vec::new();
-    let mut best: Option<f64> = None;
     let mut k = 0;
     for r in history.records.iter().filter(|r| r.evaluated) {
         k += 1;
-        if r.outcome.is_feasible() {
-            let f = r.outcome.objective().unwrap_or(f64::NEG_INFINITY);
-            if best.is_none_or(|b| f > b) {
-                best = Some(f);
-                improvements.push(Improvement {
-                    evaluation: k,
-                    objective: f,
-                    gain_over_modified: f - modified_f,
-                    seed_spread: spread,
-                });
+        if let Some(i) = r.incumbent {
+            let o = history.records[i].mean_outcome();
+            if o.is_feasible() {
+                convergence.push((k, o.objective().unwrap_or(f64::NAN)));
             }
         }
-        if let Some(b) = best {
-            convergence.push((k, b));
-        }
     }
+    let improvements: Vec<Improvement> = history
+        .comparisons
+        .iter()
+        .filter(|c| c.accepted)
+        .map(|c| Improvement {
+            evaluation: c.candidate + 1,
+            objective: history.records[c.candidate]
+                .mean_outcome()
+                .objective()
+                .unwrap_or(f64::NAN),
+            gain: c.gain,
+        })
+        .collect();
     rows.extend(history_rows(ev, &history, "search")?);
-    let best_x = result.best.map(|i| history.records[i].x.clone());
-    let best_outcome = result.best.map(|i| history.records[i].outcome.clone());
+    let promotion = match result.best {
+        Some(b) => promote(ev, &history, b, &mut rows)?,
+        None => None,
+    };
+    // The final best: the last promotion level's, else the search's incumbent.
+    let best_rec = match &promotion {
+        Some(p) => history.records.iter().position(|r| r.x == p.final_best),
+        None => result.best,
+    };
+    let best_x = best_rec.map(|i| history.records[i].x.clone());
+    let best_outcome = best_rec.map(|i| history.records[i].mean_outcome());
     let best_std_error = best_x.as_ref().and_then(|x| {
         let s = ev.cached_summary(&plan.request_at(x, ev.seed))?;
         objective_std_error(&plan.study.objective, &s)
     });
-    let local_scatter = result.best.and_then(|i| local_scatter(&history, i));
+    let local_scatter = best_rec.and_then(|i| local_scatter(&history, i));
     let mut best_fresh = Vec::new();
+    let mut best_fresh_se = Vec::new();
     if let Some(x) = &best_x {
         let reqs: Vec<EvalRequest> = st
             .spread_seeds
@@ -302,6 +352,7 @@ pub fn run_search(ev: &StudyEvaluator) -> anyhow::Result<SearchReport> {
             let sum = r.map_err(stop)?;
             let o = plan.outcome(&sum);
             best_fresh.push(o.objective());
+            best_fresh_se.push(objective_std_error(&plan.study.objective, &sum));
             rows.push(EvaluationRow {
                 n: 0,
                 role: "final".into(),
@@ -322,10 +373,51 @@ pub fn run_search(ev: &StudyEvaluator) -> anyhow::Result<SearchReport> {
     let gain = best_fresh_mean.zip(stats[1].fresh_mean).map(|(b, m)| b - m);
     // stats[1].objective: study seed first, then the spread seeds, aligned with `best_fresh`.
     let paired_gain_fresh = Stat::paired(&best_fresh, stats[1].objective.get(1..).unwrap_or(&[]));
-    let verification = match (&plan.verify_fidelity, &plan.study.verify, &best_x) {
-        (Some(fidelity), Some(v), Some(x)) => Some(verify(ev, fidelity, &v.seeds, x, &mut rows)?),
+    let with_se = |v: &[Option<f64>], e: &[Option<f64>]| -> Vec<Option<(f64, f64)>> {
+        v.iter()
+            .zip(e)
+            .map(|(v, e)| v.map(|v| (v, e.unwrap_or(0.0))))
+            .collect()
+    };
+    let scatter = history.scatter;
+    let screen_verdict = best_x.as_ref().map(|x| {
+        let fresh = |a: &AnchorStats| with_se(&a.objective[1..], &a.std_errors[1..]);
+        Verdict::of(
+            &plan.fidelity.name,
+            &st.spread_seeds,
+            &with_se(&best_fresh, &best_fresh_se),
+            &fresh(&stats[1]),
+            &fresh(&stats[0]),
+            scatter.unwrap_or_else(Scatter::none),
+            x.iter()
+                .zip(&stats[1].x)
+                .all(|(a, b)| a.to_bits() == b.to_bits()),
+        )
+    });
+    let bed_seeds: Vec<u64> = (0..settings.noise.max_beds)
+        .map(|k| ev.bed_seed(k))
+        .collect();
+    // The finest level: `[verify]`, else the last promotion level.
+    let finest = match (&plan.verify_fidelity, &plan.study.verify, &promotion) {
+        (Some(f), Some(v), _) => Some((f.clone(), v.seeds.clone())),
+        (_, _, Some(p)) => Some((
+            p.finest.clone(),
+            plan.study
+                .promote
+                .last()
+                .map(|l| l.seeds.clone())
+                .unwrap_or_default(),
+        )),
         _ => None,
     };
+    let verification = match (&finest, &best_x) {
+        (Some((fidelity, seeds)), Some(x)) => Some(verify(ev, fidelity, seeds, x, &mut rows)?),
+        _ => None,
+    };
+    let verdict = verification
+        .as_ref()
+        .and_then(|v| v.verdict.clone())
+        .or_else(|| screen_verdict.clone());
     for (i, r) in rows.iter_mut().enumerate() {
         r.n = i + 1;
     }
@@ -342,6 +434,11 @@ pub fn run_search(ev: &StudyEvaluator) -> anyhow::Result<SearchReport> {
         backend: ev.backend_name().into(),
         executor: ev.executor_name().into(),
         seed_spread: spread,
+        scatter,
+        bed_seeds,
+        verdict,
+        screen_verdict,
+        promotion,
         literature,
         modified,
         beats_modified_by_more_than_spread: result.best_feasible
@@ -353,6 +450,7 @@ pub fn run_search(ev: &StudyEvaluator) -> anyhow::Result<SearchReport> {
         best_fresh_std: sample_std(&fresh),
         best_fresh_mean,
         best_fresh,
+        best_fresh_se,
         best_x,
         best_outcome,
         best_std_error,
@@ -381,12 +479,15 @@ mod local_scatter_tests {
                 Some(objective) => Outcome::Evaluated {
                     objective,
                     constraints: vec![],
+                    objective_se: None,
                 },
                 None => Outcome::Failed { reason: "x".into() },
             },
             evaluated,
             proposer: Proposer::Anchor,
             stage: 0,
+            beds: vec![],
+            incumbent: None,
         }
     }
 
@@ -403,6 +504,7 @@ mod local_scatter_tests {
                 rec([0.5, 0.51], None, true),       // failed: no objective
                 rec([0.51, 0.5], Some(9.0), false), // never evaluated
             ],
+            ..Default::default()
         };
         let s = local_scatter(&h, 0).unwrap();
         assert_eq!(s.n, 3);
@@ -410,6 +512,7 @@ mod local_scatter_tests {
         assert!((s.std - 0.1).abs() < 1e-12, "{}", s.std);
         let few = History {
             records: h.records[..2].to_vec(),
+            ..Default::default()
         };
         assert!(local_scatter(&few, 0).is_none());
     }
