@@ -2,7 +2,7 @@
 //! lower it.
 
 use mbopt::config::soil::SoilFile;
-use mbopt::repose::{fill, lift, HeapFit, LiftSpec};
+use mbopt::repose::{fill, lift, FillProcedure, HeapFit, LiftSpec};
 use std::time::Instant;
 
 fn spec(gamma: f64, v: f64, seed: u64) -> LiftSpec {
@@ -19,6 +19,7 @@ fn spec(gamma: f64, v: f64, seed: u64) -> LiftSpec {
         rest_speed_m_s: 0.01,
         max_rest_time_s: 0.4,
         seed,
+        fill: FillProcedure::Lattice,
     }
 }
 
@@ -94,4 +95,37 @@ fn tiny_lifts_give_the_measured_heap_angle_and_cohesion_does_not_flatten_it() {
         stats[1].0,
         stats[0].0
     );
+}
+
+#[test]
+fn a_poured_fill_reaches_the_rim_inside_the_wall_at_a_random_packing() {
+    let s = LiftSpec {
+        fill: FillProcedure::Poured,
+        ..spec(30_000.0, 0.5, 5)
+    };
+    let filled = fill(&s, &mut |_| {}).unwrap();
+    let (r_cyl, h) = (0.5 * s.cylinder_diameter_m, s.cylinder_height_m);
+    let top = filled
+        .positions
+        .iter()
+        .zip(&filled.radii)
+        .map(|(x, r)| x[2] + r)
+        .fold(0.0, f64::max);
+    for (x, r) in filled.positions.iter().zip(&filled.radii) {
+        // Circumscribed wall polygon: no centre beyond the inner radius (a small overlap is a contact).
+        assert!(x[0].hypot(x[1]) + r < r_cyl * 1.02, "particle outside the wall at {x:?}");
+        assert!(x[2] - r > -0.1 * r, "particle below the floor at {x:?}");
+    }
+    // Trimmed at H: the top layer lies within a diameter of the rim.
+    assert!(top <= h && top > h - 2.2 * s.radius_m, "fill top {top} vs H = {h}");
+    // Random packings of monosized spheres: loose 0.55 … close 0.64; the wall and the cut top leave gaps
+    // (a boundary layer of about half a diameter at the wall of a 6-diameter cylinder), so 0.40 … 0.64.
+    let phi = filled.packing_fraction(&s);
+    assert!((0.40..0.64).contains(&phi), "packing fraction {phi}");
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap()
+        .install(|| fill(&s, &mut |_| {}).unwrap());
+    assert_eq!(one, filled, "poured fill not deterministic across thread counts");
 }

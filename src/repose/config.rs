@@ -3,7 +3,7 @@
 //! in field names, one error naming the file, the field, the value and the allowed range.
 
 use super::heap::HeapFit;
-use super::lift::LiftSpec;
+use super::lift::{FillProcedure, LiftSpec};
 use crate::config::soil::SoilFile;
 use crate::config::validate::Checker;
 use crate::config::{load_toml, ConfigError};
@@ -34,6 +34,14 @@ pub struct SceneSection {
     pub max_rest_time_s: f64,
     /// Seeds of the fill (each seed is one repetition; the spread over seeds is reported).
     pub seeds: Vec<u64>,
+    /// How the cylinder is filled: `"poured"` (default; rained in layer by layer, as a laboratory fills it)
+    /// or `"lattice"` (a lattice released at once).
+    #[serde(default = "lab_fill")]
+    pub fill: FillProcedure,
+}
+
+fn lab_fill() -> FillProcedure {
+    FillProcedure::Poured
 }
 
 /// `[sweep]`: the calibration grid.
@@ -210,6 +218,7 @@ impl ReposeFile {
             rest_speed_m_s: s.rest_speed_m_s,
             max_rest_time_s: s.max_rest_time_s,
             seed,
+            fill: s.fill,
         }
     }
 

@@ -1,6 +1,7 @@
 //! The cylinder-lift scene (paper §"Model validation"): an open cylinder of inner diameter D and height H
-//! stands on a steel floor; it is filled to the top with soil particles (simple-cubic lattice with seeded
-//! jitter and radii, settled under gravity, trimmed to H, settled again), then lifted at constant speed v.
+//! stands on a steel floor; it is filled to the top with soil particles ([`FillProcedure`]: a lattice
+//! dropped at once, or poured in layers as a laboratory fills it; either way settled under gravity, trimmed
+//! to H, settled again), then lifted at constant speed v.
 //! The run goes on until the cylinder's lower rim has cleared the fill height and the particles' RMS speed
 //! is below `rest_speed_m_s` (or `max_rest_time_s` has passed), and the heap angle is fitted
 //! ([`super::heap`]).
@@ -20,6 +21,39 @@ use crate::scene::materials::material_table;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
+
+/// How the cylinder is filled before the lift (both overfill it, settle, trim to H and settle again).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FillProcedure {
+    /// A simple-cubic lattice (spacing 2.2 r_max, seeded jitter and radii) over the whole overfill height,
+    /// released at once: the column falls and settles as one block.
+    #[default]
+    Lattice,
+    /// Rained in from above, one lattice layer at a time, as a laboratory pours soil into the cylinder:
+    /// each layer enters [`POUR_DROP_SPACINGS`] lattice spacings above the expected fill level, moving
+    /// down at [`POUR_SPEED_M_S`] (the speed of a free fall from about 5 cm), with seeded lateral jitter
+    /// and radii; the next follows once it has cleared the entry plane.
+    Poured,
+}
+
+impl FillProcedure {
+    /// The name used in files (`lattice`, `poured`).
+    pub fn name(self) -> &'static str {
+        match self {
+            FillProcedure::Lattice => "lattice",
+            FillProcedure::Poured => "poured",
+        }
+    }
+}
+
+/// Entry speed of a poured layer [m/s] (downward).
+pub const POUR_SPEED_M_S: f64 = 1.0;
+/// Height of a poured layer's entry plane above the expected fill level, in lattice spacings.
+pub const POUR_DROP_SPACINGS: f64 = 2.0;
+/// Solid fraction assumed for the expected fill level of a pour (a loose random packing); it only places
+/// the entry plane.
+const POUR_LEVEL_PACKING: f64 = 0.58;
 
 /// Everything that defines one lift test.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -44,6 +78,9 @@ pub struct LiftSpec {
     pub max_rest_time_s: f64,
     /// Random seed of lattice jitter and radii.
     pub seed: u64,
+    /// How the cylinder is filled (absent in older records: the lattice).
+    #[serde(default)]
+    pub fill: FillProcedure,
 }
 
 /// A filled, settled cylinder (positions and radii at rest); reusable for every lift speed.
@@ -55,6 +92,22 @@ pub struct Filled {
     pub dt: f64,
     /// Steps the filling took.
     pub steps: u64,
+}
+
+impl Filled {
+    /// Solid fraction of the trimmed fill: particle volume over the cylinder volume π D² H / 4 (every kept
+    /// sphere lies below H; the wall's polygon circumscribes the circle of diameter D).
+    pub fn packing_fraction(&self, spec: &LiftSpec) -> f64 {
+        let solid: f64 = self
+            .radii
+            .iter()
+            .map(|r| 4.0 / 3.0 * std::f64::consts::PI * r.powi(3))
+            .sum();
+        solid
+            / (std::f64::consts::PI
+                * (0.5 * spec.cylinder_diameter_m).powi(2)
+                * spec.cylinder_height_m)
+    }
 }
 
 /// Outcome of one lift test.
@@ -142,14 +195,17 @@ impl LiftSpec {
         Ok(cfg)
     }
 
-    /// Lattice points inside the cylinder: spacing 2.2 r_max, enough layers for a solid volume 0.68 × the
-    /// cylinder volume (above random close packing 0.64, so the trimmed fill reaches H). Returns the
-    /// particles and the lattice top [m].
-    fn lattice(&self) -> (Vec<ParticleInit>, f64) {
-        let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
-        let rmax = self.rmax();
-        let a = 2.2 * rmax;
-        let r_in = 0.5 * self.cylinder_diameter_m - 1.2 * rmax;
+    /// Lattice spacing 2.2 r_max [m].
+    fn spacing(&self) -> f64 {
+        2.2 * self.rmax()
+    }
+
+    /// One lattice layer's horizontal points inside the cylinder (1.2 r_max clear of the wall), and the
+    /// number of layers for a solid volume 0.68 × the cylinder volume (above random close packing 0.64, so
+    /// the trimmed fill reaches H).
+    fn layer_plan(&self) -> (Vec<(f64, f64)>, usize) {
+        let a = self.spacing();
+        let r_in = 0.5 * self.cylinder_diameter_m - 1.2 * self.rmax();
         let n = (r_in / a).floor() as i64;
         let mut xy = Vec::new();
         for i in -n..=n {
@@ -160,28 +216,62 @@ impl LiftSpec {
                 }
             }
         }
-        // Mean r³ for r uniform in R(1 ± s): R³ (1 + s²).
-        let v_mean = 4.0 / 3.0
+        let nz = (0.68 * self.cylinder_volume() / self.mean_volume() / xy.len() as f64)
+            .ceil()
+            .max(1.0) as usize;
+        (xy, nz)
+    }
+
+    /// Mean particle volume: r uniform in R(1 ± s) has mean r³ = R³ (1 + s²).
+    fn mean_volume(&self) -> f64 {
+        4.0 / 3.0
             * std::f64::consts::PI
             * self.radius_m.powi(3)
-            * (1.0 + self.radius_spread.powi(2));
-        let v_cyl = std::f64::consts::PI
-            * (0.5 * self.cylinder_diameter_m).powi(2)
-            * self.cylinder_height_m;
-        let nz = (0.68 * v_cyl / v_mean / xy.len() as f64).ceil().max(1.0) as usize;
+            * (1.0 + self.radius_spread.powi(2))
+    }
+
+    fn cylinder_volume(&self) -> f64 {
+        std::f64::consts::PI * (0.5 * self.cylinder_diameter_m).powi(2) * self.cylinder_height_m
+    }
+
+    /// One layer at height `z` with velocity `v`: seeded radii and jitter of ±0.1 R per coordinate.
+    fn layer(&self, xy: &[(f64, f64)], z: f64, v: [f64; 3], rng: &mut ChaCha8Rng) -> Vec<ParticleInit> {
         let jitter = 0.1 * self.radius_m;
-        let mut out = Vec::with_capacity(nz * xy.len());
-        for k in 0..nz {
-            for &(x, y) in &xy {
+        xy.iter()
+            .map(|&(x, y)| {
                 let r = self.radius_m * (1.0 + self.radius_spread * rng.random_range(-1.0..=1.0));
-                let mut p = [x, y, 1.2 * rmax + k as f64 * a];
+                let mut p = [x, y, z];
                 for c in p.iter_mut() {
                     *c += rng.random_range(-jitter..=jitter);
                 }
-                out.push(ParticleInit::at_rest(p, r, SOIL));
-            }
+                ParticleInit {
+                    velocity: v,
+                    ..ParticleInit::at_rest(p, r, SOIL)
+                }
+            })
+            .collect()
+    }
+
+    /// The whole lattice of [`FillProcedure::Lattice`]. Returns the particles and the lattice top [m].
+    fn lattice(&self) -> (Vec<ParticleInit>, f64) {
+        let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
+        let (rmax, a) = (self.rmax(), self.spacing());
+        let (xy, nz) = self.layer_plan();
+        let mut out = Vec::with_capacity(nz * xy.len());
+        for k in 0..nz {
+            out.extend(self.layer(&xy, 1.2 * rmax + k as f64 * a, [0.0; 3], &mut rng));
         }
         (out, 1.2 * rmax + nz as f64 * a + rmax)
+    }
+
+    /// The entry heights [m] of the poured layers: [`POUR_DROP_SPACINGS`] spacings above the level the
+    /// layers before would fill at solid fraction 0.58.
+    fn pour_heights(&self, per_layer: usize, nz: usize) -> Vec<f64> {
+        let area = std::f64::consts::PI * (0.5 * self.cylinder_diameter_m).powi(2);
+        let dh = per_layer as f64 * self.mean_volume() / (POUR_LEVEL_PACKING * area);
+        (0..nz)
+            .map(|k| 1.2 * self.rmax() + k as f64 * dh + POUR_DROP_SPACINGS * self.spacing())
+            .collect()
     }
 }
 
@@ -222,17 +312,10 @@ fn run_to_rest(
 /// Fill and settle the cylinder (module doc). `progress` gets 0…1.
 pub fn fill(spec: &LiftSpec, progress: &mut dyn FnMut(f64)) -> Result<Filled, ReposeError> {
     spec.validate()?;
-    let (lattice, top) = spec.lattice();
-    let tall = top.max(spec.cylinder_height_m) + 2.0 * spec.rmax();
-    let mut sim = Simulation::new(spec.sim_config(tall + 0.05)?)?;
-    sim.add_tool(spec.cylinder(tall)?, STEEL, RigidMotion::default())?;
-    sim.add_particles(&lattice)?;
-    // Free fall of the lattice top takes √(2 top / g); allow the pile ample time to come to rest.
-    let t_fall = (2.0 * top / 9.81).sqrt();
-    let t_max = (3.0 * t_fall + 0.2).max(spec.max_rest_time_s);
-    run_to_rest(&mut sim, spec.rest_speed_m_s, t_fall, t_max, &mut |f| {
-        progress(0.7 * f)
-    })?;
+    let sim = match spec.fill {
+        FillProcedure::Lattice => drop_lattice(spec, progress)?,
+        FillProcedure::Poured => pour(spec, progress)?,
+    };
     let snap = sim.snapshot();
     let keep: Vec<ParticleInit> = snap
         .position
@@ -259,6 +342,78 @@ pub fn fill(spec: &LiftSpec, progress: &mut dyn FnMut(f64)) -> Result<Filled, Re
         dt: sim2.config().dt,
         steps: sim.step_count() + sim2.step_count(),
     })
+}
+
+/// [`FillProcedure::Lattice`]: the whole lattice released at once inside a wall taller than it, run to rest.
+fn drop_lattice(
+    spec: &LiftSpec,
+    progress: &mut dyn FnMut(f64),
+) -> Result<Simulation, ReposeError> {
+    let (lattice, top) = spec.lattice();
+    let tall = top.max(spec.cylinder_height_m) + 2.0 * spec.rmax();
+    let mut sim = Simulation::new(spec.sim_config(tall + 0.05)?)?;
+    sim.add_tool(spec.cylinder(tall)?, STEEL, RigidMotion::default())?;
+    sim.add_particles(&lattice)?;
+    // Free fall of the lattice top takes √(2 top / g); allow the pile ample time to come to rest.
+    let t_fall = (2.0 * top / 9.81).sqrt();
+    let t_max = (3.0 * t_fall + 0.2).max(spec.max_rest_time_s);
+    run_to_rest(&mut sim, spec.rest_speed_m_s, t_fall, t_max, &mut |f| {
+        progress(0.7 * f)
+    })?;
+    Ok(sim)
+}
+
+/// [`FillProcedure::Poured`]: the same number of lattice layers rained in one after another. A layer
+/// enters at its planned height ([`LiftSpec::pour_heights`]), or [`POUR_DROP_SPACINGS`] spacings above the
+/// pile if the pile (particles slower than half the entry speed) has grown past the plan, and always clear
+/// of every particle (one that bounced up included); the next layer
+/// follows when this one has fallen a spacing plus the plan's rise per layer (v t + g t²/2 = a + Δh).
+fn pour(spec: &LiftSpec, progress: &mut dyn FnMut(f64)) -> Result<Simulation, ReposeError> {
+    let mut rng = ChaCha8Rng::seed_from_u64(spec.seed);
+    let (a, rmax, g) = (spec.spacing(), spec.rmax(), 9.81);
+    let (xy, nz) = spec.layer_plan();
+    let heights = spec.pour_heights(xy.len(), nz);
+    let planned_top = heights[nz - 1] + rmax;
+    // Room for a pile up to 1.5× looser than planned.
+    let tall = 1.5 * planned_top.max(spec.cylinder_height_m) + 2.0 * rmax;
+    let mut sim = Simulation::new(spec.sim_config(tall + 0.05)?)?;
+    sim.add_tool(spec.cylinder(tall)?, STEEL, RigidMotion::default())?;
+    let v = POUR_SPEED_M_S;
+    let rise = if nz > 1 { heights[1] - heights[0] } else { 0.0 };
+    let t_layer = ((v * v + 2.0 * g * (a + rise)).sqrt() - v) / g;
+    let steps = (t_layer / sim.config().dt).ceil().max(1.0) as u64;
+    for (k, &z_plan) in heights.iter().enumerate() {
+        let snap = sim.particles();
+        let (mut pile_top, mut any_top) = (0.0f64, 0.0f64);
+        for ((x, u), r) in snap.position.iter().zip(&snap.velocity).zip(&snap.radius) {
+            any_top = any_top.max(x[2] + r);
+            if u[0] * u[0] + u[1] * u[1] + u[2] * u[2] < 0.25 * v * v {
+                pile_top = pile_top.max(x[2] + r);
+            }
+        }
+        // Never on top of a particle (layer jitter ±0.1 R, largest radius r_max).
+        let z = z_plan
+            .max(pile_top + POUR_DROP_SPACINGS * a)
+            .max(any_top + 1.2 * rmax);
+        if z + rmax > tall {
+            return Err(ReposeError::Invalid {
+                name: "poured fill height [m]",
+                value: z + rmax,
+                allowed: format!("below the fill wall top {tall:.4} m (the pile is looser than 0.39)"),
+            });
+        }
+        let layer = spec.layer(&xy, z, [0.0, 0.0, -v], &mut rng);
+        sim.add_particles(&layer)?;
+        sim.run(steps)?;
+        progress(0.5 * (k + 1) as f64 / nz as f64);
+    }
+    // The last layer lands within (√(v² + 2 g z) − v) / g.
+    let t_land = ((v * v + 2.0 * g * heights[nz - 1]).sqrt() - v) / g;
+    let t_max = (3.0 * t_land + 0.2).max(spec.max_rest_time_s);
+    run_to_rest(&mut sim, spec.rest_speed_m_s, t_land, t_max, &mut |f| {
+        progress(0.5 + 0.2 * f)
+    })?;
+    Ok(sim)
 }
 
 /// Lift the cylinder at `spec.lift_speed_m_s` from a filled state and fit the heap angle with `fit`
@@ -326,6 +481,7 @@ mod tests {
             rest_speed_m_s: 0.01,
             max_rest_time_s: 0.6,
             seed: 1,
+            fill: FillProcedure::Lattice,
         }
     }
 

@@ -5,7 +5,7 @@
 //!
 //! - [`cylinder`]: the open cylinder as a triangle mesh.
 //! - [`heap`]: the heap-angle fit on a particle snapshot (vertical-ray height map, sector line fits).
-//! - [`lift`]: the scene: fill, settle, lift, come to rest, measure.
+//! - [`lift`]: the scene: fill (lattice or poured), settle, lift, come to rest, measure.
 //! - [`sweep`]: the sweep over Γ × lift speed × seeds, its per-run rows and per-point statistics.
 //! - [`config`]: the sweep file (`configs/repose.toml`) schema and its range checks.
 
@@ -18,7 +18,7 @@ pub mod sweep;
 pub use config::ReposeFile;
 pub use cylinder::cylinder_mesh;
 pub use heap::{heap_angle, HeapAngle, HeapFit, SectorFit};
-pub use lift::{fill, lift, Filled, LiftResult, LiftSpec};
+pub use lift::{fill, lift, FillProcedure, Filled, LiftResult, LiftSpec};
 
 /// Errors of the repose scene and the heap fit.
 #[derive(Debug, thiserror::Error)]
