@@ -1,7 +1,7 @@
 //! Command line (clap derive). One subcommand per job, each with its `Args` in `crate::commands`.
 
 use crate::commands::{
-    bench, check, eval, fidelity, pareto, repose, reproduce, search, simulate, surface,
+    bench, calibrate, check, eval, fidelity, pareto, repose, reproduce, search, simulate, surface,
 };
 use clap::{Parser, Subcommand};
 
@@ -26,6 +26,7 @@ pub enum Command {
     Bench(bench::Args),
     Check(check::Args),
     Repose(repose::Args),
+    Calibrate(calibrate::Args),
     Fidelity(fidelity::Args),
     Search(search::Args),
     Eval(eval::Args),
@@ -42,6 +43,7 @@ impl Command {
             Command::Bench(_) => return None,
             Command::Check(a) => a.pool,
             Command::Repose(a) => a.pool,
+            Command::Calibrate(a) => a.pool,
             Command::Fidelity(a) => a.pool,
             Command::Search(a) => a.pool,
             Command::Eval(a) => a.pool,
@@ -59,6 +61,7 @@ impl Command {
             Command::Bench(a) => bench::run(a),
             Command::Check(a) => check::run(a),
             Command::Repose(a) => repose::run(a),
+            Command::Calibrate(a) => calibrate::run(a),
             Command::Fidelity(a) => fidelity::run(a),
             Command::Search(a) => search::run(a),
             Command::Eval(a) => eval::run(a),

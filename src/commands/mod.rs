@@ -4,6 +4,7 @@
 
 pub mod args;
 pub mod bench;
+pub mod calibrate;
 pub mod check;
 pub mod eval;
 pub mod fidelity;

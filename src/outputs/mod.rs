@@ -2,6 +2,7 @@
 //! library's results. Every file goes through `crate::io`'s atomic writes; every document records its
 //! provenance (`crate::pipeline::Provenance`).
 
+pub mod calibrate;
 pub mod fidelity;
 pub mod pareto;
 pub mod pictures;

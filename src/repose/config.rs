@@ -114,39 +114,8 @@ impl ReposeFile {
 
     /// Range checks (the same limits `LiftSpec::validate` enforces, here with file and field names).
     pub fn validate(&self, path: &Path) -> Result<(), ConfigError> {
-        let s = &self.repose;
         let mut c = Checker::new(path);
-        c.range(
-            "repose.particle_radius_mm",
-            s.particle_radius_mm,
-            0.5,
-            20.0,
-            "mm",
-        )
-        .range("repose.radius_spread", s.radius_spread, 0.0, 0.5, "")
-        .range(
-            "repose.cylinder_diameter_mm",
-            s.cylinder_diameter_mm,
-            12.0 * s.particle_radius_mm,
-            2000.0,
-            "mm (at least 6 particle diameters)",
-        )
-        .range(
-            "repose.cylinder_height_mm",
-            s.cylinder_height_mm,
-            6.0 * s.particle_radius_mm,
-            4.0 * s.cylinder_diameter_mm,
-            "mm (3 particle diameters … 4 cylinder diameters)",
-        )
-        .range_open_low("repose.dt_factor", s.dt_factor, 0.0, 0.5, "× T_R")
-        .range("repose.rest_speed_m_s", s.rest_speed_m_s, 1e-5, 1.0, "m/s")
-        .range("repose.max_rest_time_s", s.max_rest_time_s, 0.01, 60.0, "s")
-        .rule(
-            !s.seeds.is_empty() && s.seeds.len() <= 100,
-            "repose.seeds",
-            format!("{:?}", s.seeds),
-            "list 1 to 100 seeds",
-        );
+        self.repose.check(&mut c, "repose");
         let sw = &self.sweep;
         c.rule(
             (1..=50).contains(&sw.cohesion_energy_density_j_m3.len()),
@@ -186,25 +155,66 @@ impl ReposeFile {
             3.0,
             "m/s",
         );
-        let f = &self.fit;
-        c.int_range("fit.sectors", f.sectors as u64, 3, 360)
-            .int_range("fit.rays_per_sector", f.rays_per_sector as u64, 1, 100)
-            .range("fit.band_low", f.band_low, 0.0, 0.9, "")
-            .range(
-                "fit.band_high",
-                f.band_high,
-                f.band_low + 0.05,
-                1.0,
-                "(above band_low + 0.05)",
-            );
+        self.fit.check(&mut c, "fit");
         c.finish()
     }
 
     /// The lift test of this file at cohesion `gamma` [J/m³], speed `v` [m/s] and seed `seed`.
     pub fn lift_spec(&self, soil: &SoilFile, gamma: f64, v: f64, seed: u64) -> LiftSpec {
-        let s = &self.repose;
         let mut soil = soil.clone();
         soil.soil_soil.cohesion_energy_density_j_m3 = gamma;
+        self.repose.lift_spec(&soil, v, seed)
+    }
+
+    /// The heap-fit settings for this file (radial step half a mean radius, out to the catch box).
+    pub fn heap_fit(&self) -> HeapFit {
+        self.fit.heap_fit(&self.repose)
+    }
+}
+
+impl SceneSection {
+    /// Range checks of the `[table]` section into `c` (the limits `LiftSpec::validate` enforces).
+    pub fn check(&self, c: &mut Checker, table: &str) {
+        let s = self;
+        let f = |name: &str| format!("{table}.{name}");
+        c.range(
+            &f("particle_radius_mm"),
+            s.particle_radius_mm,
+            0.5,
+            20.0,
+            "mm",
+        )
+        .range(&f("radius_spread"), s.radius_spread, 0.0, 0.5, "")
+        .range(
+            &f("cylinder_diameter_mm"),
+            s.cylinder_diameter_mm,
+            12.0 * s.particle_radius_mm,
+            2000.0,
+            "mm (at least 6 particle diameters)",
+        )
+        .range(
+            &f("cylinder_height_mm"),
+            s.cylinder_height_mm,
+            6.0 * s.particle_radius_mm,
+            4.0 * s.cylinder_diameter_mm,
+            "mm (3 particle diameters … 4 cylinder diameters)",
+        )
+        .range_open_low(&f("dt_factor"), s.dt_factor, 0.0, 0.5, "× T_R")
+        .range(&f("rest_speed_m_s"), s.rest_speed_m_s, 1e-5, 1.0, "m/s")
+        .range(&f("max_rest_time_s"), s.max_rest_time_s, 0.01, 60.0, "s")
+        .rule(
+            !s.seeds.is_empty() && s.seeds.len() <= 100,
+            &f("seeds"),
+            format!("{:?}", s.seeds),
+            "list 1 to 100 seeds",
+        );
+    }
+
+    /// The lift test of this scene on `soil` (its particle radius and spread replaced by the scene's) at
+    /// speed `v` [m/s] and seed `seed`.
+    pub fn lift_spec(&self, soil: &SoilFile, v: f64, seed: u64) -> LiftSpec {
+        let s = self;
+        let mut soil = soil.clone();
         soil.particles.radius_mm = s.particle_radius_mm;
         soil.particles.radius_spread = s.radius_spread;
         LiftSpec {
@@ -221,16 +231,38 @@ impl ReposeFile {
             fill: s.fill,
         }
     }
+}
 
-    /// The heap-fit settings for this file (radial step half a mean radius, out to the catch box).
-    pub fn heap_fit(&self) -> HeapFit {
-        let r = self.repose.particle_radius_mm * 1e-3;
+impl FitSection {
+    /// Range checks of the `[table]` section into `c`.
+    pub fn check(&self, c: &mut Checker, table: &str) {
+        let f = self;
+        c.int_range(&format!("{table}.sectors"), f.sectors as u64, 3, 360)
+            .int_range(
+                &format!("{table}.rays_per_sector"),
+                f.rays_per_sector as u64,
+                1,
+                100,
+            )
+            .range(&format!("{table}.band_low"), f.band_low, 0.0, 0.9, "")
+            .range(
+                &format!("{table}.band_high"),
+                f.band_high,
+                f.band_low + 0.05,
+                1.0,
+                "(above band_low + 0.05)",
+            );
+    }
+
+    /// The heap-fit settings for `scene` (radial step half a mean radius, out to the catch box).
+    pub fn heap_fit(&self, scene: &SceneSection) -> HeapFit {
+        let r = scene.particle_radius_mm * 1e-3;
         HeapFit {
-            sectors: self.fit.sectors,
-            rays_per_sector: self.fit.rays_per_sector,
+            sectors: self.sectors,
+            rays_per_sector: self.rays_per_sector,
             dr: 0.5 * r,
-            r_max: 3.0 * self.repose.cylinder_diameter_mm * 1e-3,
-            band: (self.fit.band_low, self.fit.band_high),
+            r_max: 3.0 * scene.cylinder_diameter_mm * 1e-3,
+            band: (self.band_low, self.band_high),
         }
     }
 }

@@ -30,10 +30,10 @@ pub enum FillProcedure {
     /// released at once: the column falls and settles as one block.
     #[default]
     Lattice,
-    /// Rained in from above, one lattice layer at a time, as a laboratory pours soil into the cylinder:
-    /// each layer enters [`POUR_DROP_SPACINGS`] lattice spacings above the expected fill level, moving
-    /// down at [`POUR_SPEED_M_S`] (the speed of a free fall from about 5 cm), with seeded lateral jitter
-    /// and radii; the next follows once it has cleared the entry plane.
+    /// Rained in from above, one lattice layer at a time, as a laboratory pours soil into the cylinder
+    /// until it overflows: each layer enters [`POUR_DROP_SPACINGS`] lattice spacings above the pile,
+    /// moving down at [`POUR_SPEED_M_S`] (the speed of a free fall from about 5 cm), with seeded jitter and
+    /// radii; the next follows once it has cleared the entry plane.
     Poured,
 }
 
@@ -49,11 +49,8 @@ impl FillProcedure {
 
 /// Entry speed of a poured layer [m/s] (downward).
 pub const POUR_SPEED_M_S: f64 = 1.0;
-/// Height of a poured layer's entry plane above the expected fill level, in lattice spacings.
+/// Height of a poured layer's entry plane above the pile top, in lattice spacings.
 pub const POUR_DROP_SPACINGS: f64 = 2.0;
-/// Solid fraction assumed for the expected fill level of a pour (a loose random packing); it only places
-/// the entry plane.
-const POUR_LEVEL_PACKING: f64 = 0.58;
 
 /// Everything that defines one lift test.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -263,16 +260,6 @@ impl LiftSpec {
         }
         (out, 1.2 * rmax + nz as f64 * a + rmax)
     }
-
-    /// The entry heights [m] of the poured layers: [`POUR_DROP_SPACINGS`] spacings above the level the
-    /// layers before would fill at solid fraction 0.58.
-    fn pour_heights(&self, per_layer: usize, nz: usize) -> Vec<f64> {
-        let area = std::f64::consts::PI * (0.5 * self.cylinder_diameter_m).powi(2);
-        let dh = per_layer as f64 * self.mean_volume() / (POUR_LEVEL_PACKING * area);
-        (0..nz)
-            .map(|k| 1.2 * self.rmax() + k as f64 * dh + POUR_DROP_SPACINGS * self.spacing())
-            .collect()
-    }
 }
 
 /// RMS speed of the particles [m/s] (fixed-order sum).
@@ -363,26 +350,26 @@ fn drop_lattice(
     Ok(sim)
 }
 
-/// [`FillProcedure::Poured`]: the same number of lattice layers rained in one after another. A layer
-/// enters at its planned height ([`LiftSpec::pour_heights`]), or [`POUR_DROP_SPACINGS`] spacings above the
-/// pile if the pile (particles slower than half the entry speed) has grown past the plan, and always clear
-/// of every particle (one that bounced up included); the next layer
-/// follows when this one has fallen a spacing plus the plan's rise per layer (v t + g t²/2 = a + Δh).
+/// [`FillProcedure::Poured`]: lattice layers rained in one after another until the cylinder is overfilled
+/// (module doc). A layer enters [`POUR_DROP_SPACINGS`] spacings above the pile top (particles slower than
+/// half the entry speed; the floor at first) and clear of every particle (in flight or bounced up); the
+/// next follows when it has fallen 1.1 spacings (v t + g t²/2 = 1.1 a). Pouring stops once as many layers
+/// as the lattice has are in and the pile top stands 2 spacings above H (a loose, cohesive pile takes more).
 fn pour(spec: &LiftSpec, progress: &mut dyn FnMut(f64)) -> Result<Simulation, ReposeError> {
     let mut rng = ChaCha8Rng::seed_from_u64(spec.seed);
     let (a, rmax, g) = (spec.spacing(), spec.rmax(), 9.81);
     let (xy, nz) = spec.layer_plan();
-    let heights = spec.pour_heights(xy.len(), nz);
-    let planned_top = heights[nz - 1] + rmax;
-    // Room for a pile up to 1.5× looser than planned.
-    let tall = 1.5 * planned_top.max(spec.cylinder_height_m) + 2.0 * rmax;
+    let h = spec.cylinder_height_m;
+    // Room for a pile at solid fraction 0.68 / 2.2 ≈ 0.31 before the overfill check stops the pour.
+    let tall = 2.2 * h + (POUR_DROP_SPACINGS + 4.0) * a;
     let mut sim = Simulation::new(spec.sim_config(tall + 0.05)?)?;
     sim.add_tool(spec.cylinder(tall)?, STEEL, RigidMotion::default())?;
     let v = POUR_SPEED_M_S;
-    let rise = if nz > 1 { heights[1] - heights[0] } else { 0.0 };
-    let t_layer = ((v * v + 2.0 * g * (a + rise)).sqrt() - v) / g;
+    let t_layer = ((v * v + 2.0 * g * 1.1 * a).sqrt() - v) / g;
     let steps = (t_layer / sim.config().dt).ceil().max(1.0) as u64;
-    for (k, &z_plan) in heights.iter().enumerate() {
+    let mut k = 0usize;
+    let mut z = 0.0;
+    loop {
         let snap = sim.particles();
         let (mut pile_top, mut any_top) = (0.0f64, 0.0f64);
         for ((x, u), r) in snap.position.iter().zip(&snap.velocity).zip(&snap.radius) {
@@ -391,24 +378,30 @@ fn pour(spec: &LiftSpec, progress: &mut dyn FnMut(f64)) -> Result<Simulation, Re
                 pile_top = pile_top.max(x[2] + r);
             }
         }
+        if k >= nz && pile_top >= h + 2.0 * a {
+            break;
+        }
         // Never on top of a particle (layer jitter ±0.1 R, largest radius r_max).
-        let z = z_plan
-            .max(pile_top + POUR_DROP_SPACINGS * a)
-            .max(any_top + 1.2 * rmax);
-        if z + rmax > tall {
+        z = (pile_top + POUR_DROP_SPACINGS * a + rmax).max(any_top + 1.2 * rmax);
+        if z + 2.0 * rmax > tall || k >= 3 * nz {
             return Err(ReposeError::Invalid {
-                name: "poured fill height [m]",
-                value: z + rmax,
-                allowed: format!("below the fill wall top {tall:.4} m (the pile is looser than 0.39)"),
+                name: "poured fill: pile top [m]",
+                value: pile_top,
+                allowed: format!(
+                    "reaching H + 2 spacings = {:.4} m within {} layers and below the fill wall top {tall:.4} m",
+                    h + 2.0 * a,
+                    3 * nz
+                ),
             });
         }
         let layer = spec.layer(&xy, z, [0.0, 0.0, -v], &mut rng);
         sim.add_particles(&layer)?;
         sim.run(steps)?;
-        progress(0.5 * (k + 1) as f64 / nz as f64);
+        k += 1;
+        progress(0.5 * (k as f64 / nz as f64).min(1.0));
     }
     // The last layer lands within (√(v² + 2 g z) − v) / g.
-    let t_land = ((v * v + 2.0 * g * heights[nz - 1]).sqrt() - v) / g;
+    let t_land = ((v * v + 2.0 * g * z).sqrt() - v) / g;
     let t_max = (3.0 * t_land + 0.2).max(spec.max_rest_time_s);
     run_to_rest(&mut sim, spec.rest_speed_m_s, t_land, t_max, &mut |f| {
         progress(0.5 + 0.2 * f)

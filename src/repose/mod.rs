@@ -7,8 +7,10 @@
 //! - [`heap`]: the heap-angle fit on a particle snapshot (vertical-ray height map, sector line fits).
 //! - [`lift`]: the scene: fill (lattice or poured), settle, lift, come to rest, measure.
 //! - [`sweep`]: the sweep over Γ × lift speed × seeds, its per-run rows and per-point statistics.
+//! - [`calibrate`]: fit soil parameters to a measured angle of repose (`mbopt calibrate`).
 //! - [`config`]: the sweep file (`configs/repose.toml`) schema and its range checks.
 
+pub mod calibrate;
 pub mod config;
 pub mod cylinder;
 pub mod heap;

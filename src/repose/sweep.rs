@@ -17,6 +17,8 @@ pub struct RunRow {
     pub cohesion_energy_density_j_m3: f64,
     pub lift_speed_m_s: f64,
     pub particles: usize,
+    /// Solid fraction of the trimmed fill (`Filled::packing_fraction`).
+    pub packing_fraction: f64,
     pub angle_deg: f64,
     /// Spread over sectors [deg].
     pub sector_std_deg: f64,
@@ -141,6 +143,7 @@ pub fn run_sweep(
                     cohesion_energy_density_j_m3: *gamma,
                     lift_speed_m_s: v,
                     particles: filled.positions.len(),
+                    packing_fraction: filled.packing_fraction(&spec),
                     angle_deg: r.heap.mean_deg,
                     sector_std_deg: r.heap.std_deg,
                     heap_height_m: r.heap.height_m,
