@@ -85,7 +85,10 @@ fn a_calibration_cut_short_resumes_from_its_cache_without_repeating_a_run() {
         serde_json::from_str(&std::fs::read_to_string(out2.join("path.json")).unwrap()).unwrap();
     for k in 0..2 {
         assert_eq!(path1[k]["params"], path2[k]["params"]);
-        assert_eq!(path1[k]["angle"], path2[k]["angle"], "cached runs give the same angle");
+        assert_eq!(
+            path1[k]["angle"], path2[k]["angle"],
+            "cached runs give the same angle"
+        );
     }
     // Once more: nothing computed.
     let out3 = dir.path().join("out3");
@@ -111,13 +114,19 @@ fn a_calibration_cut_short_resumes_from_its_cache_without_repeating_a_run() {
     assert_eq!(soil.soil_soil.rolling_friction_coefficient, mu_r);
     assert!((0.0..=0.8).contains(&mu_r));
     let paper = SoilFile::paper();
-    assert_eq!(soil.soil_soil.friction_coefficient, paper.soil_soil.friction_coefficient);
+    assert_eq!(
+        soil.soil_soil.friction_coefficient,
+        paper.soil_soil.friction_coefficient
+    );
     assert_eq!(soil.particles, paper.particles);
     // One CSV row per run, plus the header.
     let csv = std::fs::read_to_string(out2.join("path.csv")).unwrap();
     assert_eq!(csv.lines().count() as u64, 1 + 2 * points, "{csv}");
     let md = std::fs::read_to_string(out2.join("calibration.md")).unwrap();
-    assert!(md.contains("soil_soil.rolling_friction_coefficient"), "{md}");
+    assert!(
+        md.contains("soil_soil.rolling_friction_coefficient"),
+        "{md}"
+    );
 }
 
 #[test]
@@ -142,8 +151,14 @@ fn bad_files_exit_1_naming_the_field_before_any_run() {
         (good.replace("max = 0.8", "max = 1.5"), "parameter[0].max"),
         (good.replace("min = 0.0", "min = 0.9"), "parameter[0].max"),
         (good.replace("seeds = [4, 5]", "seeds = [4]"), "scene.seeds"),
-        (good.replace("tolerance_deg = 3.0", "tolerance_deg = 0.0"), "target.tolerance_deg"),
-        (good.replace("max_points = 5", "max_points = 1"), "solver.max_points"),
+        (
+            good.replace("tolerance_deg = 3.0", "tolerance_deg = 0.0"),
+            "target.tolerance_deg",
+        ),
+        (
+            good.replace("max_points = 5", "max_points = 1"),
+            "solver.max_points",
+        ),
         (
             good.replace("soil_soil.rolling_friction_coefficient", "soil_soil.colour"),
             "name",
@@ -155,7 +170,10 @@ fn bad_files_exit_1_naming_the_field_before_any_run() {
         let t = std::time::Instant::now();
         let (ok, _, stderr) = calibrate(&cfg, &out, &dir.path().join("cache"), &[]);
         assert!(!ok);
-        assert!(stderr.contains(field) && stderr.contains("bad.toml"), "{field}: {stderr}");
+        assert!(
+            stderr.contains(field) && stderr.contains("bad.toml"),
+            "{field}: {stderr}"
+        );
         assert!(!out.join("calibration.json").exists());
         assert!(t.elapsed().as_secs_f64() < 5.0, "checked before any run");
     }

@@ -113,11 +113,17 @@ fn a_poured_fill_reaches_the_rim_inside_the_wall_at_a_random_packing() {
         .fold(0.0, f64::max);
     for (x, r) in filled.positions.iter().zip(&filled.radii) {
         // Circumscribed wall polygon: no centre beyond the inner radius (a small overlap is a contact).
-        assert!(x[0].hypot(x[1]) + r < r_cyl * 1.02, "particle outside the wall at {x:?}");
+        assert!(
+            x[0].hypot(x[1]) + r < r_cyl * 1.02,
+            "particle outside the wall at {x:?}"
+        );
         assert!(x[2] - r > -0.1 * r, "particle below the floor at {x:?}");
     }
     // Trimmed at H: the top layer lies within a diameter of the rim.
-    assert!(top <= h && top > h - 2.2 * s.radius_m, "fill top {top} vs H = {h}");
+    assert!(
+        top <= h && top > h - 2.2 * s.radius_m,
+        "fill top {top} vs H = {h}"
+    );
     // Random packings of monosized spheres: loose 0.55 … close 0.64; the wall and the cut top leave gaps
     // (a boundary layer of about half a diameter at the wall of a 6-diameter cylinder), so 0.40 … 0.64.
     let phi = filled.packing_fraction(&s);
@@ -127,5 +133,8 @@ fn a_poured_fill_reaches_the_rim_inside_the_wall_at_a_random_packing() {
         .build()
         .unwrap()
         .install(|| fill(&s, &mut |_| {}).unwrap());
-    assert_eq!(one, filled, "poured fill not deterministic across thread counts");
+    assert_eq!(
+        one, filled,
+        "poured fill not deterministic across thread counts"
+    );
 }

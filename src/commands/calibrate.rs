@@ -103,7 +103,12 @@ pub fn run(args: &Args) -> Result<()> {
         let ends: Vec<String> = c
             .points
             .iter()
-            .map(|p| format!("{:?} → {:.2}° ± {:.2}°", p.params, p.angle.mean_deg, p.angle.se_deg))
+            .map(|p| {
+                format!(
+                    "{:?} → {:.2}° ± {:.2}°",
+                    p.params, p.angle.mean_deg, p.angle.se_deg
+                )
+            })
             .collect();
         anyhow::bail!(
             "{}: target {}° ± {}° is out of reach of the parameter range ({}); widen [[parameter]] min/max",

@@ -232,7 +232,13 @@ impl LiftSpec {
     }
 
     /// One layer at height `z` with velocity `v`: seeded radii and jitter of ±0.1 R per coordinate.
-    fn layer(&self, xy: &[(f64, f64)], z: f64, v: [f64; 3], rng: &mut ChaCha8Rng) -> Vec<ParticleInit> {
+    fn layer(
+        &self,
+        xy: &[(f64, f64)],
+        z: f64,
+        v: [f64; 3],
+        rng: &mut ChaCha8Rng,
+    ) -> Vec<ParticleInit> {
         let jitter = 0.1 * self.radius_m;
         xy.iter()
             .map(|&(x, y)| {
@@ -332,10 +338,7 @@ pub fn fill(spec: &LiftSpec, progress: &mut dyn FnMut(f64)) -> Result<Filled, Re
 }
 
 /// [`FillProcedure::Lattice`]: the whole lattice released at once inside a wall taller than it, run to rest.
-fn drop_lattice(
-    spec: &LiftSpec,
-    progress: &mut dyn FnMut(f64),
-) -> Result<Simulation, ReposeError> {
+fn drop_lattice(spec: &LiftSpec, progress: &mut dyn FnMut(f64)) -> Result<Simulation, ReposeError> {
     let (lattice, top) = spec.lattice();
     let tall = top.max(spec.cylinder_height_m) + 2.0 * spec.rmax();
     let mut sim = Simulation::new(spec.sim_config(tall + 0.05)?)?;

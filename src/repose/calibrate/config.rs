@@ -172,12 +172,7 @@ impl CalibrationFile {
             let field = |f: &str| format!("parameter[{k}].{f} ({})", p.name.field());
             c.range(&field("min"), p.min, lo, hi, "(the soil file's range)")
                 .range(&field("max"), p.max, lo, hi, "(the soil file's range)")
-                .rule(
-                    p.max > p.min,
-                    &field("max"),
-                    p.max.to_string(),
-                    "above min",
-                );
+                .rule(p.max > p.min, &field("max"), p.max.to_string(), "above min");
             c.rule(
                 self.parameters[..k].iter().all(|q| q.name != p.name),
                 &field("name"),

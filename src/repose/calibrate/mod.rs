@@ -168,9 +168,7 @@ pub fn calibrate(
         let mut runs = Vec::new();
         let mut computed = 0;
         for (j, &seed) in seeds.iter().enumerate() {
-            let spec = file
-                .scene
-                .lift_spec(&s, file.target.lift_speed_m_s, seed);
+            let spec = file.scene.lift_spec(&s, file.target.lift_speed_m_s, seed);
             let msg = format!("point {} {label} seed {seed}", k + 1);
             let (r, new) = run_once(cache, &spec, &fit, &mut |f| {
                 progress(

@@ -205,7 +205,9 @@ pub fn solve(
         return Err(SolveError::Invalid("one bound pair per parameter".into()));
     }
     if problem.lo.iter().zip(&problem.hi).any(|(a, b)| !(a < b)) {
-        return Err(SolveError::Invalid("every min must be below its max".into()));
+        return Err(SolveError::Invalid(
+            "every min must be below its max".into(),
+        ));
     }
     if !(problem.tolerance_deg > 0.0) || problem.max_points < n + 1 {
         return Err(SolveError::Invalid(format!(
@@ -252,10 +254,7 @@ pub fn solve(
         .expect("at least one point measured")
         .clone();
     let slope = plane_slope(&path);
-    let sigma = slope
-        .iter()
-        .map(|s| best.angle.se_deg / s.abs())
-        .collect();
+    let sigma = slope.iter().map(|s| best.angle.se_deg / s.abs()).collect();
     Ok(Fit {
         outcome,
         params: best.params,
@@ -328,7 +327,9 @@ fn nelder_mead(cost: &Cost, problem: &Problem) -> Option<Outcome> {
         v[i] += 0.3;
         simplex.push(v);
     }
-    let solver = NelderMead::new(simplex).with_sd_tolerance(sd_tolerance).ok()?;
+    let solver = NelderMead::new(simplex)
+        .with_sd_tolerance(sd_tolerance)
+        .ok()?;
     let run = Executor::new(
         Cost {
             memo: cost.memo,
@@ -510,12 +511,21 @@ mod tests {
         .unwrap();
         assert_eq!(fit.outcome, Outcome::Converged, "{fit:?}");
         assert!((fit.angle.mean_deg - 28.5).abs() <= 1.0);
-        assert!((fit.slope[0] - 40.0).abs() < 15.0 && (fit.slope[1] - 20.0).abs() < 15.0, "{:?}", fit.slope);
+        assert!(
+            (fit.slope[0] - 40.0).abs() < 15.0 && (fit.slope[1] - 20.0).abs() < 15.0,
+            "{:?}",
+            fit.slope
+        );
     }
 
     #[test]
     fn bad_problems_are_refused() {
-        let mut f = |_: &[f64]| Ok(Estimate { mean_deg: 0.0, se_deg: 0.0 });
+        let mut f = |_: &[f64]| {
+            Ok(Estimate {
+                mean_deg: 0.0,
+                se_deg: 0.0,
+            })
+        };
         assert!(solve(&problem(0.5, 0.5), &mut f).is_err());
         let p = Problem {
             max_points: 1,
