@@ -71,6 +71,8 @@ pub fn run(args: &Args) -> Result<()> {
         fitted: fitted(&file, &soil, &c),
         angle_deg: c.fit.angle.mean_deg,
         angle_se_deg: c.fit.angle.se_deg,
+        from_line: c.fit.from_line,
+        nearest: &c.fit.nearest,
         target_deg: file.target.angle_deg,
         tolerance_deg: file.target.tolerance_deg,
         lift_speed_m_s: file.target.lift_speed_m_s,

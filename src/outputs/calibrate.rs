@@ -7,7 +7,7 @@ use crate::config::soil::SoilFile;
 use crate::io;
 use crate::pipeline::Provenance;
 use crate::plot::panels::{panel_chart, ErrPoint, ErrSeries, Panel, PanelChart};
-use crate::repose::calibrate::{Calibration, CalibrationFile, Outcome, PointRuns};
+use crate::repose::calibrate::{Calibration, CalibrationFile, Outcome, PathPoint, PointRuns};
 use anyhow::{Context, Result};
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -37,8 +37,12 @@ pub struct Report<'a> {
     pub base_soil: &'a SoilFile,
     pub outcome: Outcome,
     pub fitted: Vec<FittedValue>,
+    /// Angle at the fitted values: measured there, or the least-squares line's value (`from_line`).
     pub angle_deg: f64,
     pub angle_se_deg: f64,
+    pub from_line: bool,
+    /// The measured point nearest the target.
+    pub nearest: &'a PathPoint,
     pub target_deg: f64,
     pub tolerance_deg: f64,
     pub lift_speed_m_s: f64,
@@ -85,11 +89,16 @@ pub fn soil_toml(file: &CalibrationFile, c: &Calibration, prov: &Provenance) -> 
     )?;
     writeln!(
         head,
-        "# Target {}° ± {}°; reached {:.2}° ± {:.2}° (outcome: {:?}).",
+        "# Target {}° ± {}°; {:.2}° ± {:.2}° at the fitted values ({}; outcome: {:?}).",
         file.target.angle_deg,
         file.target.tolerance_deg,
         c.fit.angle.mean_deg,
         c.fit.angle.se_deg,
+        if c.fit.from_line {
+            "the least-squares line through the measured points"
+        } else {
+            "measured"
+        },
         c.fit.outcome
     )?;
     for (i, p) in file.parameters.iter().enumerate() {
@@ -256,12 +265,22 @@ pub fn markdown(r: &Report, c: &Calibration) -> String {
     );
     let _ = writeln!(
         s,
-        "Target {}° ± {}°. Result: **{:.2}° ± {:.2}°** (standard error over seeds) — {}.\n",
+        "Target {}° ± {}°. Result: **{:.2}° ± {:.2}°** at the fitted values ({}) — {}.\n",
         r.target_deg,
         r.tolerance_deg,
         r.angle_deg,
         r.angle_se_deg,
+        if r.from_line {
+            "the root of the least-squares line through the measured points; its value ± standard error there"
+        } else {
+            "measured there; standard error over seeds"
+        },
         outcome_text(r.outcome)
+    );
+    let _ = writeln!(
+        s,
+        "Nearest measured point: {:?} → {:.2}° ± {:.2}°.\n",
+        r.nearest.params, r.nearest.angle.mean_deg, r.nearest.angle.se_deg
     );
     let _ = writeln!(
         s,

@@ -11,9 +11,12 @@
 //!
 //! Stopping rule (both): a point whose angle lies inside the band by more than its standard error,
 //! |a − t| ≤ τ − σ_a, ends the search; so does the resolution limit above, or the budget of points.
-//! The fitted point is the first accepted point, else the measured point nearest the target; its uncertainty is σ_p,i = σ_a / |∂a/∂p_i|
-//! with the slope of the least-squares line (plane) through the measured points: the solver's points
-//! close in on the target, and a fit over all of them keeps the seed noise of two nearby points out.
+//! The fitted point is the first accepted point; failing that, with one parameter, the root of the
+//! least-squares line through the measured points (its angle the line's value ± its standard error), else
+//! the measured point nearest the target. Its uncertainty is σ_p,i = σ_a / |∂a/∂p_i|, σ_a its angle's
+//! standard error and the slope that of the least-squares line (plane) through the measured points: the
+//! solver's points close in on the target, and a fit over all of them keeps out the seed noise of two
+//! nearby points.
 
 use argmin::core::{CostFunction, Error, Executor, State, TerminationReason};
 use argmin::solver::brent::BrentRoot;
@@ -70,9 +73,15 @@ pub enum Outcome {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Fit {
     pub outcome: Outcome,
-    /// The first accepted point, else the measured point nearest the target.
+    /// The first accepted point; else, with one parameter, the root of the least-squares line through the
+    /// path (clamped to the range); else the measured point nearest the target.
     pub params: Vec<f64>,
+    /// The angle at `params`: measured there, or the line's prediction with its standard error.
     pub angle: Estimate,
+    /// Whether `params` is the line's root rather than a measured point.
+    pub from_line: bool,
+    /// The measured point nearest the target.
+    pub nearest: PathPoint,
     /// Slope ∂a/∂p_i of the least-squares plane through the path [deg per unit] (NaN if undetermined).
     pub slope: Vec<f64>,
     /// Uncertainty of each parameter from the angle's standard error: σ_a / |∂a/∂p_i|.
@@ -204,12 +213,18 @@ pub fn solve(
     if n == 0 || problem.hi.len() != n {
         return Err(SolveError::Invalid("one bound pair per parameter".into()));
     }
-    if problem.lo.iter().zip(&problem.hi).any(|(a, b)| !(a < b)) {
+    if problem
+        .lo
+        .iter()
+        .zip(&problem.hi)
+        .any(|(a, b)| !a.is_finite() || !b.is_finite() || a >= b)
+    {
         return Err(SolveError::Invalid(
             "every min must be below its max".into(),
         ));
     }
-    if !(problem.tolerance_deg > 0.0) || problem.max_points < n + 1 {
+    if problem.tolerance_deg.is_nan() || problem.tolerance_deg <= 0.0 || problem.max_points < n + 1
+    {
         return Err(SolveError::Invalid(format!(
             "tolerance must be positive and the budget at least {} points",
             n + 1
@@ -242,27 +257,64 @@ pub fn solve(
     if path.iter().any(|q| q.accepted) {
         outcome = Outcome::Converged;
     }
-    let best = path
+    let d = |q: &PathPoint| (q.angle.mean_deg - problem.target_deg).abs();
+    let nearest = path
         .iter()
-        .find(|q| q.accepted)
-        .or_else(|| {
-            path.iter().min_by(|a, b| {
-                let d = |q: &PathPoint| (q.angle.mean_deg - problem.target_deg).abs();
-                d(a).total_cmp(&d(b))
-            })
-        })
+        .min_by(|a, b| d(a).total_cmp(&d(b)))
         .expect("at least one point measured")
         .clone();
     let slope = plane_slope(&path);
-    let sigma = slope.iter().map(|s| best.angle.se_deg / s.abs()).collect();
+    let accepted_point = path.iter().find(|q| q.accepted).cloned();
+    let line = (n == 1 && accepted_point.is_none())
+        .then(|| line_root(&path, problem))
+        .flatten();
+    let (params, angle, from_line) = match (accepted_point, line) {
+        (Some(q), _) => (q.params, q.angle, false),
+        (None, Some((p, a))) => (vec![p], a, true),
+        (None, None) => (nearest.params.clone(), nearest.angle, false),
+    };
+    let sigma = slope.iter().map(|s| angle.se_deg / s.abs()).collect();
     Ok(Fit {
         outcome,
-        params: best.params,
-        angle: best.angle,
+        params,
+        angle,
+        from_line,
+        nearest,
         slope,
         sigma,
         path,
     })
+}
+
+/// Root p* of the least-squares line a = ā + s (p − p̄) through the measured points, clamped to the range,
+/// and the line's value there with its standard error for per-point variances σ_k²:
+/// SE² = σ̄² (1/m + (p* − p̄)² / Σ(p_k − p̄)²), σ̄² the mean of σ_k² (`None` under 2 points or no slope).
+fn line_root(path: &[PathPoint], problem: &Problem) -> Option<(f64, Estimate)> {
+    let m = path.len() as f64;
+    if path.len() < 2 {
+        return None;
+    }
+    let pm = path.iter().map(|q| q.params[0]).sum::<f64>() / m;
+    let am = path.iter().map(|q| q.angle.mean_deg).sum::<f64>() / m;
+    let sxx: f64 = path.iter().map(|q| (q.params[0] - pm).powi(2)).sum();
+    let sxy: f64 = path
+        .iter()
+        .map(|q| (q.params[0] - pm) * (q.angle.mean_deg - am))
+        .sum();
+    let s = sxy / sxx;
+    if !s.is_finite() || s == 0.0 {
+        return None;
+    }
+    let p = (pm + (problem.target_deg - am) / s).clamp(problem.lo[0], problem.hi[0]);
+    let var = path.iter().map(|q| q.angle.se_deg.powi(2)).sum::<f64>() / m;
+    let se = (var * (1.0 / m + (p - pm).powi(2) / sxx)).sqrt();
+    Some((
+        p,
+        Estimate {
+            mean_deg: am + s * (p - pm),
+            se_deg: se,
+        },
+    ))
 }
 
 /// One parameter: both ends, the reach check, then Brent. `None` if measuring stopped.
@@ -468,6 +520,13 @@ mod tests {
             "{fit:?}"
         );
         assert!(fit.path.len() <= 12);
+        if fit.outcome != Outcome::Converged {
+            // No point accepted: the root of the line through the path, near the true 0.2625.
+            assert!(fit.from_line, "{fit:?}");
+            assert!((fit.params[0] - 0.2625).abs() < 0.1, "{fit:?}");
+            assert!((fit.angle.mean_deg - 28.5).abs() < 1e-9, "the line's value at its root");
+            assert!(fit.angle.se_deg > 0.0 && fit.angle.se_deg < 2.9, "{:?}", fit.angle);
+        }
     }
 
     #[test]
