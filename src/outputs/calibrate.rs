@@ -194,8 +194,13 @@ pub fn plot(file: &CalibrationFile, c: &Calibration, out: &Path) -> Result<()> {
                     .collect(),
             };
             Panel {
-                title: format!("angle of repose against {}", p.name.field()),
-                x_label: p.name.symbol().into(),
+                title: format!(
+                    "R = {} mm, D = {} mm, lift {} m/s",
+                    file.scene.particle_radius_mm,
+                    file.scene.cylinder_diameter_mm,
+                    file.target.lift_speed_m_s
+                ),
+                x_label: format!("{} ({})", p.name.symbol(), p.name.field()),
                 y_label: "angle of repose [°]".into(),
                 log_x: false,
                 log_y: false,
@@ -214,13 +219,10 @@ pub fn plot(file: &CalibrationFile, c: &Calibration, out: &Path) -> Result<()> {
     panel_chart(
         &PanelChart {
             title: format!(
-                "Calibration `{}`: R = {} mm, D = {} mm, fill {}, lift {} m/s, {} seeds",
+                "Calibration {}: {} seeds, fill {}",
                 file.scene.name,
-                file.scene.particle_radius_mm,
-                file.scene.cylinder_diameter_mm,
-                file.scene.fill.name(),
-                file.target.lift_speed_m_s,
-                file.scene.seeds.len()
+                file.scene.seeds.len(),
+                file.scene.fill.name()
             ),
             panels,
         },

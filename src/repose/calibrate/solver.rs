@@ -524,8 +524,15 @@ mod tests {
             // No point accepted: the root of the line through the path, near the true 0.2625.
             assert!(fit.from_line, "{fit:?}");
             assert!((fit.params[0] - 0.2625).abs() < 0.1, "{fit:?}");
-            assert!((fit.angle.mean_deg - 28.5).abs() < 1e-9, "the line's value at its root");
-            assert!(fit.angle.se_deg > 0.0 && fit.angle.se_deg < 2.9, "{:?}", fit.angle);
+            assert!(
+                (fit.angle.mean_deg - 28.5).abs() < 1e-9,
+                "the line's value at its root"
+            );
+            assert!(
+                fit.angle.se_deg > 0.0 && fit.angle.se_deg < 2.9,
+                "{:?}",
+                fit.angle
+            );
         }
     }
 
