@@ -12,6 +12,7 @@ use crate::pipeline::Provenance;
 use crate::plot::charts::{
     line_chart, scatter_chart, LabelledPoint, LineChart, ScatterChart, Series,
 };
+use crate::study::anchors::{markdown_table, scaled_norm};
 use crate::study::promote::Promotion;
 use crate::study::search::{SearchReport, LOCAL_RADIUS};
 use crate::study::verdict::Verdict;
@@ -392,6 +393,17 @@ pub fn summary_text(r: &SearchReport) -> String {
     }
     if let Some(v) = &r.verdict {
         s += &verdict_text(v, r);
+    }
+    if !r.best_minus_modified_x.is_empty() {
+        s += &format!(
+            "\n## Where the search went\n\nThe best design against the modified design (scaled distance {:.3}) \
+             and the literature design (scaled distance {:.3}); the objectives with their intervals are in the \
+             verdict above.\n\n{}\n{}",
+            scaled_norm(&r.best_minus_modified_x),
+            scaled_norm(&r.best_minus_literature_x),
+            markdown_table(&r.best_minus_modified_x, "modified"),
+            markdown_table(&r.best_minus_literature_x, "literature"),
+        );
     }
     s += &format!(
         "\nBest − modified on the fresh seeds: {} (σ = {}): {}.\n",

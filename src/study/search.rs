@@ -17,6 +17,7 @@
 //! (`DesignFile::family_point`: turning point, tip shape and tip extents differ) and `design_at` of its
 //! vector draws its profile; `super::anchors` gives a vector's distance to either anchor per variable.
 
+use super::anchors::{distance_to_literature, distance_to_modified, VariableDistance};
 use super::evaluator::{history_rows, EvaluationRow, StudyEvaluator};
 use super::plan::StudyPlan;
 use super::promote::{promote, Promotion};
@@ -126,6 +127,11 @@ pub struct SearchReport {
     pub modified: AnchorStats,
     pub result: crate::optimize::SearchResult,
     pub best_x: Option<Vec<f64>>,
+    /// Where the best design lies relative to each published design, per variable (`super::anchors`).
+    #[serde(default)]
+    pub best_minus_modified_x: Vec<VariableDistance>,
+    #[serde(default)]
+    pub best_minus_literature_x: Vec<VariableDistance>,
     pub best_outcome: Option<Outcome>,
     /// Standard error of the best design's study-seed objective within its one evaluation.
     pub best_std_error: Option<f64>,
@@ -451,6 +457,14 @@ pub fn run_search(ev: &StudyEvaluator) -> anyhow::Result<SearchReport> {
         best_fresh_mean,
         best_fresh,
         best_fresh_se,
+        best_minus_modified_x: best_x
+            .as_deref()
+            .map(|x| distance_to_modified(plan, x))
+            .unwrap_or_default(),
+        best_minus_literature_x: best_x
+            .as_deref()
+            .map(|x| distance_to_literature(plan, x))
+            .unwrap_or_default(),
         best_x,
         best_outcome,
         best_std_error,
