@@ -12,7 +12,7 @@
 mod common;
 
 use clap::Parser;
-use common::{synthetic_study as study, SyntheticBackend};
+use common::{root, synthetic_study as study, SyntheticBackend};
 use mbopt::commands::eval;
 use mbopt::config::executor::{ExecutorKind, ExecutorSection};
 use mbopt::pipeline::EvalRequest;
