@@ -76,19 +76,8 @@ impl Stat {
     }
 }
 
-/// Two-sided 95 % critical value of Student's t with `dof` degrees of freedom (table values; 1.96 beyond 30).
-pub fn t975(dof: usize) -> f64 {
-    const T: [f64; 10] = [
-        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228,
-    ];
-    match dof {
-        0 => f64::INFINITY,
-        1..=10 => T[dof - 1],
-        11..=20 => 2.228 - (dof - 10) as f64 * (2.228 - 2.086) / 10.0,
-        21..=30 => 2.086 - (dof - 20) as f64 * (2.086 - 2.042) / 10.0,
-        _ => 1.96,
-    }
-}
+/// Two-sided 95 % critical value of Student's t (one table for the whole crate, in `optimize::noise`).
+pub use crate::optimize::noise::t975;
 
 #[cfg(test)]
 mod tests {
