@@ -3,23 +3,14 @@
 
 mod common;
 
-use common::root;
 use mbopt::config::executor::{ExecutorKind, ExecutorSection};
 use mbopt::config::study::StudyFile;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 fn study(dir: &Path, executor: &str) -> PathBuf {
-    let r = root();
     let text = format!(
-        r#"[study]
-name = "x"
-literature_design = "{lit}"
-modified_design = "{m}"
-base = "modified"
-soil = "{soil}"
-fidelity = "micro"
-speeds_m_s = [1.0]
+        r#"{head}speeds_m_s = [1.0]
 seed = 1
 spread_seeds = [2]
 max_evaluations = 4
@@ -35,13 +26,14 @@ combine_speeds = "mean"
 
 {executor}
 "#,
-        lit = r.join("studies/literature-tiny.toml").display(),
-        m = r.join("studies/modified-tiny.toml").display(),
-        soil = r.join("configs/soil-paper.toml").display(),
+        head = common::study_head(
+            "x",
+            "studies/literature-tiny.toml",
+            "studies/modified-tiny.toml",
+            "micro"
+        ),
     );
-    let p = dir.join("study.toml");
-    std::fs::write(&p, text).unwrap();
-    p
+    common::write_study(dir, &text)
 }
 
 #[test]

@@ -19,16 +19,8 @@ const CHILD_STUDY: &str = "MBOPT_TEST_CHILD_STUDY";
 const CHILD_DELAY_MS: &str = "MBOPT_TEST_CHILD_DELAY_MS";
 
 fn study(dir: &Path, budget: u64) -> PathBuf {
-    let r = root();
     let text = format!(
-        r#"[study]
-name = "cli"
-literature_design = "{lit}"
-modified_design = "{m}"
-base = "modified"
-soil = "{soil}"
-fidelity = "{fid}"
-speeds_m_s = [1.0]
+        r#"{head}speeds_m_s = [1.0]
 seed = 1
 spread_seeds = [2, 3]
 max_evaluations = {budget}
@@ -52,15 +44,14 @@ draft_total_n = {{ max = 230.0, weight = 10.0 }}
 draft_limits_n = [200.0, 215.0, 230.0]
 evaluations_per_level = 6
 "#,
-        lit = r.join("configs/literature.toml").display(),
-        m = r.join("configs/modified.toml").display(),
-        soil = r.join("configs/soil-paper.toml").display(),
-        fid = r.join("configs/fidelity/screening.toml").display(),
+        head = common::study_head(
+            "cli",
+            "configs/literature.toml",
+            "configs/modified.toml",
+            "configs/fidelity/screening.toml"
+        ),
     );
-    std::fs::create_dir_all(dir).unwrap();
-    let p = dir.join("study.toml");
-    std::fs::write(&p, text).unwrap();
-    p
+    common::write_study(dir, &text)
 }
 
 fn mbopt(args: &[&str]) -> Command {

@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{root, SyntheticBackend};
+use common::SyntheticBackend;
 use mbopt::config::study::StudyFile;
 use mbopt::objective::catalogue::{DRAFT_TOTAL as DRAFT, STRESS_MAX as STRESS, WEAR_TOTAL as WEAR};
 use mbopt::objective::{EvalSummary, SpeedValues};
@@ -19,16 +19,8 @@ use std::time::Duration;
 
 /// A valid study in `dir` with `edit` applied to its text; returns its path.
 fn study(dir: &Path, edit: &dyn Fn(String) -> String) -> PathBuf {
-    let r = root();
     let text = format!(
-        r#"[study]
-name = "t"
-literature_design = "{lit}"
-modified_design = "{m}"
-base = "modified"
-soil = "{soil}"
-fidelity = "{fid}"
-speeds_m_s = [1.0, 1.5]
+        r#"{head}speeds_m_s = [1.0, 1.5]
 seed = 1
 spread_seeds = [2, 3]
 max_evaluations = 16
@@ -52,14 +44,14 @@ draft_total_n = {{ max = 320.0, weight = 10.0 }}
 wear_total_mm = {{ max = 0.5, weight = 1.0 }}
 stress_max_mpa = {{ max = 120.0, weight = 10.0 }}
 "#,
-        lit = r.join("configs/literature.toml").display(),
-        m = r.join("configs/modified.toml").display(),
-        soil = r.join("configs/soil-paper.toml").display(),
-        fid = r.join("configs/fidelity/screening.toml").display(),
+        head = common::study_head(
+            "t",
+            "configs/literature.toml",
+            "configs/modified.toml",
+            "configs/fidelity/screening.toml"
+        ),
     );
-    let p = dir.join("study.toml");
-    std::fs::write(&p, edit(text)).unwrap();
-    p
+    common::write_study(dir, &edit(text))
 }
 
 #[test]

@@ -1,13 +1,21 @@
 //! Profile plot: the trimming profile in the XOZ plane with its construction points and the soil slice OPQR.
 
 use crate::geometry::profile::Profile;
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
 
-/// Axis ranges with equal aspect: pad the shorter extent to the plot area's ratio (800×600 drawing minus
-/// margins ≈ 1.45).
-fn equal_aspect(x0: f64, x1: f64, z0: f64, z1: f64) -> ((f64, f64), (f64, f64)) {
+/// Axis ranges with equal aspect around `points`: pad the shorter extent to the plot area's ratio
+/// (800×600 drawing minus margins ≈ 1.45).
+fn equal_aspect<'a>(points: impl IntoIterator<Item = &'a (f64, f64)>) -> ((f64, f64), (f64, f64)) {
+    let (mut x0, mut x1, mut z0, mut z1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for &(x, z) in points {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        z0 = z0.min(z);
+        z1 = z1.max(z);
+    }
     let pad = 0.08 * (x1 - x0).max(z1 - z0);
     let (mut xr, mut zr) = ((x0 - pad, x1 + pad), (z0 - pad, z1 + pad));
     let ratio = 1.45;
@@ -22,34 +30,21 @@ fn equal_aspect(x0: f64, x1: f64, z0: f64, z1: f64) -> ((f64, f64), (f64, f64)) 
     (xr, zr)
 }
 
-fn draw<DB: DrawingBackend>(
-    root: DrawingArea<DB, Shift>,
-    p: &Profile,
+type ProfileChart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// White canvas and the XOZ axes [mm] at equal aspect around `points`.
+fn profile_chart<'a, 'p, DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
     title: &str,
-) -> Result<(), String>
+    points: impl IntoIterator<Item = &'p (f64, f64)>,
+) -> Result<ProfileChart<'a, DB>, String>
 where
     DB::ErrorType: 'static,
 {
     let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
     root.fill(&WHITE).map_err(e)?;
-    let mm = |q: [f64; 2]| (q[0] * 1e3, q[1] * 1e3);
-    let poly: Vec<(f64, f64)> = p
-        .polygon(p.perimeter() / 600.0)
-        .into_iter()
-        .map(mm)
-        .collect();
-    let (mut x0, mut x1, mut z0, mut z1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-    for &(x, z) in poly
-        .iter()
-        .chain(p.points.iter().map(|q| mm(q.at)).collect::<Vec<_>>().iter())
-    {
-        x0 = x0.min(x);
-        x1 = x1.max(x);
-        z0 = z0.min(z);
-        z1 = z1.max(z);
-    }
-    let (xr, zr) = equal_aspect(x0, x1, z0, z1);
-    let mut chart = ChartBuilder::on(&root)
+    let (xr, zr) = equal_aspect(points);
+    let mut chart = ChartBuilder::on(root)
         .caption(title, ("sans-serif", 20))
         .margin(15)
         .x_label_area_size(40)
@@ -63,6 +58,26 @@ where
         .label_style(("sans-serif", 13))
         .draw()
         .map_err(e)?;
+    Ok(chart)
+}
+
+fn draw<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    p: &Profile,
+    title: &str,
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
+    let mm = |q: [f64; 2]| (q[0] * 1e3, q[1] * 1e3);
+    let poly: Vec<(f64, f64)> = p
+        .polygon(p.perimeter() / 600.0)
+        .into_iter()
+        .map(mm)
+        .collect();
+    let corners: Vec<(f64, f64)> = p.points.iter().map(|q| mm(q.at)).collect();
+    let mut chart = profile_chart(&root, title, poly.iter().chain(&corners))?;
     let slice: Vec<(f64, f64)> = p.slice.iter().map(|&q| mm(q)).collect();
     chart
         .draw_series(std::iter::once(Polygon::new(
@@ -152,7 +167,6 @@ where
     DB::ErrorType: 'static,
 {
     let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
-    root.fill(&WHITE).map_err(e)?;
     let mm = |q: [f64; 2]| (q[0] * 1e3, q[1] * 1e3);
     let polys: Vec<Vec<(f64, f64)>> = members
         .iter()
@@ -166,28 +180,7 @@ where
             v
         })
         .collect();
-    let (mut x0, mut x1, mut z0, mut z1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-    for &(x, z) in polys.iter().flatten() {
-        x0 = x0.min(x);
-        x1 = x1.max(x);
-        z0 = z0.min(z);
-        z1 = z1.max(z);
-    }
-    let (xr, zr) = equal_aspect(x0, x1, z0, z1);
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 20))
-        .margin(15)
-        .x_label_area_size(40)
-        .y_label_area_size(55)
-        .build_cartesian_2d(xr.0..xr.1, zr.0..zr.1)
-        .map_err(e)?;
-    chart
-        .configure_mesh()
-        .x_desc("x, lateral [mm, model scale]")
-        .y_desc("z, height [mm]")
-        .label_style(("sans-serif", 13))
-        .draw()
-        .map_err(e)?;
+    let mut chart = profile_chart(&root, title, polys.iter().flatten())?;
     if let Some((_, p)) = members.first() {
         let slice: Vec<(f64, f64)> = p.slice.iter().map(|&q| mm(q)).collect();
         chart

@@ -86,6 +86,17 @@ impl Default for FitSection {
     }
 }
 
+impl SceneSection {
+    /// The soil file it names, relative to `file` (the file that holds this section; absent: the paper's table),
+    /// loaded and validated.
+    pub fn soil(&self, file: &Path) -> Result<SoilFile, ConfigError> {
+        match &self.soil_file {
+            None => Ok(SoilFile::paper()),
+            Some(p) => SoilFile::load(&file.parent().unwrap_or(Path::new(".")).join(p)),
+        }
+    }
+}
+
 /// A whole repose file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -102,13 +113,7 @@ impl ReposeFile {
     pub fn load(path: &Path) -> Result<(ReposeFile, SoilFile), ConfigError> {
         let f: ReposeFile = load_toml(path)?;
         f.validate(path)?;
-        let soil = match &f.repose.soil_file {
-            None => SoilFile::paper(),
-            Some(p) => {
-                let dir = path.parent().unwrap_or(Path::new("."));
-                SoilFile::load(&dir.join(p))?
-            }
-        };
+        let soil = f.repose.soil(path)?;
         Ok((f, soil))
     }
 

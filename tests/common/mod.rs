@@ -17,6 +17,34 @@ pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
+/// The opening of a study file: `[study]` with its name, the two anchor design files, the paper's soil and
+/// `fidelity` (a preset name, or a path relative to the crate root when it contains a `/`), as absolute paths.
+#[allow(dead_code)]
+pub fn study_head(name: &str, literature: &str, modified: &str, fidelity: &str) -> String {
+    let r = root();
+    let fid = if fidelity.contains('/') {
+        r.join(fidelity).display().to_string()
+    } else {
+        fidelity.to_string()
+    };
+    format!(
+        "[study]\nname = \"{name}\"\nliterature_design = \"{}\"\nmodified_design = \"{}\"\n\
+         base = \"modified\"\nsoil = \"{}\"\nfidelity = \"{fid}\"\n",
+        r.join(literature).display(),
+        r.join(modified).display(),
+        r.join("configs/soil-paper.toml").display(),
+    )
+}
+
+/// Writes `text` to `dir/study.toml` (creating `dir`) and returns its path.
+#[allow(dead_code)]
+pub fn write_study(dir: &std::path::Path, text: &str) -> PathBuf {
+    std::fs::create_dir_all(dir).unwrap();
+    let p = dir.join("study.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
 /// The analytic backend; `delay` per evaluation (to kill a search mid-run).
 pub struct SyntheticBackend {
     pub delay: Duration,
@@ -105,16 +133,8 @@ impl Backend for SyntheticBackend {
 /// outputs in `dir/out`.
 #[allow(dead_code)]
 pub fn synthetic_study(dir: &std::path::Path, budget: u64) -> PathBuf {
-    let r = root();
     let text = format!(
-        r#"[study]
-name = "slurm"
-literature_design = "{lit}"
-modified_design = "{m}"
-base = "modified"
-soil = "{soil}"
-fidelity = "micro"
-speeds_m_s = [1.0]
+        r#"{head}speeds_m_s = [1.0]
 seed = 1
 spread_seeds = [2, 3]
 max_evaluations = {budget}
@@ -133,12 +153,12 @@ combine_speeds = "mean"
 [limits]
 draft_total_n = {{ max = 230.0, weight = 10.0 }}
 "#,
-        lit = r.join("studies/literature-tiny.toml").display(),
-        m = r.join("studies/modified-tiny.toml").display(),
-        soil = r.join("configs/soil-paper.toml").display(),
+        head = study_head(
+            "slurm",
+            "studies/literature-tiny.toml",
+            "studies/modified-tiny.toml",
+            "micro"
+        ),
     );
-    std::fs::create_dir_all(dir).unwrap();
-    let p = dir.join("study.toml");
-    std::fs::write(&p, text).unwrap();
-    p
+    write_study(dir, &text)
 }

@@ -126,13 +126,7 @@ impl CalibrationFile {
     pub fn load(path: &Path) -> Result<(CalibrationFile, SoilFile), ConfigError> {
         let f: CalibrationFile = load_toml(path)?;
         f.validate(path)?;
-        let soil = match &f.scene.soil_file {
-            None => SoilFile::paper(),
-            Some(p) => {
-                let dir = path.parent().unwrap_or(Path::new("."));
-                SoilFile::load(&dir.join(p))?
-            }
-        };
+        let soil = f.scene.soil(path)?;
         Ok((f, soil))
     }
 
