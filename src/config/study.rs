@@ -179,6 +179,22 @@ pub struct SearchSection {
     /// verification seed (those beds must stay fresh).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub bed_seeds: Option<Vec<u64>>,
+    /// Candidates per trust-region round, q = 1 … 1024 (`crate::optimize::batch`): the task slots your
+    /// cluster gives the study (`parallel_evaluations` is the local analogue). A property of the study:
+    /// the history depends on it, never on the executor.
+    #[serde(
+        default = "default_batch_width",
+        skip_serializing_if = "is_default_batch_width"
+    )]
+    pub batch_width: u64,
+}
+
+fn default_batch_width() -> u64 {
+    1
+}
+
+fn is_default_batch_width(q: &u64) -> bool {
+    *q == default_batch_width()
 }
 
 fn default_max_beds() -> u64 {
@@ -200,6 +216,7 @@ impl Default for SearchSection {
             noise_replicates: default_replicates(),
             jitter_fraction: default_jitter(),
             bed_seeds: None,
+            batch_width: default_batch_width(),
         }
     }
 }
@@ -429,6 +446,7 @@ impl StudyFile {
                 );
         }
         let q = &self.search;
+        c.int_range("search.batch_width", q.batch_width, 1, 1024);
         c.int_range(
             "search.max_beds_per_candidate",
             q.max_beds_per_candidate,

@@ -20,6 +20,13 @@
 //! shrinks after a rejection and grows after a very good step to the boundary. A failed solve
 //! (status not `Solved`) is a rejected step.
 //!
+//! **Batch width** (`batch`). With `SearchSettings::batch_width` q > 1 a sub-step evaluates q
+//! trials in one batch (one executor round): the model step at Δ and the same program's steps at
+//! 2Δ, Δ/2, 4Δ, Δ/4, … (within the radius bounds), projected, duplicates dropped. They challenge
+//! the incumbent best first; the radius follows the accepted trial's own radius and ratio, or
+//! shrinks as after one rejection when none is accepted. Nelder–Mead stays sequential (argmin
+//! asks for one point at a time). q = 1 is the one-trial sub-step.
+//!
 //! **Nelder–Mead** (argmin 0.11) on the penalty cost `−f + Σ wᵢ max(0, gᵢ/Lᵢ − 1)²` runs
 //! whenever a round of sub-steps accepts nothing (a poor model, noise, a kink), restarted from a
 //! simplex of the nearest evaluated designs around the best one, for a few iterations; then
@@ -43,6 +50,7 @@
 //! draft), warm-starting each level from the best design feasible for it, over one shared history;
 //! [`history_front`] is the non-dominated set of (constraint ↓, objective ↑) of all evaluations.
 
+mod batch;
 pub mod evaluator;
 pub mod history;
 mod nelder_mead;

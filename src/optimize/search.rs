@@ -14,13 +14,16 @@ use std::collections::HashMap;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
+use super::batch::{challenge_order, next_radius, radius_ladder};
 use super::evaluator::{EvalError, Evaluator, Outcome, PenaltyError};
 use super::history::{Comparison, History, Proposer, Record};
 use super::nelder_mead::{run_phase, simplex_around, PhaseEnd};
 use super::noise::{next_action, paired_gain, BedPair, NextAction, Scatter};
 use super::settings::{SearchSettings, Strategy};
 use super::space::{DesignSpace, SpaceError};
-use super::trust_qp::{fit_linear_model, trust_step, LinearModel, TrustNorm, TrustProblem};
+use super::trust_qp::{
+    fit_linear_model, trust_step, LinearModel, TrustNorm, TrustProblem, TrustStep,
+};
 
 /// Geometric pre-check on a physical design vector: `Err(reason)` if it cannot be constructed.
 pub type Precheck<'a> = &'a (dyn Fn(&[f64]) -> Result<(), String> + Sync);
@@ -135,6 +138,17 @@ impl<E: Evaluator> Oracle<'_, '_, E> {
         us: &[Vec<f64>],
         proposers: &[Proposer],
     ) -> Result<Vec<Option<usize>>, Stop> {
+        self.evaluate_in(us, proposers, false)
+    }
+
+    /// [`Self::evaluate`]; with `ranked` the new records challenge the incumbent best first
+    /// ([`challenge_order`]) instead of in proposal order.
+    fn evaluate_in(
+        &mut self,
+        us: &[Vec<f64>],
+        proposers: &[Proposer],
+        ranked: bool,
+    ) -> Result<Vec<Option<usize>>, Stop> {
         let mut out = vec![None; us.len()];
         let mut pending: Vec<(usize, Vec<f64>, Vec<f64>)> = Vec::new();
         let mut pending_keys: HashMap<Vec<u64>, usize> = HashMap::new();
@@ -212,7 +226,12 @@ impl<E: Evaluator> Oracle<'_, '_, E> {
         for (k, j) in dup {
             out[k] = idx_of_pending[j];
         }
-        for i in idx_of_pending.into_iter().flatten() {
+        let mut order: Vec<usize> = idx_of_pending.into_iter().flatten().collect();
+        if ranked {
+            let new: Vec<(usize, Outcome)> = order.iter().map(|&i| (i, self.outcome(i))).collect();
+            order = challenge_order(&new, &self.s.penalty);
+        }
+        for i in order {
             if self.history.records[i].proposer != Proposer::Replicate {
                 let r = self.challenge(i);
                 self.history.records[i].incumbent = self.incumbent;
@@ -735,25 +754,53 @@ fn trust_phase<E: Evaluator>(
             norm: t.norm,
             proximal: t.proximal,
         };
-        let step = match trust_step(&prob) {
-            Ok(s) if s.predicted > 1e-12 * (1.0 + fc.abs()) => s,
-            // Not solved, or no predicted gain (stationary for the model): shrink.
-            _ => {
-                *radius = (*radius * t.shrink).max(t.radius_min);
+        // The trials: the model step at Δ and, with q > 1, at the ladder's other radii
+        // (`super::batch`), projected, bit-identical ones once.
+        let q = o.s.batch_width;
+        let mut trials: Vec<(f64, TrustStep, Vec<f64>)> = Vec::new();
+        for r in radius_ladder(*radius, q, &t) {
+            if trials.len() == q {
+                break;
+            }
+            let step = match trust_step(&TrustProblem { radius: r, ..prob }) {
+                Ok(s) if s.predicted > 1e-12 * (1.0 + fc.abs()) => s,
+                // Not solved, or no predicted gain (stationary for the model).
+                _ => continue,
+            };
+            let trial: Vec<f64> = centre.iter().zip(&step.step).map(|(c, d)| c + d).collect();
+            let trial =
+                o.p.space
+                    .project(&trial)
+                    .map_err(|e| Stop::Error(e.into()))?;
+            if q > 1
+                && (bits(&trial) == bits(&centre)
+                    || trials.iter().any(|t| bits(&t.2) == bits(&trial)))
+            {
                 continue;
             }
-        };
-        let trial: Vec<f64> = centre.iter().zip(&step.step).map(|(c, d)| c + d).collect();
-        let trial =
-            o.p.space
-                .project(&trial)
-                .map_err(|e| Stop::Error(e.into()))?;
-        counts.0 += 1;
-        let i = o.evaluate(&[trial], &[Proposer::TrustRegion])?[0].ok_or(Stop::Budget)?;
-        let ot = o.outcome(i);
-        let accepted = match (centre_feasible, o.history.records[i].evaluated) {
-            (_, false) => None,
-            (true, true) => {
+            trials.push((r, step, trial));
+        }
+        if trials.is_empty() {
+            *radius = (*radius * t.shrink).max(t.radius_min);
+            continue;
+        }
+        counts.0 += trials.len();
+        let before = o.history.records.len();
+        let us: Vec<Vec<f64>> = trials.iter().map(|t| t.2.clone()).collect();
+        let ix = o.evaluate_in(&us, &vec![Proposer::TrustRegion; us.len()], true)?;
+        // The accepted trial (radius, ratio, step reached its boundary): the one that moved the
+        // incumbent by a resolved gain; from an infeasible centre, the first with a lower
+        // penalty cost, preferring the new incumbent.
+        let mut accepted: Option<(f64, f64, bool)> = None;
+        let mut fallback: Option<(f64, f64, bool)> = None;
+        for ((r, step, _), i) in trials.iter().zip(ix) {
+            let i = i.ok_or(Stop::Budget)?;
+            // A trial already in the history is no new information (with q = 1 it is judged as before).
+            if !o.history.records[i].evaluated || (q > 1 && i < before) {
+                continue;
+            }
+            let ot = o.outcome(i);
+            let rho = if centre_feasible {
                 // A gain only when the challenge resolved it (the trial is the incumbent now);
                 // its size is the paired mean over the shared beds.
                 let gain = o
@@ -767,25 +814,27 @@ fn trust_phase<E: Evaluator>(
                 (ot.is_feasible() && gain >= t.min_gain)
                     .then_some(gain / step.predicted)
                     .filter(|rho| *rho >= t.eta_accept)
-            }
-            (false, true) => {
+            } else {
                 let (cc, ct) = (o.s.penalty.cost(&oc), o.s.penalty.cost(&ot));
                 (ct < cc).then_some(t.eta_accept)
+            };
+            let Some(rho) = rho else { continue };
+            let dn = match t.norm {
+                TrustNorm::Box => step.step.iter().fold(0.0f64, |m, d| m.max(d.abs())),
+                TrustNorm::Ball => step.step.iter().map(|d| d * d).sum::<f64>().sqrt(),
+            };
+            let a = (*r, rho, dn >= 0.99 * *r);
+            if o.incumbent == Some(i) {
+                accepted = Some(a);
+            } else if fallback.is_none() {
+                fallback = Some(a);
             }
-        };
-        let dn = match t.norm {
-            TrustNorm::Box => step.step.iter().fold(0.0f64, |m, d| m.max(d.abs())),
-            TrustNorm::Ball => step.step.iter().map(|d| d * d).sum::<f64>().sqrt(),
-        };
-        match accepted {
-            Some(rho) => {
-                counts.1 += 1;
-                if rho >= t.eta_grow && dn >= 0.99 * *radius {
-                    *radius = (*radius * t.grow).min(t.radius_max);
-                }
-            }
-            None => *radius = (*radius * t.shrink).max(t.radius_min),
         }
+        let accepted = accepted.or(fallback);
+        if accepted.is_some() {
+            counts.1 += 1;
+        }
+        *radius = next_radius(*radius, accepted, &t);
     }
     Ok(*radius <= t.radius_min)
 }

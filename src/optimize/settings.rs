@@ -95,7 +95,23 @@ pub struct SearchSettings {
     /// replicates) treats every evaluation as exact.
     #[serde(default)]
     pub noise: NoiseSettings,
+    /// Candidates evaluated together per trust-region sub-step, q ≥ 1 (`super::batch`): set it to
+    /// the task slots an executor runs at once (a cluster's job-array width). A property of the
+    /// search, never read from the executor, so results do not depend on where they run.
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub batch_width: usize,
 }
+
+fn one() -> usize {
+    1
+}
+
+fn is_one(q: &usize) -> bool {
+    *q == 1
+}
+
+/// Largest batch width.
+pub const MAX_BATCH_WIDTH: usize = 1024;
 
 impl SearchSettings {
     /// Defaults for a study with the given budget and penalty.
@@ -112,6 +128,7 @@ impl SearchSettings {
             nm_sd_tolerance: 1e-12,
             limit_overrides: BTreeMap::new(),
             noise: NoiseSettings::default(),
+            batch_width: 1,
         }
     }
 
@@ -181,6 +198,9 @@ impl SearchSettings {
             if !(l > 0.0 && l.is_finite()) {
                 return bad("limit_overrides", l, "(0, ∞)");
             }
+        }
+        if !(1..=MAX_BATCH_WIDTH).contains(&self.batch_width) {
+            return bad("batch_width", self.batch_width as f64, "1 to 1024");
         }
         let z = &self.noise;
         if !(1..=64).contains(&z.max_beds) {

@@ -309,10 +309,12 @@ impl StudyPlan {
         objective::penalty(&self.study.limits)
     }
 
-    /// Search settings: the study's budget, the trust-region strategy, `min_gain` = the seed spread.
+    /// Search settings: the study's budget, the trust-region strategy, `min_gain` = the seed spread,
+    /// the `[search]` batch width.
     pub fn settings(&self, budget: usize, spread: f64) -> SearchSettings {
         let mut s = SearchSettings::new(budget, Strategy::NelderMeadTrustRegion, self.penalty());
         s.trust.min_gain = spread;
+        s.batch_width = self.study.search.batch_width as usize;
         s
     }
 
