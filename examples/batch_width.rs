@@ -78,6 +78,9 @@ struct ToTarget {
     /// Seeds whose incumbent reached it.
     reached: usize,
     rounds: Stat,
+    /// Rounds over every seed, a seed that missed the target counting its search's rounds (a lower
+    /// bound of its rounds to target).
+    rounds_censored: Stat,
     evaluations: Stat,
 }
 
@@ -124,15 +127,22 @@ fn main() {
             .iter()
             .map(|&p| {
                 let m = target(p);
-                let hits: Vec<(usize, usize)> = runs
+                let all: Vec<Option<(usize, usize)>> = runs
                     .iter()
-                    .filter_map(|(h, _, log)| to_target(h, log, m))
+                    .map(|(h, _, log)| to_target(h, log, m))
+                    .collect();
+                let hits: Vec<(usize, usize)> = all.iter().flatten().copied().collect();
+                let censored: Vec<f64> = all
+                    .iter()
+                    .zip(&runs)
+                    .map(|(a, (_, _, log))| a.map_or(log.len(), |a| a.0) as f64)
                     .collect();
                 ToTarget {
                     fraction: p,
                     mu_target: m,
                     reached: hits.len(),
                     rounds: stat(&hits.iter().map(|h| h.0 as f64).collect::<Vec<_>>()),
+                    rounds_censored: stat(&censored),
                     evaluations: stat(&hits.iter().map(|h| h.1 as f64).collect::<Vec<_>>()),
                 }
             })
@@ -174,7 +184,7 @@ fn main() {
          a + b ≤ 3 (reported by the evaluator), optimum μ* = −1/3 at (19/15, 26/15, 0.8); base anchor μ = {:.2}. \
          Noise per bed: bed effect 0.2 (shared, cancelled by the pairing), design-to-design scatter τ and \
          standard error se. Noisy: τ = 0.02, se = 0.01, the study defaults (paired comparisons on up to 4 beds, \
-         4 replicates); low noise: τ = 0.002, se = 0.001, one bed, taken as exact. Budget {BUDGET} evaluations \
+         4 replicates); low noise: τ = 0.002, se = 0.001, one bed, taken as exact. Budget {BUDGET} evaluations, \
          {SEEDS} noise seeds. A round is one call to the evaluator \
          (one job array); mean ± standard error over the seeds that reached the target. Trust-region rounds \
          hold up to q trials; Nelder–Mead rounds one design.\n",
@@ -182,13 +192,13 @@ fn main() {
     );
     let _ = writeln!(
         md,
-        "| case | q | target | reached | rounds to target | evaluations to target |\n|---|---|---|---|---|---|"
+        "| case | q | target | reached | rounds to target | evaluations to target | rounds, a miss counting its search's rounds |\n|---|---|---|---|---|---|---|"
     );
     for r in &rep.rows {
         for t in &r.targets {
             let _ = writeln!(
                 md,
-                "| {} | {} | {:.1} % of the gain (μ ≥ {:.3}) | {}/{} | {} | {} |",
+                "| {} | {} | {:.1} % of the gain (μ ≥ {:.3}) | {}/{} | {} | {} | {} |",
                 r.case,
                 r.batch_width,
                 100.0 * t.fraction,
@@ -196,7 +206,8 @@ fn main() {
                 t.reached,
                 SEEDS,
                 pm(&t.rounds, 1),
-                pm(&t.evaluations, 1)
+                pm(&t.evaluations, 1),
+                pm(&t.rounds_censored, 1)
             );
         }
     }
