@@ -7,19 +7,22 @@ mod batch_problem;
 mod common;
 
 use batch_problem::{run, settings, target, to_target};
-use mbopt::optimize::{StopReason, Strategy};
+use mbopt::optimize::{NoiseSettings, StopReason, Strategy};
 use mbopt::study::StudyPlan;
 
-/// Mean rounds until the incumbent first reached 98 % of the gain, over noise seeds 0..24 of the noisy
-/// case of `examples/batch_width.rs` (τ = 0.02, se = 0.01, study defaults); a seed that never reaches it
-/// counts its search's total rounds (a lower bound). Also how many seeds reached it.
-fn rounds_to_target(q: usize) -> (f64, usize) {
-    let s = settings(150, q);
-    let m = target(0.98);
+/// Mean rounds until the incumbent first reached fraction `p` of the gain, over noise seeds 0..24 of a
+/// case of `examples/batch_width.rs` (`paired`: the study defaults, else one bed taken as exact); a seed
+/// that never reaches it counts its search's total rounds (a lower bound). Also how many seeds reached it.
+fn rounds_to_target(q: usize, tau: f64, se: f64, paired: bool, p: f64) -> (f64, usize) {
+    let mut s = settings(150, q);
+    if !paired {
+        s.noise = NoiseSettings::default();
+    }
+    let m = target(p);
     let mut sum = 0.0;
     let mut reached = 0;
     for seed in 0..24 {
-        let (h, _, log) = run(seed, 0.02, 0.01, &s);
+        let (h, _, log) = run(seed, tau, se, &s);
         match to_target(&h, &log, m) {
             Some((r, _)) => {
                 sum += r as f64;
@@ -33,18 +36,28 @@ fn rounds_to_target(q: usize) -> (f64, usize) {
 
 #[test]
 fn wider_batches_reach_the_target_in_fewer_rounds() {
-    let (r1, n1) = rounds_to_target(1);
-    let (r2, n2) = rounds_to_target(2);
-    let (r4, n4) = rounds_to_target(4);
-    let (r8, n8) = rounds_to_target(8);
+    // Low noise taken as exact, 99.5 % of the gain: every seed reaches it at q = 1, 2, 4
+    // (results/batch-width: 11.2, 8.4, 5.2 rounds, SE ≤ 0.2).
+    let low: Vec<(f64, usize)> = [1, 2, 4]
+        .iter()
+        .map(|&q| rounds_to_target(q, 0.002, 0.001, false, 0.995))
+        .collect();
+    // Noisy with the study defaults, 98 % of the gain (results/batch-width: q = 1 reaches it on half the
+    // seeds, q = 4 on nearly all, in about a third of the rounds).
+    let noisy: Vec<(f64, usize)> = [1, 4]
+        .iter()
+        .map(|&q| rounds_to_target(q, 0.02, 0.01, true, 0.98))
+        .collect();
     eprintln!(
-        "rounds to 98 % (seeds reaching it of 24): q=1 {r1:.1} ({n1}), q=2 {r2:.1} ({n2}), \
-         q=4 {r4:.1} ({n4}), q=8 {r8:.1} ({n8})"
+        "rounds (seeds reaching of 24): low noise q = 1, 2, 4 {low:?}; noisy q = 1, 4 {noisy:?}"
     );
-    // Measured (results/batch-width): q = 4 and 8 reach it in well under half the rounds of q = 1, and on
-    // more seeds; q = 2 (trials at Δ and 2Δ) is no faster than q = 1 on this problem.
-    assert!(r4 < 0.5 * r1 && n4 > n1, "q = 4: {r4} rounds, q = 1: {r1}");
-    assert!(r8 < 0.6 * r1 && n8 > n1, "q = 8: {r8} rounds, q = 1: {r1}");
+    assert!(low.iter().all(|r| r.1 == 24), "{low:?}");
+    assert!(low[1].0 < 0.85 * low[0].0, "q = 2 vs 1: {low:?}");
+    assert!(low[2].0 < 0.7 * low[1].0, "q = 4 vs 2: {low:?}");
+    assert!(
+        noisy[1].0 < 0.5 * noisy[0].0 && noisy[1].1 > noisy[0].1,
+        "{noisy:?}"
+    );
 }
 
 #[test]

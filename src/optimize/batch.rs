@@ -4,8 +4,10 @@
 //!
 //! **Trials.** The model step at Δ and the steps of the same local program at the radii of the
 //! ladder `Δ·g, Δ·s, Δ·g², Δ·s², …` (g = `trust.grow`, s = `trust.shrink`; radii outside
-//! `[radius_min, radius_max]` are skipped), each projected; a trial bit-identical to an earlier
-//! one or to the centre is dropped and the next rung taken, until q trials or the ladder is spent.
+//! `[radius_min, radius_max]` are skipped), each projected; a trial that coincides with an
+//! earlier one or the centre ([`coincide`]: steps cut short by the same constraint or bound differ
+//! only by solver accuracy) is dropped and the next rung taken, until q trials or the ladder is
+//! spent.
 //! One round then does what q = 1 needs several rounds for: the longer steps are the growth a
 //! very successful step would bring, the shorter ones the backtracking a rejection would
 //! (Conn, Gould & Toint 2000, §10.3.2).
@@ -46,6 +48,12 @@ pub(crate) fn radius_ladder(radius: f64, q: usize, t: &TrustSettings) -> Vec<f64
         }
     }
     out
+}
+
+/// Trials `a` and `b` of radii ≥ `r` coincide: ‖a − b‖∞ ≤ r/10 (distinct rungs of one direction
+/// differ by at least r/2).
+pub(crate) fn coincide(a: &[f64], b: &[f64], r: f64) -> bool {
+    a.iter().zip(b).all(|(x, y)| (x - y).abs() <= 0.1 * r)
 }
 
 /// The order in which the new records `new` (index, outcome under the study's limits) challenge
@@ -104,6 +112,13 @@ mod tests {
             ..t
         };
         assert_eq!(radius_ladder(0.1, 4, &t), vec![0.1, 0.2, 0.05]);
+    }
+
+    #[test]
+    fn trials_coincide_within_a_tenth_of_the_radius() {
+        assert!(coincide(&[0.5, 0.5], &[0.5 + 1e-7, 0.5], 0.1));
+        assert!(coincide(&[0.5, 0.5], &[0.51, 0.49], 0.1));
+        assert!(!coincide(&[0.5, 0.5], &[0.55, 0.5], 0.1));
     }
 
     #[test]

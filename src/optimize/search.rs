@@ -14,7 +14,7 @@ use std::collections::HashMap;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use super::batch::{challenge_order, next_radius, radius_ladder};
+use super::batch::{challenge_order, coincide, next_radius, radius_ladder};
 use super::evaluator::{EvalError, Evaluator, Outcome, PenaltyError};
 use super::history::{Comparison, History, Proposer, Record};
 use super::nelder_mead::{run_phase, simplex_around, PhaseEnd};
@@ -773,8 +773,8 @@ fn trust_phase<E: Evaluator>(
                     .project(&trial)
                     .map_err(|e| Stop::Error(e.into()))?;
             if q > 1
-                && (bits(&trial) == bits(&centre)
-                    || trials.iter().any(|t| bits(&t.2) == bits(&trial)))
+                && (coincide(&trial, &centre, r)
+                    || trials.iter().any(|t| coincide(&trial, &t.2, r.min(t.0))))
             {
                 continue;
             }
