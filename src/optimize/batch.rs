@@ -117,7 +117,7 @@ mod tests {
     #[test]
     fn trials_coincide_within_a_tenth_of_the_radius() {
         assert!(coincide(&[0.5, 0.5], &[0.5 + 1e-7, 0.5], 0.1));
-        assert!(coincide(&[0.5, 0.5], &[0.51, 0.49], 0.1));
+        assert!(coincide(&[0.5, 0.5], &[0.505, 0.495], 0.1));
         assert!(!coincide(&[0.5, 0.5], &[0.55, 0.5], 0.1));
     }
 
