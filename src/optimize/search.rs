@@ -755,7 +755,7 @@ fn trust_phase<E: Evaluator>(
             proximal: t.proximal,
         };
         // The trials: the model step at Δ and, with q > 1, at the ladder's other radii
-        // (`super::batch`), projected, bit-identical ones once.
+        // (`super::batch`), projected, coinciding ones once.
         let q = o.s.batch_width;
         let mut trials: Vec<(f64, TrustStep, Vec<f64>)> = Vec::new();
         for r in radius_ladder(*radius, q, &t) {
