@@ -4,6 +4,7 @@
 use super::validate::Checker;
 use super::{load_toml, ConfigError};
 use crate::geometry::profile::ProfileKind;
+use crate::geometry::share_edge::ShareEdgeSpec;
 use crate::geometry::{ProfileSpec, SurfaceSpec};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -29,6 +30,14 @@ pub mod bounds {
     pub const TIP_SHAPE: (f64, f64) = (0.0, 1.0);
     pub const EDGE_MM: (f64, f64) = (0.5, 50.0);
     pub const AREA_TOL: (f64, f64) = (1e-5, 0.05);
+    /// Share plate thickness (full scale; real shares are about 8–12 mm thick).
+    pub const SHARE_THICKNESS_MM: (f64, f64) = (0.0, 30.0);
+    /// Clearance angle of the share's underside bevel to the travel direction.
+    pub const SHARE_CLEARANCE_DEG: (f64, f64) = (0.0, 20.0);
+    /// Height of the share's top line above the cutting edge (full scale).
+    pub const SHARE_HEIGHT_MM: (f64, f64) = (10.0, 200.0);
+    /// Included angle of the share's edge, α0 − clearance, in the vertical plane along travel.
+    pub const SHARE_EDGE_ANGLE_DEG: (f64, f64) = (10.0, 60.0);
 }
 
 /// `[design]`: the elementary wedge, the directrix and the furrow slice (full scale).
@@ -119,6 +128,25 @@ impl Default for MeshSection {
     }
 }
 
+fn default_share_height() -> f64 {
+    60.0
+}
+
+/// `[share_edge]`: a share plate of finite thickness under the lowest strip of the working face
+/// (`geometry/share_edge.rs`), full scale like `[design]`. Omitted: the tool is a sheet of zero thickness.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ShareEdgeSection {
+    /// Plate thickness normal to the working face [mm].
+    pub thickness_mm: f64,
+    /// Angle of the underside bevel to the travel direction, in the vertical plane along travel [deg]; the
+    /// edge's included angle is α0 − clearance.
+    pub clearance_deg: f64,
+    /// Height of the share's top line above the cutting edge [mm] (default 60).
+    #[serde(default = "default_share_height")]
+    pub height_mm: f64,
+}
+
 /// A design's point in the profile family, every field explicit (full scale; `DesignFile::family_point`).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct FamilyPoint {
@@ -178,6 +206,8 @@ pub struct DesignFile {
     pub profile: ProfileSection,
     #[serde(default)]
     pub mesh: MeshSection,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub share_edge: Option<ShareEdgeSection>,
 }
 
 impl DesignFile {
@@ -294,6 +324,49 @@ impl DesignFile {
             AREA_TOL.1,
             "",
         );
+        if let Some(se) = &self.share_edge {
+            let alpha0 = (d.gamma0_deg.to_radians().tan() * d.theta0_deg.to_radians().sin())
+                .atan()
+                .to_degrees();
+            c.range_open_low(
+                "share_edge.thickness_mm",
+                se.thickness_mm,
+                SHARE_THICKNESS_MM.0,
+                SHARE_THICKNESS_MM.1,
+                "mm",
+            )
+            .range(
+                "share_edge.clearance_deg",
+                se.clearance_deg,
+                SHARE_CLEARANCE_DEG.0,
+                SHARE_CLEARANCE_DEG.1,
+                "deg",
+            )
+            .range(
+                "share_edge.height_mm",
+                se.height_mm,
+                SHARE_HEIGHT_MM.0,
+                SHARE_HEIGHT_MM.1,
+                "mm",
+            )
+            .rule(
+                (SHARE_EDGE_ANGLE_DEG.0..=SHARE_EDGE_ANGLE_DEG.1)
+                    .contains(&(alpha0 - se.clearance_deg)),
+                "share_edge.clearance_deg",
+                format!(
+                    "{} (edge angle α0 − clearance = {:.2}° with α0 = {alpha0:.2}°)",
+                    se.clearance_deg,
+                    alpha0 - se.clearance_deg
+                ),
+                &format!(
+                    "the edge's included angle α0 − clearance must lie in {} … {} deg: clearance at most {:.2} deg \
+                     for this design",
+                    SHARE_EDGE_ANGLE_DEG.0,
+                    SHARE_EDGE_ANGLE_DEG.1,
+                    alpha0 - SHARE_EDGE_ANGLE_DEG.0
+                ),
+            );
+        }
         let (lit_only, mod_only) = (
             [
                 ("profile.turning_point_x_mm", p.turning_point_x_mm),
@@ -431,6 +504,11 @@ impl DesignFile {
             profile,
             edge: self.mesh.edge_mm * 1e-3,
             area_tolerance: self.mesh.area_tolerance,
+            share_edge: self.share_edge.as_ref().map(|se| ShareEdgeSpec {
+                thickness: se.thickness_mm * s,
+                clearance: se.clearance_deg.to_radians(),
+                height: se.height_mm * s,
+            }),
         }
     }
 }

@@ -9,6 +9,7 @@ pub mod literature;
 pub mod modified;
 pub mod profile;
 pub mod quadrature;
+pub mod share_edge;
 pub mod surface_mesh;
 pub mod wedge;
 
@@ -16,6 +17,7 @@ use crate::mesh::TriMesh;
 use directrix::Directrix;
 use profile::{Profile, ProfileError};
 use serde::Serialize;
+use share_edge::{ShareEdge, ShareEdgeSpec};
 use wedge::Wedge;
 
 /// Profile construction with its kind-specific choices (SI, model scale).
@@ -69,6 +71,9 @@ pub struct SurfaceSpec {
     pub edge: f64,
     /// Allowed relative difference between mesh area and quadrature; the mesh is refined until it holds.
     pub area_tolerance: f64,
+    /// A share plate of finite thickness under the lowest strip (`share_edge.rs`); `None`: zero thickness.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub share_edge: Option<ShareEdgeSpec>,
 }
 
 /// Why a design cannot be generated; names the broken constraint.
@@ -82,6 +87,8 @@ pub enum GeometryError {
     Profile(#[from] ProfileError),
     #[error(transparent)]
     Mesh(#[from] surface_mesh::MeshError),
+    #[error("share edge: {0}")]
+    ShareEdge(String),
     #[error("mesh area does not converge to the quadrature: {rel:.3e} relative difference at edge {edge_mm:.3} mm")]
     AreaMismatch { rel: f64, edge_mm: f64 },
 }
@@ -100,6 +107,9 @@ pub struct Surface {
     pub area_quadrature: f64,
     /// Edge length actually used (after any refinement to meet the area tolerance) [m].
     pub edge_used: f64,
+    /// The share plate appended to `mesh` (its working face is the share region of the surface).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub share_edge: Option<ShareEdge>,
 }
 
 impl SurfaceSpec {
@@ -184,11 +194,29 @@ impl SurfaceSpec {
         let mut last_rel = f64::NAN;
         for _ in 0..6 {
             // Boundary samples at half the edge so chords hug the curves.
-            let boundary = profile.polygon(0.5 * edge);
-            let mesh = surface_mesh::mesh_region(&directrix, &boundary, edge)?;
+            let (mesh, top) = match &self.share_edge {
+                None => {
+                    let boundary = profile.polygon(0.5 * edge);
+                    (
+                        surface_mesh::mesh_region(&directrix, &boundary, edge)?,
+                        None,
+                    )
+                }
+                Some(se) => {
+                    let top = share_edge::top_mesh(&directrix, &profile, se, edge)?;
+                    (top.mesh.clone(), Some(top))
+                }
+            };
             let area_mesh = mesh.area();
             last_rel = (area_mesh - area_quadrature).abs() / area_quadrature;
             if last_rel <= self.area_tolerance {
+                let (mesh, share_edge) = match (top, &self.share_edge) {
+                    (Some(top), Some(se)) => {
+                        let (m, s) = share_edge::build(&directrix, top, se, edge)?;
+                        (m, Some(s))
+                    }
+                    _ => (mesh, None),
+                };
                 return Ok(Surface {
                     wedge,
                     directrix,
@@ -197,6 +225,7 @@ impl SurfaceSpec {
                     area_mesh,
                     area_quadrature,
                     edge_used: edge,
+                    share_edge,
                 });
             }
             // Area error of a linear interpolant is O(edge²): shrink to just meet the tolerance.
@@ -230,6 +259,7 @@ pub mod paper {
             profile,
             edge,
             area_tolerance: 1e-3,
+            share_edge: None,
         }
     }
 

@@ -27,6 +27,73 @@ pub enum MeshError {
 /// and lift it onto `dir`. Triangles are oriented with normals toward +Y (the working face meets the soil
 /// ahead of the tool).
 pub fn mesh_region(dir: &Directrix, boundary: &[P2], edge: f64) -> Result<TriMesh, MeshError> {
+    let (points, faces) = triangulate(boundary, edge)?;
+    let mesh = TriMesh {
+        vertices: points.iter().map(|p| dir.point(p[0], p[1])).collect(),
+        // Counter-clockwise in (x, z) lifts to a normal toward −Y: swap to face +Y.
+        triangles: faces.iter().map(|t| [t[0], t[2], t[1]]).collect(),
+    };
+    check_mesh(dir, &mesh, boundary.len())?;
+    Ok(mesh)
+}
+
+/// As [`mesh_region`] for a region split into sub-regions along shared polylines: each of `parts` (closed
+/// polygons, first point not repeated) is triangulated on its own and the parts are joined at identical
+/// points, so every dividing polyline is a chain of mesh edges. `outer_points` is the number of points on the
+/// outer boundary (checked as one closed loop). Also returns the 2D point of every vertex and, per part, the
+/// range of its triangles.
+pub fn mesh_parts(
+    dir: &Directrix,
+    parts: &[Vec<P2>],
+    edge: f64,
+    outer_points: usize,
+) -> Result<(TriMesh, Vec<P2>, Vec<std::ops::Range<usize>>), MeshError> {
+    let (points, faces, ranges) = triangulate_parts(parts, edge)?;
+    let mesh = TriMesh {
+        vertices: points.iter().map(|p| dir.point(p[0], p[1])).collect(),
+        triangles: faces.iter().map(|t| [t[0], t[2], t[1]]).collect(),
+    };
+    check_mesh(dir, &mesh, outer_points)?;
+    Ok((mesh, points, ranges))
+}
+
+/// Triangulate several polygons and join them at identical points: the points, the triangles
+/// (counter-clockwise in (x, z)) and each part's range of triangles.
+pub fn triangulate_parts(
+    parts: &[Vec<P2>],
+    edge: f64,
+) -> Result<(Vec<P2>, Vec<[u32; 3]>, Vec<std::ops::Range<usize>>), MeshError> {
+    let mut index: HashMap<[u64; 2], u32> = HashMap::new();
+    let mut points = Vec::new();
+    let mut faces = Vec::new();
+    let mut ranges = Vec::new();
+    for part in parts {
+        let (p, f) = triangulate(part, edge)?;
+        let ids: Vec<u32> = p
+            .iter()
+            .map(|q| {
+                *index
+                    .entry([q[0].to_bits(), q[1].to_bits()])
+                    .or_insert_with(|| {
+                        points.push(*q);
+                        (points.len() - 1) as u32
+                    })
+            })
+            .collect();
+        let start = faces.len();
+        faces.extend(
+            f.iter()
+                .map(|t| [ids[t[0] as usize], ids[t[1] as usize], ids[t[2] as usize]]),
+        );
+        ranges.push(start..faces.len());
+    }
+    Ok((points, faces, ranges))
+}
+
+/// Constrained Delaunay triangulation of the polygon `boundary`, refined to edge `edge` and a 25° minimum
+/// angle without splitting the boundary: its points (numbered in order of first use) and triangles
+/// (counter-clockwise in (x, z)).
+pub fn triangulate(boundary: &[P2], edge: f64) -> Result<(Vec<P2>, Vec<[u32; 3]>), MeshError> {
     let mut cdt = ConstrainedDelaunayTriangulation::<Point2<f64>>::new();
     let mut handles = Vec::with_capacity(boundary.len());
     for p in boundary {
@@ -59,8 +126,8 @@ pub fn mesh_region(dir: &Directrix, boundary: &[P2], edge: f64) -> Result<TriMes
     }
     let excluded: HashSet<_> = result.excluded_faces.iter().copied().collect();
     let mut index: HashMap<usize, u32> = HashMap::new();
-    let mut vertices = Vec::new();
-    let mut triangles = Vec::new();
+    let mut points = Vec::new();
+    let mut faces = Vec::new();
     for face in cdt.inner_faces() {
         if excluded.contains(&face.fix()) {
             continue;
@@ -70,20 +137,14 @@ pub fn mesh_region(dir: &Directrix, boundary: &[P2], edge: f64) -> Result<TriMes
             let key = v.fix().index();
             let id = *index.entry(key).or_insert_with(|| {
                 let p = v.position();
-                vertices.push(dir.point(p.x, p.y));
-                (vertices.len() - 1) as u32
+                points.push([p.x, p.y]);
+                (points.len() - 1) as u32
             });
             tri[k] = id;
         }
-        // spade faces are counter-clockwise in (x, z); lifted, that normal points to −Y: swap to face +Y.
-        triangles.push([tri[0], tri[2], tri[1]]);
+        faces.push(tri);
     }
-    let mesh = TriMesh {
-        vertices,
-        triangles,
-    };
-    check_mesh(dir, &mesh, boundary.len())?;
-    Ok(mesh)
+    Ok((points, faces))
 }
 
 /// Validity checks: finite coordinates, no degenerate or flipped triangle, and a single closed boundary loop
