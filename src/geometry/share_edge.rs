@@ -248,12 +248,12 @@ pub(super) fn top_mesh(
     share.extend(inner(&s.edge).into_iter().rev());
     let mut upper = s.upper.clone();
     upper.extend(inner(&s.top_line).into_iter().rev());
-    let (mesh, points, ranges) = mesh_parts(dir, &[share, upper], edge, s.outer.len())?;
+    let (mesh, t) = mesh_parts(dir, &[share, upper], edge, s.outer.len())?;
     Ok(TopMesh {
         mesh,
-        points,
+        points: t.points,
         split: s,
-        share_triangles: ranges[0].clone(),
+        share_triangles: t.ranges[0].clone(),
     })
 }
 
@@ -383,7 +383,8 @@ pub(super) fn build(
     under.extend(inner(&s.top_line));
     under.extend(wing_up_lo[kw..].iter().rev().copied());
     under.extend(inner(&crease).into_iter().rev());
-    let (points, faces, ranges) = triangulate_parts(&[bevel, under], edge)?;
+    let lower = triangulate_parts(&[bevel, under], edge)?;
+    let (points, faces, ranges) = (lower.points, lower.faces, lower.ranges);
     let bevel_points = faces[ranges[0].clone()]
         .iter()
         .flatten()

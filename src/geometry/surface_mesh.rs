@@ -37,32 +37,39 @@ pub fn mesh_region(dir: &Directrix, boundary: &[P2], edge: f64) -> Result<TriMes
     Ok(mesh)
 }
 
+/// A planar triangulation of several polygons joined at identical points.
+#[derive(Clone, Debug)]
+pub struct Parts {
+    /// The points (x, z) [m].
+    pub points: Vec<P2>,
+    /// Triangles, counter-clockwise in (x, z).
+    pub faces: Vec<[u32; 3]>,
+    /// Each polygon's range of `faces`.
+    pub ranges: Vec<std::ops::Range<usize>>,
+}
+
 /// As [`mesh_region`] for a region split into sub-regions along shared polylines: each of `parts` (closed
 /// polygons, first point not repeated) is triangulated on its own and the parts are joined at identical
 /// points, so every dividing polyline is a chain of mesh edges. `outer_points` is the number of points on the
-/// outer boundary (checked as one closed loop). Also returns the 2D point of every vertex and, per part, the
-/// range of its triangles.
+/// outer boundary (checked as one closed loop). Also returns the planar triangulation (the mesh's vertices
+/// and triangles in the same order).
 pub fn mesh_parts(
     dir: &Directrix,
     parts: &[Vec<P2>],
     edge: f64,
     outer_points: usize,
-) -> Result<(TriMesh, Vec<P2>, Vec<std::ops::Range<usize>>), MeshError> {
-    let (points, faces, ranges) = triangulate_parts(parts, edge)?;
+) -> Result<(TriMesh, Parts), MeshError> {
+    let t = triangulate_parts(parts, edge)?;
     let mesh = TriMesh {
-        vertices: points.iter().map(|p| dir.point(p[0], p[1])).collect(),
-        triangles: faces.iter().map(|t| [t[0], t[2], t[1]]).collect(),
+        vertices: t.points.iter().map(|p| dir.point(p[0], p[1])).collect(),
+        triangles: t.faces.iter().map(|f| [f[0], f[2], f[1]]).collect(),
     };
     check_mesh(dir, &mesh, outer_points)?;
-    Ok((mesh, points, ranges))
+    Ok((mesh, t))
 }
 
-/// Triangulate several polygons and join them at identical points: the points, the triangles
-/// (counter-clockwise in (x, z)) and each part's range of triangles.
-pub fn triangulate_parts(
-    parts: &[Vec<P2>],
-    edge: f64,
-) -> Result<(Vec<P2>, Vec<[u32; 3]>, Vec<std::ops::Range<usize>>), MeshError> {
+/// Triangulate several polygons and join them at identical points.
+pub fn triangulate_parts(parts: &[Vec<P2>], edge: f64) -> Result<Parts, MeshError> {
     let mut index: HashMap<[u64; 2], u32> = HashMap::new();
     let mut points = Vec::new();
     let mut faces = Vec::new();
@@ -87,7 +94,11 @@ pub fn triangulate_parts(
         );
         ranges.push(start..faces.len());
     }
-    Ok((points, faces, ranges))
+    Ok(Parts {
+        points,
+        faces,
+        ranges,
+    })
 }
 
 /// Constrained Delaunay triangulation of the polygon `boundary`, refined to edge `edge` and a 25° minimum
