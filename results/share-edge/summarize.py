@@ -10,7 +10,7 @@ from pathlib import Path
 out = Path(sys.argv[1])
 rows = []
 for d in sorted(out.glob("*-seed*")):
-    m = re.match(r"(literature(?:-share-edge)?)-(.+)-seed(\d+)$", d.name)
+    m = re.match(r"(literature(?:-share-edge(?:-c10)?)?)-(tiny|coarse-r7|coarse)-seed(\d+)$", d.name)
     f = d / "result.json"
     if not m or not f.exists():
         continue
@@ -35,19 +35,22 @@ def ms(v):
 
 key = lambda r: (r["fidelity"], r["bottom"], r["seed"])
 by = {(r["design"],) + key(r): r for r in rows}
-print("| fidelity | bottom | seeds | draft, no edge [N] | draft, edge [N] | Δ draft [N] "
+print("| fidelity | share edge | bottom | seeds | draft, no edge [N] | draft, edge [N] | Δ draft [N] "
       "| vertical, no edge [N] | vertical, edge [N] | Δ vertical [N] |")
-print("|---|---|---|---|---|---|---|---|---|")
+print("|---|---|---|---|---|---|---|---|---|---|")
+variants = [("literature-share-edge", "t 10 mm, c 3°"), ("literature-share-edge-c10", "t 10 mm, c 10°")]
 for fid in sorted({r["fidelity"] for r in rows}):
-    for bottom in ["right", "centre", "left"]:
-        seeds = sorted(s for (d, f, b, s) in by if d == "literature" and f == fid and b == bottom
-                       and ("literature-share-edge", f, b, s) in by)
-        if not seeds:
-            continue
-        a = [by[("literature", fid, bottom, s)] for s in seeds]
-        e = [by[("literature-share-edge", fid, bottom, s)] for s in seeds]
-        cells = []
-        for q in ["draft", "vertical"]:
-            cells += [ms([x[q] for x in a]), ms([x[q] for x in e]),
-                      ms([y[q] - x[q] for x, y in zip(a, e)])]
-        print(f"| {fid} | {bottom} | {len(seeds)} | " + " | ".join(cells) + " |")
+    for design, label in variants:
+        for bottom in ["right", "centre", "left"]:
+            seeds = sorted(s for (d, f, b, s) in by if d == "literature" and f == fid and b == bottom
+                           and (design, f, b, s) in by)
+            if not seeds:
+                continue
+            a = [by[("literature", fid, bottom, s)] for s in seeds]
+            e = [by[(design, fid, bottom, s)] for s in seeds]
+            cells = []
+            for q in ["draft", "vertical"]:
+                cells += [ms([x[q] for x in a]), ms([x[q] for x in e]),
+                          ms([y[q] - x[q] for x, y in zip(a, e)])]
+            names = {"tiny": "tiny (R 5 mm)", "coarse": "coarse-r7 (R 7 mm)"}
+            print(f"| {names.get(fid, fid)} | {label} | {bottom} | {len(seeds)} | " + " | ".join(cells) + " |")
