@@ -39,6 +39,7 @@ fn main() -> anyhow::Result<()> {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let backend = DemBackend {
         bed_dir: Some(PathBuf::from("out/beds")),
+        checkpoints: None,
     };
     let evals = Evaluations::open(&out.join("cache"), &backend)?;
     let mut results: Vec<(String, &Case, EvalResult)> = Vec::new();

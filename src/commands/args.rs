@@ -1,7 +1,7 @@
 //! Arguments several commands share (clap `Args` flattened into theirs).
 
 use crate::config::executor::{ExecutorKind, ExecutorSection};
-use crate::pipeline::DemBackend;
+use crate::pipeline::{Checkpoints, DemBackend};
 use crate::study::executor::slurm::SlurmExecutor;
 use crate::study::plan::StudyDirs;
 use crate::study::StudyPlan;
@@ -42,7 +42,39 @@ pub struct StudyArgs {
     #[arg(long)]
     pub eval_cache: Option<PathBuf>,
     #[command(flatten)]
+    pub checkpoint: CheckpointArgs,
+    #[command(flatten)]
     pub executor: ExecutorArgs,
+}
+
+/// `--checkpoint-every-s S`, on the commands that keep an evaluation cache.
+#[derive(clap::Args, Debug, Clone, Copy)]
+pub struct CheckpointArgs {
+    /// Wall time between checkpoints of a running evaluation and of a bed being settled [s]; a killed run,
+    /// rerun with the same command, resumes from its checkpoint with the same result bits (0: no
+    /// checkpoints written).
+    #[arg(long, value_name = "S", default_value_t = crate::pipeline::DEFAULT_CHECKPOINT_EVERY_S,
+          value_parser = checkpoint_every_s)]
+    pub checkpoint_every_s: f64,
+}
+
+fn checkpoint_every_s(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        _ => Err(format!(
+            "`{text}` is not a wall time in seconds: allowed 0 (off) or a positive number"
+        )),
+    }
+}
+
+impl CheckpointArgs {
+    /// Checkpoints kept in the evaluation cache `eval_cache`.
+    pub fn in_cache(&self, eval_cache: &Path) -> Checkpoints {
+        Checkpoints {
+            dir: eval_cache.to_path_buf(),
+            every_s: self.checkpoint_every_s,
+        }
+    }
 }
 
 impl StudyArgs {
@@ -62,6 +94,7 @@ impl StudyArgs {
         let dirs = plan.dirs(self.bed_cache.as_deref(), self.eval_cache.as_deref());
         let backend = DemBackend {
             bed_dir: Some(dirs.beds.clone()),
+            checkpoints: Some(self.checkpoint.in_cache(&dirs.cache)),
         };
         Ok((plan, dirs, backend))
     }
@@ -78,14 +111,17 @@ pub struct CacheArgs {
     #[arg(long, default_value = "out/evals")]
     pub eval_cache: PathBuf,
     #[command(flatten)]
+    pub checkpoint: CheckpointArgs,
+    #[command(flatten)]
     pub executor: ExecutorArgs,
 }
 
 impl CacheArgs {
-    /// The DEM backend with this bed cache.
+    /// The DEM backend with this bed cache, checkpointing into the evaluation cache.
     pub fn backend(&self) -> DemBackend {
         DemBackend {
             bed_dir: Some(self.bed_cache.clone()),
+            checkpoints: Some(self.checkpoint.in_cache(&self.eval_cache)),
         }
     }
 

@@ -56,6 +56,9 @@ pub struct Args {
     /// Directory of cached beds [default: none, the bed is prepared and not kept].
     #[arg(long)]
     pub bed_cache: Option<PathBuf>,
+    /// With --eval-cache: checkpoints of the running evaluation, kept in the cache.
+    #[command(flatten)]
+    pub checkpoint: super::args::CheckpointArgs,
 }
 
 /// What `mbopt eval` writes.
@@ -97,6 +100,7 @@ pub fn load_request(path: &Path) -> Result<EvalRequest, EvalExit> {
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let backend = DemBackend {
         bed_dir: args.bed_cache.clone(),
+        checkpoints: (args.eval_cache.as_deref()).map(|d| args.checkpoint.in_cache(d)),
     };
     execute(args, &backend)?;
     Ok(())

@@ -4,7 +4,7 @@
 //! frames are [`Snapshot`]s; the study layer writes them.
 
 pub mod bench;
-mod checkpoint;
+pub(crate) mod checkpoint;
 pub mod cohesion;
 pub mod contact;
 pub mod error;

@@ -12,5 +12,6 @@ pub use engine::{EngineVersion, Provenance};
 pub use request::EvalRequest;
 pub use result::{BottomStress, EvalResult, SpeedResult};
 pub use run::{
-    run_evaluation, run_evaluation_with_frames, Backend, DemBackend, EvalDetail, Frames,
+    run_evaluation, run_evaluation_checkpointed, run_evaluation_with_frames, Backend, Checkpoints,
+    DemBackend, EvalDetail, Frames, DEFAULT_CHECKPOINT_EVERY_S,
 };

@@ -10,9 +10,12 @@ use crate::fea::{analyse, StressResult, TriangleLoads};
 use crate::metrics::wear::ArchardParams;
 use crate::scene::bed::Bed;
 use crate::scene::evaluate::{evaluate_with, SLAB_DIAMETERS};
-use crate::scene::plough::{run, run_observed, FrameSink, PloughRun, PloughSpec};
+use super::engine::EngineVersion;
+use crate::scene::checkpoint::Checkpointing;
+use crate::scene::plough::{run_checkpointed, FrameSink, PloughRun, PloughSpec};
 use crate::scene::traced::check_planned;
 use crate::store::canonical::request_key;
+use crate::store::{Cache, Origin};
 use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -25,9 +28,23 @@ pub trait Backend: Sync {
     fn run(&self, req: &EvalRequest, progress: &mut dyn FnMut(&str, f64)) -> Result<EvalResult>;
 }
 
-/// The DEM pipeline ([`run_evaluation`]) with settled beds cached in `bed_dir` (`None`: not kept).
+/// Default wall time between checkpoints of a long run [s] (`--checkpoint-every-s`).
+pub const DEFAULT_CHECKPOINT_EVERY_S: f64 = 300.0;
+
+/// Checkpoints of long runs (docs/design.md §4.4): each speed's ploughing beside its entry in the
+/// evaluation cache `dir` (`store::Cache::checkpoint_path`), a bed being settled beside its cached bed,
+/// every `every_s` of wall time (0: none written; one left by an earlier run is still restored).
+#[derive(Clone, Debug)]
+pub struct Checkpoints {
+    pub dir: PathBuf,
+    pub every_s: f64,
+}
+
+/// The DEM pipeline ([`run_evaluation`]) with settled beds cached in `bed_dir` (`None`: not kept) and
+/// long runs checkpointed by `checkpoints` (`None`: not checkpointed).
 pub struct DemBackend {
     pub bed_dir: Option<PathBuf>,
+    pub checkpoints: Option<Checkpoints>,
 }
 
 impl Backend for DemBackend {
@@ -35,7 +52,14 @@ impl Backend for DemBackend {
         "dem"
     }
     fn run(&self, req: &EvalRequest, progress: &mut dyn FnMut(&str, f64)) -> Result<EvalResult> {
-        Ok(run_evaluation(req, self.bed_dir.as_deref(), progress)?.0)
+        Ok(run_evaluation_checkpointed(
+            req,
+            self.bed_dir.as_deref(),
+            progress,
+            None,
+            self.checkpoints.as_ref(),
+        )?
+        .0)
     }
 }
 
@@ -68,7 +92,30 @@ pub fn run_evaluation_with_frames(
     req: &EvalRequest,
     bed_cache: Option<&Path>,
     progress: &mut dyn FnMut(&str, f64),
+    frames: Option<Frames>,
+) -> Result<(EvalResult, EvalDetail)> {
+    run_evaluation_checkpointed(req, bed_cache, progress, frames, None)
+}
+
+/// The checkpoint file and key of `req`'s run at speed `v` in the evaluation cache `dir`.
+fn checkpoint_of(dir: &Path, req: &EvalRequest, v: f64) -> Result<(PathBuf, String)> {
+    let origin = Origin {
+        engine: EngineVersion::current(),
+        backend: "dem".into(),
+    };
+    Ok(Cache::open(dir)?.checkpoint_path(&req.at_speed(v), &origin)?)
+}
+
+/// As [`run_evaluation_with_frames`], checkpointing the bed preparation and each speed's ploughing through
+/// `checkpoints` and resuming from a checkpoint an earlier run of the same request left. The result is
+/// bit-identical to an uninterrupted run's but for the wall times and `bed_from_cache` (`cost.wall_s` sums
+/// the pieces; `wall_s` and `bed_wall_s` are this process's).
+pub fn run_evaluation_checkpointed(
+    req: &EvalRequest,
+    bed_cache: Option<&Path>,
+    progress: &mut dyn FnMut(&str, f64),
     mut frames: Option<Frames>,
+    checkpoints: Option<&Checkpoints>,
 ) -> Result<(EvalResult, EvalDetail)> {
     let t_all = Instant::now();
     let key = request_key(req).map_err(|e| anyhow::anyhow!("request key: {e}"))?;
@@ -95,8 +142,13 @@ pub fn run_evaluation_with_frames(
             .with_context(|| format!("fidelity `{}` at {v} m/s", req.fidelity.name))?;
     }
     let t_bed = Instant::now();
-    let (bed, cached) =
-        crate::store::beds::load_or_prepare(bed_cache, &bed_spec, &mut |f| progress("bed", f))?;
+    let every_s = checkpoints.map_or(0.0, |c| c.every_s);
+    let (bed, cached) = crate::store::beds::load_or_prepare_checkpointed(
+        bed_cache,
+        &bed_spec,
+        &mut |f| progress("bed", f),
+        checkpoints.map(|_| every_s),
+    )?;
     let bed_wall_s = t_bed.elapsed().as_secs_f64();
     let archard = ArchardParams {
         wear_constant_per_pa: req.soil.tool.archard_w_per_pa,
@@ -110,12 +162,26 @@ pub fn run_evaluation_with_frames(
         spec.speed_m_s = v;
         let t = Instant::now();
         let label = format!("plough {v} m/s ({}/{})", i + 1, req.speeds_m_s.len());
+        let mut notify = |m: &str| eprintln!("{m}");
+        let mut ckpt = match checkpoints {
+            Some(c) => {
+                let (path, key) = checkpoint_of(&c.dir, req, v)?;
+                Some(Checkpointing {
+                    path,
+                    key,
+                    every_s,
+                    stop_after: None,
+                    notify: &mut notify,
+                })
+            }
+            None => None,
+        };
         let r = match frames.as_mut() {
             Some(fr) => {
                 let every = (fr.interval_s / bed.spec.dt()).round().max(1.0) as u64;
                 let sink = &mut fr.sink;
                 let mut forward = |s: &crate::dem::Snapshot| sink(i, s);
-                run_observed(
+                run_checkpointed(
                     &bed,
                     &spec,
                     &mut |f| progress(&label, f),
@@ -123,9 +189,16 @@ pub fn run_evaluation_with_frames(
                         every_steps: every,
                         sink: &mut forward,
                     }),
+                    ckpt.as_mut(),
                 )?
             }
-            None => run(&bed, &spec, &mut |f| progress(&label, f))?,
+            None => run_checkpointed(
+                &bed,
+                &spec,
+                &mut |f| progress(&label, f),
+                None,
+                ckpt.as_mut(),
+            )?,
         };
         let regions = req.fidelity.inversion.clone().unwrap_or_default();
         let metrics = evaluate_with(&bed, &spec, &r, &archard, &regions)?;

@@ -2,10 +2,12 @@
 //! trim to the bed depth, settle again. The result (positions and radii) is what the bed cache stores: every
 //! design and speed ploughs the same bed (common random numbers).
 
+use super::checkpoint::{Checkpointing, Keeper, Kind};
 use super::materials::material_table;
 use super::SceneError;
 use crate::config::fidelity::{check_bed_memory, MemoryLimit, BED_FILL_FRACTION};
 use crate::config::soil::SoilFile;
+use crate::dem::checkpoint::{Reader, Writer};
 use crate::dem::{rayleigh_time, AxisWall, ParticleInit, SimConfig, Simulation, SOIL};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -172,15 +174,16 @@ fn lattice(spec: &BedSpec) -> Vec<ParticleInit> {
     out
 }
 
-/// Run until the RMS particle speed is below `v_rest` (checked every `every` steps) or `t_max` passes.
+/// Run until the RMS particle speed is below `v_rest` (checked every `every` steps) or `t_max` passes since
+/// the simulation's start; `boundary` runs after every check that goes on (where a checkpoint may be taken).
 fn settle(
     sim: &mut Simulation,
     v_rest: f64,
     t_max: f64,
     progress: &mut dyn FnMut(f64),
+    boundary: &mut dyn FnMut(&Simulation) -> Result<(), SceneError>,
 ) -> Result<(), SceneError> {
     let every = 200u64;
-    let t0 = sim.time();
     loop {
         sim.run(every)?;
         let v = &sim.particles().velocity;
@@ -190,37 +193,103 @@ fn settle(
             .sum::<f64>()
             / v.len().max(1) as f64)
             .sqrt();
-        let t = sim.time() - t0;
+        let t = sim.time();
         progress((t / t_max).min(1.0));
         if (t > 0.1 && vrms < v_rest) || t > t_max {
             return Ok(());
         }
+        boundary(sim)?;
     }
 }
 
 /// Prepare a bed: fill a 2.2 R simple-cubic lattice with more solid than the bed holds, settle, trim every
 /// particle whose top is above the depth, settle again. `progress` gets 0…1.
 pub fn prepare(spec: &BedSpec, progress: &mut dyn FnMut(f64)) -> Result<Bed, SceneError> {
+    prepare_checkpointed(spec, progress, None)
+}
+
+/// A bed checkpoint's scene part: the phase (1: first settling, 2: after the trim), the steps of phase 1
+/// and the lattice size.
+fn bed_state(phase: u64, steps_1: u64, lattice: u64) -> Vec<u8> {
+    let mut w = Writer::default();
+    w.u64s(&[phase, steps_1, lattice]);
+    w.buf
+}
+
+/// As [`prepare`], restoring from `checkpoint`'s file when it holds a checkpoint of this bed and writing one
+/// there between settling checks (docs/design.md §4.4): the bed is bit-identical to one prepared in one go.
+pub fn prepare_checkpointed(
+    spec: &BedSpec,
+    progress: &mut dyn FnMut(f64),
+    checkpoint: Option<&mut Checkpointing>,
+) -> Result<Bed, SceneError> {
     spec.check()?;
     let fill = fill_layers(spec).3;
-    let mut sim = Simulation::new(spec.sim_config(fill + 0.2)?)?;
-    sim.add_particles(&lattice(spec))?;
+    let lattice_n = lattice_particles(spec) as u64;
+    let mut keeper = checkpoint.map(|c| Keeper::new(c, Kind::Bed));
+    let restored = keeper.as_mut().and_then(|k| {
+        let got = k.restore(|scene, engine| {
+            let mut r = Reader::new(scene);
+            let v = r.u64s().map_err(|e| e.to_string())?;
+            if v.len() != 3 || !(1..=2).contains(&v[0]) || v[2] != lattice_n || !r.finished() {
+                return Err("made for another bed (phase or lattice size)".into());
+            }
+            let sim = Simulation::restore(engine).map_err(|e| e.to_string())?;
+            Ok((v[0], v[1], sim))
+        })?;
+        k.resumed(&format!(
+            "bed settling phase {} of 2 at t = {:.4} s",
+            got.0,
+            got.2.time()
+        ));
+        Some(got)
+    });
     // Free fall of the fill takes sqrt(2 · 0.6 fill / g); allow ample time for the pile to come to rest.
     let t_fall = (2.0 * fill / 9.81).sqrt();
-    settle(&mut sim, 0.005, 3.0 * t_fall + 0.2, &mut |f| {
-        progress(0.7 * f)
-    })?;
-    let snap = sim.snapshot();
-    let keep: Vec<ParticleInit> = snap
-        .position
-        .iter()
-        .zip(&snap.radius)
-        .filter(|(x, r)| x[2] + **r <= spec.depth_m)
-        .map(|(x, r)| ParticleInit::at_rest(*x, *r, SOIL))
-        .collect();
-    let mut sim2 = Simulation::new(spec.sim_config(0.2)?)?;
-    sim2.add_particles(&keep)?;
-    settle(&mut sim2, 0.002, 0.3, &mut |f| progress(0.7 + 0.3 * f))?;
+    let (mut sim2, steps_1) = match restored {
+        Some((2, steps_1, sim2)) => (sim2, steps_1),
+        first => {
+            let mut sim = match first {
+                Some((_, _, sim)) => sim,
+                None => {
+                    let mut sim = Simulation::new(spec.sim_config(fill + 0.2)?)?;
+                    sim.add_particles(&lattice(spec))?;
+                    sim
+                }
+            };
+            settle(
+                &mut sim,
+                0.005,
+                3.0 * t_fall + 0.2,
+                &mut |f| progress(0.7 * f),
+                &mut |sim| match keeper.as_mut() {
+                    Some(k) => k.boundary(|| (bed_state(1, 0, lattice_n), sim.checkpoint())),
+                    None => Ok(()),
+                },
+            )?;
+            let snap = sim.snapshot();
+            let keep: Vec<ParticleInit> = snap
+                .position
+                .iter()
+                .zip(&snap.radius)
+                .filter(|(x, r)| x[2] + **r <= spec.depth_m)
+                .map(|(x, r)| ParticleInit::at_rest(*x, *r, SOIL))
+                .collect();
+            let mut sim2 = Simulation::new(spec.sim_config(0.2)?)?;
+            sim2.add_particles(&keep)?;
+            (sim2, sim.step_count())
+        }
+    };
+    settle(
+        &mut sim2,
+        0.002,
+        0.3,
+        &mut |f| progress(0.7 + 0.3 * f),
+        &mut |sim| match keeper.as_mut() {
+            Some(k) => k.boundary(|| (bed_state(2, steps_1, lattice_n), sim.checkpoint())),
+            None => Ok(()),
+        },
+    )?;
     let snap = sim2.snapshot();
     let packing_fraction = interior_packing(spec, &snap.position, &snap.radius);
     Ok(Bed {
@@ -228,7 +297,7 @@ pub fn prepare(spec: &BedSpec, progress: &mut dyn FnMut(f64)) -> Result<Bed, Sce
         positions: snap.position,
         radii: snap.radius,
         packing_fraction,
-        steps: sim.step_count() + sim2.step_count(),
+        steps: steps_1 + sim2.step_count(),
     })
 }
 

@@ -3,6 +3,7 @@
 //! (bed cache, results).
 
 pub mod bed;
+pub mod checkpoint;
 pub mod evaluate;
 pub mod materials;
 pub mod plough;
@@ -18,4 +19,7 @@ pub enum SceneError {
     Metrics(#[from] crate::metrics::MetricsError),
     #[error("{0}")]
     Invalid(String),
+    /// A run stopped on purpose at a checkpoint (`checkpoint::Checkpointing::stop_after`).
+    #[error("{0}")]
+    Stopped(String),
 }

@@ -14,8 +14,10 @@
 //! it stays active, so thrown soil comes to rest under physics.
 
 use super::bed::Bed;
+use super::checkpoint::{Checkpointing, Keeper, Kind};
 use super::soil_window::{FreezeRule, SoilWindow, WindowCounts};
 use super::SceneError;
+use crate::dem::checkpoint::{Reader, Writer};
 use crate::dem::{AxisWall, RigidMotion, Simulation, Snapshot, STEEL};
 use crate::mesh::TriMesh;
 use serde::{Deserialize, Serialize};
@@ -180,7 +182,141 @@ pub fn run_observed(
     bed: &Bed,
     spec: &PloughSpec,
     progress: &mut dyn FnMut(f64),
+    frames: Option<FrameSink>,
+) -> Result<PloughRun, SceneError> {
+    run_checkpointed(bed, spec, progress, frames, None)
+}
+
+/// Window bounds, force-sum snapshot and step count at a steady window's start or end.
+type WindowSnap = Option<(Vec<[f64; 3]>, u64)>;
+
+/// Everything the ploughing loop changes: what a checkpoint holds.
+struct LoopState {
+    sim: Simulation,
+    window: SoilWindow,
+    /// Activation candidates taken so far.
+    next_pending: usize,
+    /// Per bottom: travel and mean force of each sample so far.
+    travel_m: Vec<Vec<f64>>,
+    force_n: Vec<Vec<[f64; 3]>>,
+    win_start: Vec<WindowSnap>,
+    win_end: Vec<WindowSnap>,
+    cost: RunCost,
+    step: u64,
+    max_speed: f64,
+    /// Fastest particle in the current state (read once per sample; the checks reuse it).
+    v_now: f64,
+    next_check: u64,
+}
+
+impl LoopState {
+    /// The scene's part of a checkpoint (the engine's is `sim.checkpoint()`), after `fingerprint`.
+    fn encode(&self, fingerprint: &[u64]) -> Vec<u8> {
+        let mut w = Writer::default();
+        w.u64s(fingerprint);
+        self.window.save(&mut w);
+        w.usize(self.next_pending);
+        for k in 0..3 {
+            w.f64s(&self.travel_m[k]);
+            w.v3s(&self.force_n[k]);
+        }
+        for snap in self.win_start.iter().chain(&self.win_end) {
+            w.bool(snap.is_some());
+            if let Some((f, n)) = snap {
+                w.v3s(f);
+                w.u64(*n);
+            }
+        }
+        let c = &self.cost;
+        for v in [
+            c.moving_particle_steps,
+            c.present_particle_steps,
+            c.peak_moving_particles,
+            c.peak_present_particles,
+            c.frozen_particles,
+        ] {
+            w.u64(v);
+        }
+        w.f64(c.travel_m);
+        w.f64(c.wall_s);
+        w.u64(self.step);
+        w.f64(self.max_speed);
+        w.f64(self.v_now);
+        w.u64(self.next_check);
+        w.buf
+    }
+
+    /// The state [`LoopState::encode`] wrote, if it was written with the same `fingerprint`.
+    fn decode(
+        scene: &[u8],
+        engine: &[u8],
+        fingerprint: &[u64],
+        radii: &[f64],
+    ) -> Result<LoopState, String> {
+        let mut r = Reader::new(scene);
+        let inner = |r: &mut Reader| -> crate::dem::DemResult<Result<LoopState, String>> {
+            if r.u64s()? != fingerprint {
+                return Ok(Err(
+                    "made for another scene (steps, sampling or bed size differ)".into(),
+                ));
+            }
+            let window = SoilWindow::load(r, radii)?;
+            let next_pending = r.usize()?;
+            let (mut travel_m, mut force_n) = (Vec::new(), Vec::new());
+            for _ in 0..3 {
+                travel_m.push(r.f64s()?);
+                force_n.push(r.v3s()?);
+            }
+            let mut snaps = Vec::new();
+            for _ in 0..6 {
+                snaps.push(if r.bool()? {
+                    Some((r.v3s()?, r.u64()?))
+                } else {
+                    None
+                });
+            }
+            let win_end = snaps.split_off(3);
+            let cost = RunCost {
+                moving_particle_steps: r.u64()?,
+                present_particle_steps: r.u64()?,
+                peak_moving_particles: r.u64()?,
+                peak_present_particles: r.u64()?,
+                frozen_particles: r.u64()?,
+                travel_m: r.f64()?,
+                wall_s: r.f64()?,
+            };
+            let state = LoopState {
+                sim: Simulation::restore(engine)?,
+                window,
+                next_pending,
+                travel_m,
+                force_n,
+                win_start: snaps,
+                win_end,
+                cost,
+                step: r.u64()?,
+                max_speed: r.f64()?,
+                v_now: r.f64()?,
+                next_check: r.u64()?,
+            };
+            if !r.finished() {
+                return Ok(Err("trailing bytes after the scene state".into()));
+            }
+            Ok(Ok(state))
+        };
+        inner(&mut r).map_err(|e| e.to_string())?
+    }
+}
+
+/// As [`run_observed`], restoring the run from `checkpoint`'s file when it holds a checkpoint of this run
+/// and writing one there at force-sample boundaries (docs/design.md §4.4). A restored run ends bit-identical
+/// to one never stopped; only `cost.wall_s` (the sum of the pieces' wall times) depends on the stops.
+pub fn run_checkpointed(
+    bed: &Bed,
+    spec: &PloughSpec,
+    progress: &mut dyn FnMut(f64),
     mut frames: Option<FrameSink>,
+    checkpoint: Option<&mut Checkpointing>,
 ) -> Result<PloughRun, SceneError> {
     let b = spec.cut_width_m;
     let lay = &spec.layout;
@@ -249,21 +385,13 @@ pub fn run_observed(
     cfg.domain_lo[1] = -lay.start_gap_m - 2.0 * lay.setback_m - tool_length - 0.1;
     cfg.walls.push(AxisWall::new(2, 0.0, true));
     cfg.walls.dedup();
-    let mut sim = Simulation::new(cfg)?;
     let margin = lay.active_margin_m;
     let tools_x = (left_x + lo[0] - margin, left_x + 2.0 * b + hi[0] + margin);
     // Checks (activation, freezing, presence) come every time the tools travel one particle radius; the
     // presence cells hold the contact range plus a diameter (what soil at 4× the travel speed crosses in
     // between).
     let r_max = bed.radii.iter().copied().fold(0.0, f64::max);
-    let contact_range = 2.0 * r_max + sim.config().skin;
-    let mut window = SoilWindow::new(
-        &mut sim,
-        &bed.positions,
-        &bed.radii,
-        margin <= 0.0,
-        contact_range + 2.0 * r_max,
-    )?;
+    let contact_range = 2.0 * r_max + cfg.skin;
     // Candidates for activation: inside the lateral span, ordered by y (bed indices).
     let mut pending: Vec<(f64, u32)> = if margin > 0.0 {
         bed.positions
@@ -276,18 +404,6 @@ pub fn run_observed(
         Vec::new()
     };
     pending.sort_by(|a, c| a.0.total_cmp(&c.0).then(a.1.cmp(&c.1)));
-    let mut next_pending = 0usize;
-    for &(x, y_front) in &place {
-        let mesh = spec.tool.translated([x, y_front - hi[1], z_edge]);
-        sim.add_tool(
-            mesh,
-            STEEL,
-            RigidMotion {
-                velocity: [0.0, spec.speed_m_s, 0.0],
-                ..RigidMotion::default()
-            },
-        )?;
-    }
     let ntri = spec.tool.triangles.len();
     let mut traces: Vec<BottomTrace> = (0..3)
         .map(|k| BottomTrace {
@@ -306,8 +422,6 @@ pub fn run_observed(
                 .unwrap_or((f64::INFINITY, f64::INFINITY))
         })
         .collect();
-    let mut win_start: Vec<Option<(Vec<[f64; 3]>, u64)>> = vec![None; 3];
-    let mut win_end: Vec<Option<(Vec<[f64; 3]>, u64)>> = vec![None; 3];
     // At least ~100 force samples in the shortest (the left bottom's) steady window.
     let (lw0, lw1) = windows[2];
     let window_steps = if lw1.is_finite() {
@@ -317,46 +431,111 @@ pub fn run_observed(
     };
     let sample = lay.sample_steps.min((window_steps / 100.0) as u64).max(5);
     let check_every = ((r_max / spec.speed_m_s / dt).ceil() as u64).max(sample);
-    let clock = std::time::Instant::now();
-    let mut cost = RunCost::default();
     let total = steps_move;
-    let mut step = 0u64;
-    let mut max_speed = 0.0f64;
-    // Fastest particle in the current state (read once per sample; the checks reuse it).
-    let mut v_now = max_speed_now(&sim);
-    let mut next_check = 0u64;
-    while step < steps_move {
-        if step >= next_check {
-            next_check += check_every;
+    // What a checkpoint must have been made with besides the caller's key.
+    let fingerprint = [
+        steps_move,
+        sample,
+        check_every,
+        bed.positions.len() as u64,
+        dt.to_bits(),
+        pending.len() as u64,
+    ];
+    let mut keeper = checkpoint.map(|c| Keeper::new(c, Kind::Plough));
+    let restored = keeper.as_mut().and_then(|k| {
+        let st = k.restore(|scene, engine| {
+            LoopState::decode(scene, engine, &fingerprint, &bed.radii)
+        })?;
+        let c = st.window.counts();
+        k.resumed(&format!(
+            "step {} of {steps_move} ({:.1} %; {} moving, {} frozen particles)",
+            st.step,
+            100.0 * st.step as f64 / steps_move.max(1) as f64,
+            c.active,
+            c.frozen
+        ));
+        Some(st)
+    });
+    let mut st = match restored {
+        Some(st) => st,
+        None => {
+            let mut sim = Simulation::new(cfg)?;
+            let window = SoilWindow::new(
+                &mut sim,
+                &bed.positions,
+                &bed.radii,
+                margin <= 0.0,
+                contact_range + 2.0 * r_max,
+            )?;
+            for &(x, y_front) in &place {
+                let mesh = spec.tool.translated([x, y_front - hi[1], z_edge]);
+                sim.add_tool(
+                    mesh,
+                    STEEL,
+                    RigidMotion {
+                        velocity: [0.0, spec.speed_m_s, 0.0],
+                        ..RigidMotion::default()
+                    },
+                )?;
+            }
+            let v_now = max_speed_now(&sim);
+            LoopState {
+                sim,
+                window,
+                next_pending: 0,
+                travel_m: vec![Vec::new(); 3],
+                force_n: vec![Vec::new(); 3],
+                win_start: vec![None; 3],
+                win_end: vec![None; 3],
+                cost: RunCost::default(),
+                step: 0,
+                max_speed: 0.0,
+                v_now,
+                next_check: 0,
+            }
+        }
+    };
+    let clock = std::time::Instant::now();
+    let wall_before = st.cost.wall_s;
+    while st.step < steps_move {
+        let step0 = st.step;
+        let (sim, window) = (&mut st.sim, &mut st.window);
+        if step0 >= st.next_check {
+            st.next_check += check_every;
             let t = sim.time();
             if margin > 0.0 {
                 // Activate everything that the leading front will reach before the next check.
                 let front = place[0].1 + t * spec.speed_m_s;
                 let reach = front + margin + check_every as f64 * dt * spec.speed_m_s;
-                let from = next_pending;
-                while next_pending < pending.len() && pending[next_pending].0 <= reach {
-                    next_pending += 1;
+                let from = st.next_pending;
+                while st.next_pending < pending.len() && pending[st.next_pending].0 <= reach {
+                    st.next_pending += 1;
                 }
-                let mut batch: Vec<u32> = pending[from..next_pending].iter().map(|p| p.1).collect();
+                let mut batch: Vec<u32> = pending[from..st.next_pending]
+                    .iter()
+                    .map(|p| p.1)
+                    .collect();
                 batch.sort_unstable();
-                window.activate(&mut sim, &batch)?;
+                window.activate(sim, &batch)?;
             }
             // Soil more than the margin behind the last bottom's rearmost point may freeze.
             let rear = place[2].1 + t * spec.speed_m_s - tool_length;
-            window.freeze(&mut sim, &lay.freeze, rear - lay.freeze.margin_m)?;
-            let v_bound = (4.0 * spec.speed_m_s).max(2.0 * v_now);
+            window.freeze(sim, &lay.freeze, rear - lay.freeze.margin_m)?;
+            let v_bound = (4.0 * spec.speed_m_s).max(2.0 * st.v_now);
             let reach = contact_range + v_bound * check_every as f64 * dt;
-            window.update_presence(&mut sim, reach)?;
-            cost.observe(window.counts());
+            window.update_presence(sim, reach)?;
+            st.cost.observe(window.counts());
         }
-        let mut n = sample.min(steps_move - step).min(next_check - step);
+        let mut n = sample
+            .min(steps_move - step0)
+            .min(st.next_check - step0);
         if let Some(f) = frames.as_mut() {
             let every = f.every_steps.max(1);
-            if step % every == 0 {
-                (f.sink)(&window.snapshot(&sim));
+            if step0 % every == 0 {
+                (f.sink)(&window.snapshot(sim));
             }
             // Keep frame steps on sample boundaries.
-            n = n.min(every - step % every);
+            n = n.min(every - step0 % every);
         }
         let mut fsum = [[0.0f64; 3]; 3];
         sim.run_observed(n, |tools| {
@@ -366,28 +545,45 @@ pub fn run_observed(
                 }
             }
         })?;
-        step += n;
-        cost.moving_particle_steps += n * window.counts().active as u64;
-        cost.present_particle_steps += n * window.counts().present as u64;
-        v_now = max_speed_now(&sim);
-        max_speed = max_speed.max(v_now);
+        st.step += n;
+        st.cost.moving_particle_steps += n * window.counts().active as u64;
+        st.cost.present_particle_steps += n * window.counts().present as u64;
+        st.v_now = max_speed_now(sim);
+        st.max_speed = st.max_speed.max(st.v_now);
         let t_mid = sim.time() - 0.5 * n as f64 * dt;
         for k in 0..3 {
             let travel = place[k].1 + t_mid * spec.speed_m_s;
-            traces[k].travel_m.push(travel);
-            traces[k].force_n.push(fsum[k].map(|f| f / n as f64));
+            st.travel_m[k].push(travel);
+            st.force_n[k].push(fsum[k].map(|f| f / n as f64));
             let now = place[k].1 + sim.time() * spec.speed_m_s;
             let tool = &sim.tools()[k];
             let snap = || (tool.tri_force_sum.clone(), tool.accumulated_steps);
-            if win_start[k].is_none() && now >= windows[k].0 {
-                win_start[k] = Some(snap());
+            if st.win_start[k].is_none() && now >= windows[k].0 {
+                st.win_start[k] = Some(snap());
             }
-            if win_end[k].is_none() && now >= windows[k].1 {
-                win_end[k] = Some(snap());
+            if st.win_end[k].is_none() && now >= windows[k].1 {
+                st.win_end[k] = Some(snap());
             }
         }
-        progress(step as f64 / total as f64);
+        progress(st.step as f64 / total as f64);
+        if let Some(k) = keeper.as_mut() {
+            k.boundary(|| {
+                st.cost.wall_s = wall_before + clock.elapsed().as_secs_f64();
+                (st.encode(&fingerprint), st.sim.checkpoint())
+            })?;
+        }
     }
+    let LoopState {
+        sim,
+        window,
+        travel_m,
+        force_n,
+        mut win_start,
+        mut win_end,
+        mut cost,
+        max_speed,
+        ..
+    } = st;
     for k in 0..3 {
         let tool = &sim.tools()[k];
         let end = win_end[k]
@@ -399,12 +595,14 @@ pub fn run_observed(
             .map(|t| [0, 1, 2].map(|c| (end.0[t][c] - start.0[t][c]) / steps))
             .collect();
     }
-    for (trace, tool) in traces.iter_mut().zip(sim.tools()) {
+    for (((trace, tool), travel), force) in traces.iter_mut().zip(sim.tools()).zip(travel_m).zip(force_n) {
+        trace.travel_m = travel;
+        trace.force_n = force;
         trace.tri_archard = tool.tri_archard.clone();
         trace.final_mesh = tool.current_mesh();
     }
     cost.observe(window.counts());
-    cost.wall_s = clock.elapsed().as_secs_f64();
+    cost.wall_s = wall_before + clock.elapsed().as_secs_f64();
     cost.travel_m = travel_total;
     Ok(PloughRun {
         bottoms: traces,

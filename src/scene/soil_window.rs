@@ -25,7 +25,8 @@ use std::collections::{HashMap, HashSet};
 use serde::{Deserialize, Serialize};
 
 use super::SceneError;
-use crate::dem::{ParticleInit, Simulation, Snapshot, SOIL};
+use crate::dem::checkpoint::{Reader, Writer};
+use crate::dem::{DemError, DemResult, ParticleInit, Simulation, Snapshot, SOIL};
 
 /// When soil behind the last bottom is frozen. A particle freezes when it lies more than `margin_m` behind
 /// the rearmost point of the last bottom and its speed has stayed below `rest_speed_m_s` at every check for
@@ -339,6 +340,73 @@ impl SoilWindow {
         sim.remove_particles(&ids)?;
         self.count(sim);
         Ok(())
+    }
+
+    /// Appends the window's whole state to a checkpoint (absent cells in sorted order, each list in its
+    /// order).
+    pub fn save(&self, w: &mut Writer) {
+        let state: Vec<u64> = self.state.iter().map(|s| *s as u64).collect();
+        w.u64s(&state);
+        w.u32s(&self.sim_id);
+        w.v3s(&self.position);
+        w.f64s(&self.rest_since);
+        let mut cells: Vec<(&Cell, &Vec<u32>)> = self.absent.iter().collect();
+        cells.sort_unstable_by_key(|(c, _)| **c);
+        w.usize(cells.len());
+        for (c, list) in cells {
+            c.iter().for_each(|&x| w.u64(x as u64));
+            w.u32s(list);
+        }
+        w.f64(self.cell_m);
+        for n in [self.counts.active, self.counts.present, self.counts.frozen] {
+            w.usize(n);
+        }
+    }
+
+    /// The window [`SoilWindow::save`] wrote, for the bed particles of `radii`.
+    pub fn load(r: &mut Reader, radii: &[f64]) -> DemResult<Self> {
+        let bad = |m: &str| DemError::Checkpoint(format!("soil window: {m}"));
+        let n = radii.len();
+        let state = (r.u64s()?.iter())
+            .map(|&v| match v {
+                0 => Ok(Soil::Held),
+                1 => Ok(Soil::Active),
+                2 => Ok(Soil::Frozen),
+                _ => Err(bad("state code")),
+            })
+            .collect::<DemResult<Vec<_>>>()?;
+        let sim_id = r.u32s()?;
+        let position = r.v3s()?;
+        let rest_since = r.f64s()?;
+        if [state.len(), sim_id.len(), position.len(), rest_since.len()] != [n; 4] {
+            return Err(bad("particle count differs from the bed's"));
+        }
+        let ncells = r.usize()?;
+        let mut absent = HashMap::with_capacity(ncells);
+        for _ in 0..ncells {
+            let c = [r.u64()? as i64, r.u64()? as i64, r.u64()? as i64];
+            let list = r.u32s()?;
+            if list.iter().any(|&b| b as usize >= n) {
+                return Err(bad("absent particle out of range"));
+            }
+            absent.insert(c, list);
+        }
+        let cell_m = r.f64()?;
+        let counts = WindowCounts {
+            active: r.usize()?,
+            present: r.usize()?,
+            frozen: r.usize()?,
+        };
+        Ok(SoilWindow {
+            state,
+            sim_id,
+            position,
+            radius: radii.to_vec(),
+            rest_since,
+            absent,
+            cell_m,
+            counts,
+        })
     }
 
     /// Every bed particle's position now, in bed order.

@@ -6,7 +6,8 @@
 //! Written to a temp file and renamed, so a kill leaves no partial bed.
 
 use super::canonical::key_of;
-use crate::scene::bed::{prepare, Bed, BedSpec};
+use crate::scene::bed::{prepare, prepare_checkpointed, Bed, BedSpec};
+use crate::scene::checkpoint::Checkpointing;
 use crate::scene::SceneError;
 use std::io::Read;
 use std::path::{Path, PathBuf};
@@ -84,15 +85,40 @@ pub fn load_or_prepare(
     spec: &BedSpec,
     progress: &mut dyn FnMut(f64),
 ) -> anyhow::Result<(Bed, bool)> {
+    load_or_prepare_checkpointed(dir, spec, progress, None)
+}
+
+/// As [`load_or_prepare`]; with `checkpoint_every_s` and a `dir`, a bed being prepared is checkpointed
+/// beside its cache file (`bed-<key>.ckpt`, every that many seconds of wall time; 0: none written) and a
+/// preparation killed earlier resumes from its checkpoint. The checkpoint is deleted once the bed is stored.
+pub fn load_or_prepare_checkpointed(
+    dir: Option<&Path>,
+    spec: &BedSpec,
+    progress: &mut dyn FnMut(f64),
+    checkpoint_every_s: Option<f64>,
+) -> anyhow::Result<(Bed, bool)> {
     if let Some(dir) = dir {
         let path = bed_path(dir, spec)?;
+        let ckpt_path = path.with_extension("ckpt");
         if path.exists() {
             if let Ok(bed) = read_bed(&path, spec) {
+                let _ = std::fs::remove_file(&ckpt_path);
                 return Ok((bed, true));
             }
         }
-        let bed = prepare(spec, progress).map_err(|e: SceneError| anyhow::anyhow!(e))?;
+        let mut notify = |m: &str| eprintln!("{m}");
+        let key = key_of(spec).map_err(|e| anyhow::anyhow!("bed cache key: {e}"))?;
+        let mut ckpt = checkpoint_every_s.map(|every_s| Checkpointing {
+            path: ckpt_path.clone(),
+            key: format!("bed {}", key.0),
+            every_s,
+            stop_after: None,
+            notify: &mut notify,
+        });
+        let bed = prepare_checkpointed(spec, progress, ckpt.as_mut())
+            .map_err(|e: SceneError| anyhow::anyhow!(e))?;
         write_bed(&path, &bed)?;
+        let _ = std::fs::remove_file(&ckpt_path);
         return Ok((bed, false));
     }
     Ok((prepare(spec, progress)?, false))

@@ -110,6 +110,17 @@ impl Cache {
         Ok((request_key, key, path))
     }
 
+    /// Where a run of `request` by `origin` keeps its checkpoint while it runs: beside its entry,
+    /// `<dir>/<request key>/<key>.ckpt` (`scene::checkpoint`), with the key that identifies it.
+    pub fn checkpoint_path<I: Serialize>(
+        &self,
+        request: &I,
+        origin: &Origin,
+    ) -> Result<(PathBuf, String), CacheError> {
+        let (_, key, path) = self.paths(request, origin)?;
+        Ok((path.with_extension("ckpt"), format!("{origin}, key {}", key.0)))
+    }
+
     /// The entry of `request` made by `origin`, or the origins of the request's other entries.
     pub fn get<I: Serialize, R: DeserializeOwned>(
         &self,

@@ -122,6 +122,9 @@ impl<'a> Evaluations<'a> {
                         },
                     };
                     self.cache.put(&sub, &self.origin, &s)?;
+                    // The result is stored: the run's checkpoint (if its backend kept one) is spent.
+                    let (ckpt, _) = self.cache.checkpoint_path(&sub, &self.origin)?;
+                    let _ = std::fs::remove_file(ckpt);
                     answer.computed += 1;
                     match self.cache.get::<_, Stored>(&sub, &self.origin)? {
                         Lookup::Hit(s) => s,
