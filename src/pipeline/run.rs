@@ -2,6 +2,7 @@
 //! metrics and stresses (docs/design.md §9). `mbopt eval` runs it in its own process, `mbopt simulate` with
 //! full outputs, and every study through a [`Backend`] behind the evaluation cache (`crate::store`).
 
+use super::engine::EngineVersion;
 use super::engine::Provenance;
 use super::request::EvalRequest;
 use super::result::{BottomStress, EvalResult, SpeedResult};
@@ -9,9 +10,8 @@ use crate::config::fidelity::Metric;
 use crate::fea::{analyse, StressResult, TriangleLoads};
 use crate::metrics::wear::ArchardParams;
 use crate::scene::bed::Bed;
-use crate::scene::evaluate::{evaluate_with, SLAB_DIAMETERS};
-use super::engine::EngineVersion;
 use crate::scene::checkpoint::Checkpointing;
+use crate::scene::evaluate::{evaluate_with, SLAB_DIAMETERS};
 use crate::scene::plough::{run_checkpointed, FrameSink, PloughRun, PloughSpec};
 use crate::scene::traced::check_planned;
 use crate::store::canonical::request_key;

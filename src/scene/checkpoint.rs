@@ -100,10 +100,7 @@ pub fn read(path: &Path, kind: Kind, key: &str) -> Result<Option<Vec<u8>>, Refus
     let hash: [u8; 32] = take(32)?.try_into().expect("32 bytes");
     let body = take(body_len)?.to_vec();
     if at != bytes.len() {
-        return Err(refuse(format!(
-            "{} bytes after the body",
-            bytes.len() - at
-        )));
+        return Err(refuse(format!("{} bytes after the body", bytes.len() - at)));
     }
     if Sha256::digest(&body)[..] != hash[..] {
         return Err(refuse("body does not match its SHA-256 (damaged)".into()));
@@ -212,10 +209,7 @@ impl<'a, 'b> Keeper<'a, 'b> {
             let (scene, engine) = encode();
             let head = two_parts(scene);
             write(&self.c.path, self.kind, &self.c.key, &[&head, &engine]).map_err(|e| {
-                SceneError::Invalid(format!(
-                    "writing checkpoint {}: {e}",
-                    self.c.path.display()
-                ))
+                SceneError::Invalid(format!("writing checkpoint {}: {e}", self.c.path.display()))
             })?;
             self.last = Instant::now();
         }

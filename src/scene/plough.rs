@@ -187,7 +187,7 @@ pub fn run_observed(
     run_checkpointed(bed, spec, progress, frames, None)
 }
 
-/// Window bounds, force-sum snapshot and step count at a steady window's start or end.
+/// Per-triangle force sums and accumulated steps at a steady window's start or end.
 type WindowSnap = Option<(Vec<[f64; 3]>, u64)>;
 
 /// Everything the ploughing loop changes: what a checkpoint holds.
@@ -443,14 +443,14 @@ pub fn run_checkpointed(
     ];
     let mut keeper = checkpoint.map(|c| Keeper::new(c, Kind::Plough));
     let restored = keeper.as_mut().and_then(|k| {
-        let st = k.restore(|scene, engine| {
-            LoopState::decode(scene, engine, &fingerprint, &bed.radii)
-        })?;
+        let st =
+            k.restore(|scene, engine| LoopState::decode(scene, engine, &fingerprint, &bed.radii))?;
         let c = st.window.counts();
         k.resumed(&format!(
-            "step {} of {steps_move} ({:.1} %; {} moving, {} frozen particles)",
+            "step {} of {steps_move} ({:.1} %; {} present, {} moving, {} frozen particles)",
             st.step,
             100.0 * st.step as f64 / steps_move.max(1) as f64,
+            c.present,
             c.active,
             c.frozen
         ));
@@ -511,10 +511,8 @@ pub fn run_checkpointed(
                 while st.next_pending < pending.len() && pending[st.next_pending].0 <= reach {
                     st.next_pending += 1;
                 }
-                let mut batch: Vec<u32> = pending[from..st.next_pending]
-                    .iter()
-                    .map(|p| p.1)
-                    .collect();
+                let mut batch: Vec<u32> =
+                    pending[from..st.next_pending].iter().map(|p| p.1).collect();
                 batch.sort_unstable();
                 window.activate(sim, &batch)?;
             }
@@ -526,9 +524,7 @@ pub fn run_checkpointed(
             window.update_presence(sim, reach)?;
             st.cost.observe(window.counts());
         }
-        let mut n = sample
-            .min(steps_move - step0)
-            .min(st.next_check - step0);
+        let mut n = sample.min(steps_move - step0).min(st.next_check - step0);
         if let Some(f) = frames.as_mut() {
             let every = f.every_steps.max(1);
             if step0 % every == 0 {
@@ -595,7 +591,12 @@ pub fn run_checkpointed(
             .map(|t| [0, 1, 2].map(|c| (end.0[t][c] - start.0[t][c]) / steps))
             .collect();
     }
-    for (((trace, tool), travel), force) in traces.iter_mut().zip(sim.tools()).zip(travel_m).zip(force_n) {
+    for (((trace, tool), travel), force) in traces
+        .iter_mut()
+        .zip(sim.tools())
+        .zip(travel_m)
+        .zip(force_n)
+    {
         trace.travel_m = travel;
         trace.force_n = force;
         trace.tri_archard = tool.tri_archard.clone();

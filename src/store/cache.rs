@@ -118,7 +118,10 @@ impl Cache {
         origin: &Origin,
     ) -> Result<(PathBuf, String), CacheError> {
         let (_, key, path) = self.paths(request, origin)?;
-        Ok((path.with_extension("ckpt"), format!("{origin}, key {}", key.0)))
+        Ok((
+            path.with_extension("ckpt"),
+            format!("{origin}, key {}", key.0),
+        ))
     }
 
     /// The entry of `request` made by `origin`, or the origins of the request's other entries.
