@@ -3,7 +3,11 @@
 //! noise) is rejected at ≈ 95 %, the paired interval covers the true difference at ≈ 95 %, and a
 //! killed noisy search resumes without redoing an evaluation.
 
+mod batch_problem;
+
 use std::sync::atomic::{AtomicUsize, Ordering};
+
+use batch_problem::{gauss, key};
 
 use mbopt::optimize::{
     paired_gain, search, BedPair, DesignSpace, EvalError, Evaluator, History, NoiseSettings,
@@ -12,27 +16,6 @@ use mbopt::optimize::{
 };
 use mbopt::pipeline::EngineVersion;
 use mbopt::store::{Cache, Lookup, Origin};
-
-fn mix(mut h: u64) -> u64 {
-    h = (h ^ (h >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    h = (h ^ (h >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    h ^ (h >> 31)
-}
-
-/// Standard normal draw from a hash of `parts` (Box–Muller on two splitmix64 uniforms).
-fn gauss(parts: &[u64]) -> f64 {
-    let mut h: u64 = 0x9e37_79b9_7f4a_7c15;
-    for p in parts {
-        h = mix(h ^ p.wrapping_add(0x632b_e59b_d9b4_e019));
-    }
-    let u1 = ((mix(h ^ 1) >> 11) as f64 + 0.5) / (1u64 << 53) as f64;
-    let u2 = ((mix(h ^ 2) >> 11) as f64 + 0.5) / (1u64 << 53) as f64;
-    (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
-}
-
-fn key(x: &[f64]) -> u64 {
-    x.iter().fold(0u64, |h, v| mix(h ^ v.to_bits()))
-}
 
 /// f(x, k) = μ(x) + c_k + τ·z(x, k) + se·z'(x, k): a bed effect c_k shared by every design (common
 /// random numbers cancel it), the design-to-design scatter τ and the within-evaluation error se

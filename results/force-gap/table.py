@@ -8,7 +8,8 @@ Sources: results/fidelity/cache-r5 (the fidelity study: particle size, stiffness
 screening), results/force-gap/cache (calibrated soil, cohesion ×10: results/force-gap/run.sh),
 results/cost-per-metre/cache (bed length; modified design, one seed), results/share-edge/runs.csv (share edge).
 Values: mean ± standard error over seeds (n seeds); Δ against the row's reference, paired by seed where both
-ran on the same beds (same particle radius, bed and soil), otherwise as two independent means (Welch).
+ran on the same beds (same particle radius, bed and soil), otherwise as two independent means (Welch; with a single
+seed on one side, the other side's seed spread stands for both).
 """
 import csv
 import glob
@@ -69,6 +70,12 @@ def delta(a, b, paired):
         ma, sa, na = mean_se(list(a.values()))
         mb, sb, nb = mean_se(list(b.values()))
         m = ma - mb
+        if min(na, nb) == 1 and max(na, nb) > 1:
+            # One side has a single seed: take the other side's seed spread for both (equal variances).
+            sd = (sb if na == 1 else sa) * math.sqrt(max(na, nb))
+            se = sd * math.sqrt(1 / na + 1 / nb)
+            dof = max(na, nb) - 1
+            return m, se, dof, abs(m) > T975.get(dof, 2.0) * se
         sa = 0.0 if math.isnan(sa) else sa
         sb = 0.0 if math.isnan(sb) else sb
         se = math.sqrt(sa**2 + sb**2)

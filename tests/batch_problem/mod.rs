@@ -21,14 +21,15 @@ use mbopt::optimize::{
     Penalty, SearchProblem, SearchResult, SearchSettings, Strategy, Variable,
 };
 
-fn mix(mut h: u64) -> u64 {
+/// splitmix64 finalizer (also the draws of `tests/optimize_noise.rs`).
+pub fn mix(mut h: u64) -> u64 {
     h = (h ^ (h >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
     h = (h ^ (h >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
     h ^ (h >> 31)
 }
 
 /// Standard normal draw from a hash of `parts` (Box–Muller on two splitmix64 uniforms).
-fn gauss(parts: &[u64]) -> f64 {
+pub fn gauss(parts: &[u64]) -> f64 {
     let mut h: u64 = 0x9e37_79b9_7f4a_7c15;
     for p in parts {
         h = mix(h ^ p.wrapping_add(0x632b_e59b_d9b4_e019));
@@ -38,7 +39,8 @@ fn gauss(parts: &[u64]) -> f64 {
     (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
 }
 
-fn key(x: &[f64]) -> u64 {
+/// Hash of a design vector's bits.
+pub fn key(x: &[f64]) -> u64 {
     x.iter().fold(0u64, |h, v| mix(h ^ v.to_bits()))
 }
 
