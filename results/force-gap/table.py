@@ -5,7 +5,7 @@ candidate cause of the gap to the paper's numbers, read from committed evaluatio
 Run from the repository root: python3 results/force-gap/table.py > results/force-gap/table.md
 
 Sources: results/fidelity/cache-r5 (the fidelity study: particle size, stiffness, the paper's soil table at
-screening), results/force-gap/cache (calibrated soil, cohesion ×10: results/force-gap/run.sh),
+screening), results/force-gap/cache (calibrated soil, cohesion ×3: results/force-gap/run.sh),
 results/cost-per-metre/cache (bed length; modified design, one seed), results/share-edge/runs.csv (share edge).
 Values: mean ± standard error over seeds (n seeds); Δ against the row's reference, paired by seed where both
 ran on the same beds (same particle radius, bed and soil), otherwise as two independent means (Welch; with a single
@@ -112,7 +112,7 @@ def rows():
                     fid[("screening-soft", "paper", design)], base, False))
         for soil, what in [
             ("paper-calibrated-paper-rolling", "soil: repose-calibrated μr = 0.377 (28.5°)"),
-            ("paper-cohesion-x10", "soil: soil–soil cohesion Γ ×10 (300 kJ/m³)"),
+            ("paper-cohesion-x3", "soil: soil–soil cohesion Γ ×3 (90 kJ/m³)"),
         ]:
             v = gap.get(("screening", soil, design))
             if v:
