@@ -6,14 +6,16 @@
 //! (`se_vs_tracers.svg/png`): the standard error against tracer count (log–log, with the counting floor's
 //! c/√n line) and against traced length.
 //!
-//! `cargo run [--release] --example inversion_error_table -- OUT_DIR PRESET...`
-//! (e.g. `results/inversion-error micro tiny screening`); writes OUT_DIR/table.md, OUT_DIR/table.csv and the
-//! plots. Rows of presets not given are kept from an existing OUT_DIR/table.csv, each with the engine that
-//! made it.
+//! `cargo run [--release] --example inversion_error_table -- OUT_DIR [--eval-cache DIR] PRESET...`
+//! (e.g. `results/inversion-error micro tiny screening`; a preset is a name or a fidelity file); writes
+//! OUT_DIR/table.md, OUT_DIR/table.csv and the plots. With `--eval-cache` each run is answered from that
+//! evaluation cache (e.g. the fidelity study's, whose seed-1 modified runs are these) or computed into it.
+//! Rows of presets not given are kept from an existing OUT_DIR/table.csv, each with the engine that made it.
 
 use mbopt::io;
-use mbopt::pipeline::{run_evaluation, EngineVersion, EvalRequest, Provenance};
+use mbopt::pipeline::{DemBackend, EngineVersion, EvalRequest, Provenance};
 use mbopt::plot::panels::{panel_chart, ErrPoint, ErrSeries, Panel, PanelChart};
+use mbopt::store::Evaluations;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -246,13 +248,23 @@ fn plot(rows: &[Row], out: &Path) -> Result<(), String> {
 fn main() -> anyhow::Result<()> {
     let mut args = std::env::args().skip(1);
     let out = PathBuf::from(args.next().expect("OUT_DIR PRESET..."));
-    let presets: Vec<String> = args.collect();
+    let mut presets: Vec<String> = Vec::new();
+    let mut eval_cache = None;
+    while let Some(a) = args.next() {
+        if a == "--eval-cache" {
+            eval_cache = Some(PathBuf::from(args.next().expect("--eval-cache DIR")));
+        } else {
+            presets.push(a);
+        }
+    }
+    let backend = DemBackend {
+        bed_dir: Some(PathBuf::from("out/beds")),
+        checkpoints: None,
+    };
+    let scratch = tempfile::tempdir()?;
+    let evaluations = Evaluations::open(eval_cache.as_deref().unwrap_or(scratch.path()), &backend)?;
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let earlier = old_engine(&out.join("table.md"));
-    let kept: Vec<Row> = read_rows(&out.join("table.csv"), &earlier)
-        .into_iter()
-        .filter(|r| !presets.contains(&r.preset))
-        .collect();
     let engine = EngineVersion::current().to_string();
     let mut rows = Vec::new();
     for p in &presets {
@@ -263,8 +275,12 @@ fn main() -> anyhow::Result<()> {
             root.join("configs/modified.toml")
         };
         let req = EvalRequest::from_files(&design, &[1.0], p, None, 1)?;
-        eprintln!("{p}: ploughing …");
-        let (r, _) = run_evaluation(&req, Some(&PathBuf::from("out/beds")), &mut |_, _| {})?;
+        eprintln!("{p}: ploughing (or reading the evaluation cache) …");
+        let r = evaluations
+            .evaluate(&req, &mut |_, _| {})?
+            .result
+            .map_err(|e| anyhow::anyhow!("{p}: evaluation failed: {e}"))?;
+        let preset = req.fidelity.name.clone();
         let m = &r.speeds[0].metrics;
         let st = &m.traced_y_m;
         let e = &m.inversion_error;
@@ -273,7 +289,7 @@ fn main() -> anyhow::Result<()> {
             ("centre", &m.inversion.centre, &e.centre, st.centre_y_m),
         ] {
             rows.push(Row {
-                preset: p.clone(),
+                preset: preset.clone(),
                 engine: engine.clone(),
                 radius_mm: req.fidelity.particle_radius_mm,
                 bed_length_m: req.fidelity.bed_length_m,
@@ -288,6 +304,10 @@ fn main() -> anyhow::Result<()> {
             });
         }
     }
+    let kept = read_rows(&out.join("table.csv"), &earlier)
+        .into_iter()
+        .filter(|k| !rows.iter().any(|r| r.preset == k.preset))
+        .collect::<Vec<_>>();
     rows.extend(kept);
     let mut md = format!(
         "# Inversion index standard error against traced length and particle size\n\n{}. Modified design, \
@@ -298,12 +318,16 @@ fn main() -> anyhow::Result<()> {
          error; n = tracers (top + bottom); SE·√n should be roughly constant if counting sets the error. \
          L₀.₀₂ = bed length at which the mean of the two furrows' indices would have SE 0.02, extrapolated \
          as each furrow's SE ∝ 1/√(traced length), the traced lengths growing one for one with the bed \
-         (results3 rule). Plot: `se_vs_tracers.svg/png`.\n\n\
+         (the rule since results3). Plot: `se_vs_tracers.svg/png`.\n\n\
          | preset | engine | R [mm] | bed L [m] | furrow | traced [m] | n | slabs | SE batch | SE counting | SE \
          | SE·√n | index |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
         Provenance::current().line(),
         out.display(),
-        presets.join(" ")
+        eval_cache
+            .iter()
+            .map(|c| format!("--eval-cache {} ", c.display()))
+            .chain([presets.join(" ")])
+            .collect::<String>()
     );
     let mut csv = format!("{HEADER}\n");
     let mut groups: Vec<(String, String)> = Vec::new();
