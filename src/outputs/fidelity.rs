@@ -77,8 +77,8 @@ pub fn report(levels: &[LevelSummary]) -> String {
          steps, every speed: independent of what else the machine ran) and its ploughing wall time (metrics and \
          stress included; bed preparation, once per seed, listed apart). \
          Spread = sample standard deviation over seeds (each seed its own bed); SE of one evaluation = the root-mean-square standard error within one evaluation (tracer counting and slabs for inversion, batch means for forces; – where a metric has none), to set beside the spread; n = mean tracers (top + bottom) behind one evaluation's inversion index. Δ = modified − literature, \
-         paired by seed; \"resolved\" = Δ differs from zero at 95 % confidence (Student's t over the paired \
-         seeds; a level with one seed cannot resolve).\n",
+         paired by seed, mean ± spread; Δ 95 % CI = mean ± t(0.975, n − 1) · spread / √n (Student's t over the \
+         paired seeds); \"resolved\" = the interval excludes zero (a level with one seed cannot resolve).\n",
         reference.level
     );
     let _ = writeln!(
@@ -112,9 +112,9 @@ pub fn report(levels: &[LevelSummary]) -> String {
         let _ = writeln!(s, "\n### {}\n", m.label_with_unit());
         let _ = writeln!(
             s,
-            "| level | literature | modified | SE of one evaluation lit / mod | Δ mod − lit | error lit [%] | error mod [%] | ranks as reference | Δ resolved |"
+            "| level | literature | modified | SE of one evaluation lit / mod | Δ mod − lit | Δ 95 % CI | error lit [%] | error mod [%] | ranks as reference | Δ resolved |"
         );
-        let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|");
+        let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
         for l in levels {
             let Some(x) = l.metrics.get(m.key) else {
                 continue;
@@ -122,13 +122,15 @@ pub fn report(levels: &[LevelSummary]) -> String {
             let yn = |b: Option<bool>| b.map_or("–", |b| if b { "yes" } else { "no" });
             let _ = writeln!(
                 s,
-                "| {} | {} | {} | {} / {} | {} | {} | {} | {} | {} |",
+                "| {} | {} | {} | {} / {} | {} | {} | {} | {} | {} | {} |",
                 l.level,
                 pm(x.literature),
                 pm(x.modified),
                 se_n(x.eval_std_error_literature, x.eval_tracers_literature),
                 se_n(x.eval_std_error_modified, x.eval_tracers_modified),
                 pm(x.delta),
+                x.delta_ci95
+                    .map_or("–".into(), |[lo, hi]| format!("{lo:.4} … {hi:.4}")),
                 pct(x.error_literature_pct),
                 pct(x.error_modified_pct),
                 yn(x.ranks_as_reference),

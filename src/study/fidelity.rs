@@ -50,7 +50,9 @@ pub struct MetricAtLevel {
     pub error_modified_pct: Option<f64>,
     /// sign(Δ) equals the reference's sign(Δ).
     pub ranks_as_reference: Option<bool>,
-    /// Δ differs from zero at 95 % confidence (paired seeds, Student's t).
+    /// 95 % confidence interval of Δ [low, high] (paired seeds, Student's t; `None` for one seed).
+    pub delta_ci95: Option<[f64; 2]>,
+    /// Δ differs from zero at 95 % confidence (paired seeds, Student's t): the interval excludes zero.
     pub delta_resolved: Option<bool>,
     /// Root-mean-square standard error of one evaluation of each design (within-evaluation noise: tracer
     /// counting and slabs for inversion, batch means for forces), beside the seed spread.
@@ -171,6 +173,7 @@ pub fn summarise(study: &FidelityStudyFile, rows: &[Row]) -> Result<Vec<LevelSum
                         (Some(d), Some(r)) => Some(d.mean.signum() == r.mean.signum()),
                         _ => None,
                     },
+                    delta_ci95: delta.and_then(|d| d.ci95()),
                     delta_resolved: delta.and_then(|d| d.resolved()),
                     eval_std_error_literature: rms_se(name, "literature", m.key),
                     eval_std_error_modified: rms_se(name, "modified", m.key),

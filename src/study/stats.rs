@@ -68,6 +68,15 @@ impl Stat {
         }
     }
 
+    /// Two-sided 95 % confidence interval of the mean, mean ± t(0.975, n − 1) · std / √n (Student's t;
+    /// `None` for n < 2).
+    pub fn ci95(&self) -> Option<[f64; 2]> {
+        (self.n >= 2).then(|| {
+            let h = t975(self.n - 1) * self.std / (self.n as f64).sqrt();
+            [self.mean - h, self.mean + h]
+        })
+    }
+
     /// Whether the mean differs from zero at 95 % confidence: |mean| > t(0.975, n − 1) · std / √n (Student's
     /// t, two-sided; `None` for n < 2: no spread to judge by).
     pub fn resolved(&self) -> Option<bool> {
@@ -91,5 +100,11 @@ mod tests {
         assert_eq!(Stat::of(&[1.0, 3.0]).unwrap().resolved(), Some(false));
         assert_eq!(Stat::of(&[2.0, 2.2]).unwrap().resolved(), Some(true));
         assert_eq!(Stat::of(&[2.0]).unwrap().resolved(), None);
+        // Its interval: 2 ± 12.706 · √2 / √2 straddles zero; 2.1 ± 12.706 · 0.1414 / √2 does not.
+        let [lo, hi] = Stat::of(&[1.0, 3.0]).unwrap().ci95().unwrap();
+        assert!((lo + 10.706).abs() < 1e-12 && (hi - 14.706).abs() < 1e-12);
+        let [lo, _] = Stat::of(&[2.0, 2.2]).unwrap().ci95().unwrap();
+        assert!(lo > 0.0);
+        assert_eq!(Stat::of(&[2.0]).unwrap().ci95(), None);
     }
 }
