@@ -8,8 +8,9 @@
 //!
 //! `cargo run [--release] --example inversion_error_table -- OUT_DIR [--eval-cache DIR] PRESET...`
 //! (e.g. `results/inversion-error micro tiny screening`; a preset is a name or a fidelity file); writes
-//! OUT_DIR/table.md, OUT_DIR/table.csv and the plots. With `--eval-cache` each run is answered from that
-//! evaluation cache (e.g. the fidelity study's, whose seed-1 modified runs are these) or computed into it.
+//! OUT_DIR/table.md, OUT_DIR/table.csv and the plots. With `--eval-cache DIR` (repeatable) each run is read
+//! from the first of those evaluation caches that holds it (e.g. the fidelity study's, whose seed-1 modified
+//! runs are these), else computed into the first.
 //! Rows of presets not given are kept from an existing OUT_DIR/table.csv, each with the engine that made it.
 
 use mbopt::io;
@@ -249,10 +250,10 @@ fn main() -> anyhow::Result<()> {
     let mut args = std::env::args().skip(1);
     let out = PathBuf::from(args.next().expect("OUT_DIR PRESET..."));
     let mut presets: Vec<String> = Vec::new();
-    let mut eval_cache = None;
+    let mut eval_caches: Vec<PathBuf> = Vec::new();
     while let Some(a) = args.next() {
         if a == "--eval-cache" {
-            eval_cache = Some(PathBuf::from(args.next().expect("--eval-cache DIR")));
+            eval_caches.push(PathBuf::from(args.next().expect("--eval-cache DIR")));
         } else {
             presets.push(a);
         }
@@ -262,7 +263,15 @@ fn main() -> anyhow::Result<()> {
         checkpoints: None,
     };
     let scratch = tempfile::tempdir()?;
-    let evaluations = Evaluations::open(eval_cache.as_deref().unwrap_or(scratch.path()), &backend)?;
+    let caches = if eval_caches.is_empty() {
+        vec![scratch.path().to_path_buf()]
+    } else {
+        eval_caches.clone()
+    };
+    let caches: Vec<Evaluations> = caches
+        .iter()
+        .map(|c| Evaluations::open(c, &backend))
+        .collect::<Result<_, _>>()?;
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let earlier = old_engine(&out.join("table.md"));
     let engine = EngineVersion::current().to_string();
@@ -276,10 +285,18 @@ fn main() -> anyhow::Result<()> {
         };
         let req = EvalRequest::from_files(&design, &[1.0], p, None, 1)?;
         eprintln!("{p}: ploughing (or reading the evaluation cache) …");
-        let r = evaluations
-            .evaluate(&req, &mut |_, _| {})?
-            .result
-            .map_err(|e| anyhow::anyhow!("{p}: evaluation failed: {e}"))?;
+        let mut found = None;
+        for c in &caches {
+            if let Some(r) = c.lookup(&req)? {
+                found = Some(r);
+                break;
+            }
+        }
+        let r = match found {
+            Some(r) => r,
+            None => caches[0].evaluate(&req, &mut |_, _| {})?.result,
+        }
+        .map_err(|e| anyhow::anyhow!("{p}: evaluation failed: {e}"))?;
         let preset = req.fidelity.name.clone();
         let m = &r.speeds[0].metrics;
         let st = &m.traced_y_m;
@@ -323,7 +340,7 @@ fn main() -> anyhow::Result<()> {
          | SE·√n | index |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
         Provenance::current().line(),
         out.display(),
-        eval_cache
+        eval_caches
             .iter()
             .map(|c| format!("--eval-cache {} ", c.display()))
             .chain([presets.join(" ")])

@@ -1,6 +1,6 @@
 //! `mbopt repose`: the angle-of-repose calibration sweep (paper §"Model validation", `repose::sweep`),
 //! written by `outputs::repose`: `surface.csv`, `surface.json`, the plot `angle_vs_cohesion.{svg,png}` and
-//! `check.json`/`check.txt` (the paper's soil against its 28.5°).
+//! `check.json`/`check.txt` (the sweep's soil at the check point against the paper's 28.5°).
 
 use super::progress::Progress;
 use crate::io;
@@ -40,7 +40,7 @@ pub fn run(args: &Args) -> Result<()> {
     bar.finish();
     io::write_text(&out.join("surface.csv"), &csv(&sweep.runs))?;
     plot(&file, &sweep.surface, &out)?;
-    let check_text = check_text(&sweep.check, file.repose.seeds.len());
+    let check_text = check_text(&sweep.check, &soil.name, file.repose.seeds.len());
     let table = table(&sweep.surface);
     let summary = ReposeSummary {
         provenance: Provenance::current(),

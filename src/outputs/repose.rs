@@ -93,10 +93,11 @@ pub fn plot(file: &ReposeFile, surface: &[SurfacePoint], out: &Path) -> Result<(
     Ok(())
 }
 
-/// `check.txt`: the paper's soil against the paper's 28.5°, over `seeds` seeds.
-pub fn check_text(check: &PaperCheck, seeds: usize) -> String {
+/// `check.txt`: the sweep's soil (named `soil`) at the check point against the paper's 28.5°, over
+/// `seeds` seeds.
+pub fn check_text(check: &PaperCheck, soil: &str, seeds: usize) -> String {
     format!(
-        "paper soil (Γ = {} J/m³, lift {} m/s): angle of repose {:.2}° (sector spread {:.2}°, seed spread \
+        "soil `{soil}` (Γ = {} J/m³, lift {} m/s): angle of repose {:.2}° (sector spread {:.2}°, seed spread \
          {:.2}° over {} seeds); paper 28.5° → difference {:+.2}°\n",
         check.cohesion_energy_density_j_m3,
         check.lift_speed_m_s,
