@@ -6,65 +6,27 @@
 //! either settling phase resumes to the same bed.
 
 mod common;
+mod small_scene;
 
-use mbopt::config::soil::SoilFile;
-use mbopt::geometry::paper;
 use mbopt::metrics::wear::ArchardParams;
-use mbopt::scene::bed::{prepare, prepare_checkpointed, Bed, BedSpec, BED_ALGORITHM};
+use mbopt::scene::bed::{prepare, prepare_checkpointed, Bed, BedSpec};
 use mbopt::scene::checkpoint::Checkpointing;
 use mbopt::scene::evaluate::bottom_loads;
-use mbopt::scene::plough::{run, run_checkpointed, Layout, PloughRun, PloughSpec};
-use mbopt::scene::soil_window::FreezeRule;
+use mbopt::scene::plough::{run, run_checkpointed, PloughRun, PloughSpec};
 use mbopt::scene::SceneError;
+use small_scene::{bed_spec, windowed_scene};
 use std::path::Path;
 use std::sync::OnceLock;
 use std::time::Instant;
 
-const SCALE: f64 = 0.15;
-
-fn bed_spec(length_m: f64, width_m: f64, depth_m: f64) -> BedSpec {
-    BedSpec {
-        length_m,
-        width_m,
-        depth_m,
-        radius_m: 0.005,
-        radius_spread: 0.1,
-        seed: 3,
-        dt_factor: 0.2,
-        soil: SoilFile::paper(),
-        algorithm: BED_ALGORITHM,
-    }
-}
-
-/// The windowed scene of `tests/plough_freeze.rs`: the modified design at scale 0.15 on a 0.5 m bed, active
-/// margin 0.06 m, freezing 0.02 m behind the last bottom; with its uninterrupted run (shared by the tests).
+/// The windowed scene (`small_scene::windowed_scene`) with its uninterrupted run (shared by the tests).
 fn scene() -> &'static (Bed, PloughSpec, PloughRun) {
     static SCENE: OnceLock<(Bed, PloughSpec, PloughRun)> = OnceLock::new();
     SCENE.get_or_init(|| {
-        let (bed, spec) = build_scene();
+        let (bed, spec) = windowed_scene();
         let reference = run(&bed, &spec, &mut |_| {}).unwrap();
         (bed, spec, reference)
     })
-}
-
-fn build_scene() -> (Bed, PloughSpec) {
-    let bed = prepare(&bed_spec(0.5, 0.3, 0.05), &mut |_| {}).unwrap();
-    let spec = PloughSpec {
-        tool: paper::modified(SCALE, 0.0024).generate().unwrap().mesh,
-        working_depth_m: 0.150 * SCALE,
-        cut_width_m: 0.250 * SCALE,
-        speed_m_s: 1.0,
-        layout: Layout {
-            setback_m: 0.64 * SCALE,
-            active_margin_m: 0.06,
-            freeze: FreezeRule {
-                margin_m: 0.02,
-                ..FreezeRule::default()
-            },
-            ..Layout::default()
-        },
-    };
-    (bed, spec)
 }
 
 /// Plough with checkpoints at `path` under `key`, stopping after `stop_after` samples if given; the

@@ -6,10 +6,11 @@
 //! Scene: the modified design at model scale 0.12 (a = 18 mm, b = 30 mm) on a short 0.4 × 0.25 × 0.04 m bed
 //! of R = 5 mm spheres (±10 %) of the paper's soil, far soil held at rest beyond 0.05 m.
 
-use mbopt::config::soil::SoilFile;
+mod small_scene;
+
 use mbopt::geometry::paper;
 use mbopt::metrics::wear::ArchardParams;
-use mbopt::scene::bed::{prepare, Bed, BedSpec, BED_ALGORITHM};
+use mbopt::scene::bed::{prepare, Bed};
 use mbopt::scene::evaluate::{bottom_loads, evaluate};
 use mbopt::scene::plough::{run, Layout, PloughSpec};
 use std::process::Command;
@@ -18,18 +19,7 @@ const SCALE: f64 = 0.12;
 
 /// A settled 0.4 × 0.25 m bed of R = 5 mm (±10 %) paper soil, `depth_m` deep.
 fn bed(depth_m: f64) -> Bed {
-    let spec = BedSpec {
-        length_m: 0.4,
-        width_m: 0.25,
-        depth_m,
-        radius_m: 0.005,
-        radius_spread: 0.1,
-        seed: 3,
-        dt_factor: 0.2,
-        soil: SoilFile::paper(),
-        algorithm: BED_ALGORITHM,
-    };
-    prepare(&spec, &mut |_| {}).unwrap()
+    prepare(&small_scene::bed_spec(0.4, 0.25, depth_m), &mut |_| {}).unwrap()
 }
 
 #[test]

@@ -5,6 +5,8 @@
 //! standard error (a false alarm 0.3 % of the time per metric if freezing is harmless), that freezing did
 //! freeze a sizeable part of the bed, and that it saved moving particle-steps.
 
+mod small_scene;
+
 use mbopt::objective::CATALOGUE;
 use mbopt::pipeline::{run_evaluation, EvalRequest};
 use mbopt::scene::soil_window::FreezeRule;
@@ -53,41 +55,8 @@ fn freezing_changes_no_metric_beyond_its_noise_at_tiny() {
 /// thread and on two. Small scene: the modified design at scale 0.15 on a 0.5 m bed, active margin 0.06 m.
 #[test]
 fn windowed_ploughing_is_bit_identical_on_one_and_two_threads() {
-    use mbopt::config::soil::SoilFile;
-    use mbopt::geometry::paper;
-    use mbopt::scene::bed::{prepare, BedSpec, BED_ALGORITHM};
-    use mbopt::scene::plough::{run, Layout, PloughSpec};
-    let scale = 0.15;
-    let bed = prepare(
-        &BedSpec {
-            length_m: 0.5,
-            width_m: 0.3,
-            depth_m: 0.05,
-            radius_m: 0.005,
-            radius_spread: 0.1,
-            seed: 3,
-            dt_factor: 0.2,
-            soil: SoilFile::paper(),
-            algorithm: BED_ALGORITHM,
-        },
-        &mut |_| {},
-    )
-    .unwrap();
-    let spec = PloughSpec {
-        tool: paper::modified(scale, 0.0024).generate().unwrap().mesh,
-        working_depth_m: 0.150 * scale,
-        cut_width_m: 0.250 * scale,
-        speed_m_s: 1.0,
-        layout: Layout {
-            setback_m: 0.64 * scale,
-            active_margin_m: 0.06,
-            freeze: FreezeRule {
-                margin_m: 0.02,
-                ..FreezeRule::default()
-            },
-            ..Layout::default()
-        },
-    };
+    use mbopt::scene::plough::run;
+    let (bed, spec) = small_scene::windowed_scene();
     let on = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)

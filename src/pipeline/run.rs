@@ -142,12 +142,11 @@ pub fn run_evaluation_checkpointed(
             .with_context(|| format!("fidelity `{}` at {v} m/s", req.fidelity.name))?;
     }
     let t_bed = Instant::now();
-    let every_s = checkpoints.map_or(0.0, |c| c.every_s);
     let (bed, cached) = crate::store::beds::load_or_prepare_checkpointed(
         bed_cache,
         &bed_spec,
         &mut |f| progress("bed", f),
-        checkpoints.map(|_| every_s),
+        checkpoints.map(|c| c.every_s),
     )?;
     let bed_wall_s = t_bed.elapsed().as_secs_f64();
     let archard = ArchardParams {
@@ -169,7 +168,7 @@ pub fn run_evaluation_checkpointed(
                 Some(Checkpointing {
                     path,
                     key,
-                    every_s,
+                    every_s: c.every_s,
                     stop_after: None,
                     notify: &mut notify,
                 })

@@ -10,7 +10,6 @@
 
 use super::SceneError;
 use sha2::{Digest, Sha256};
-use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -55,13 +54,10 @@ pub fn read(path: &Path, kind: Kind, key: &str) -> Result<Option<Vec<u8>>, Refus
         path: path.to_path_buf(),
         reason,
     };
-    let mut bytes = Vec::new();
-    match std::fs::File::open(path) {
-        Ok(mut f) => f
-            .read_to_end(&mut bytes)
-            .map_err(|e| refuse(format!("cannot read: {e}")))?,
+    let bytes = match std::fs::read(path) {
+        Ok(b) => b,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-        Err(e) => return Err(refuse(format!("cannot open: {e}"))),
+        Err(e) => return Err(refuse(format!("cannot read: {e}"))),
     };
     let mut at = 0usize;
     let mut take = |n: usize| -> Result<&[u8], Refused> {

@@ -17,8 +17,19 @@ const FORMAT: u32 = 1;
 
 /// Path of the cached bed of `spec` in `dir`.
 pub fn bed_path(dir: &Path, spec: &BedSpec) -> anyhow::Result<PathBuf> {
-    let key = key_of(spec).map_err(|e| anyhow::anyhow!("bed cache key: {e}"))?;
-    Ok(dir.join(format!("bed-{}.bin", &key.0[..24])))
+    Ok(path_of(dir, &bed_key(spec)?))
+}
+
+/// The cache key of the bed `spec` makes.
+fn bed_key(spec: &BedSpec) -> anyhow::Result<String> {
+    Ok(key_of(spec)
+        .map_err(|e| anyhow::anyhow!("bed cache key: {e}"))?
+        .0)
+}
+
+/// The cache file of the bed keyed `key` in `dir`.
+fn path_of(dir: &Path, key: &str) -> PathBuf {
+    dir.join(format!("bed-{}.bin", &key[..24]))
 }
 
 fn write_bed(path: &Path, bed: &Bed) -> std::io::Result<()> {
@@ -98,7 +109,8 @@ pub fn load_or_prepare_checkpointed(
     checkpoint_every_s: Option<f64>,
 ) -> anyhow::Result<(Bed, bool)> {
     if let Some(dir) = dir {
-        let path = bed_path(dir, spec)?;
+        let key = bed_key(spec)?;
+        let path = path_of(dir, &key);
         let ckpt_path = path.with_extension("ckpt");
         if path.exists() {
             if let Ok(bed) = read_bed(&path, spec) {
@@ -107,10 +119,9 @@ pub fn load_or_prepare_checkpointed(
             }
         }
         let mut notify = |m: &str| eprintln!("{m}");
-        let key = key_of(spec).map_err(|e| anyhow::anyhow!("bed cache key: {e}"))?;
         let mut ckpt = checkpoint_every_s.map(|every_s| Checkpointing {
             path: ckpt_path.clone(),
-            key: format!("bed {}", key.0),
+            key: format!("bed {key}"),
             every_s,
             stop_after: None,
             notify: &mut notify,
