@@ -35,6 +35,7 @@ fn main() {
         dt_factor: 0.2,
         soil: SoilFile::paper(),
         algorithm: bed::BED_ALGORITHM,
+        tile_length_m: None,
     };
     let before = status_kib("VmRSS:");
     let t = std::time::Instant::now();

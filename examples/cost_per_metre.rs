@@ -42,7 +42,7 @@ fn main() -> anyhow::Result<()> {
         checkpoints: None,
     };
     let evals = Evaluations::open(&out.join("cache"), &backend)?;
-    let mut results: Vec<(String, &Case, EvalResult)> = Vec::new();
+    let mut results: Vec<(String, &Case, EvalResult, f64)> = Vec::new();
     for c in &cases {
         let mut req = EvalRequest::from_files(
             &root.join("configs/modified.toml"),
@@ -72,32 +72,43 @@ fn main() -> anyhow::Result<()> {
         })?;
         let r = a.result.map_err(|e| anyhow::anyhow!("{label}: {e}"))?;
         eprintln!("  done ({} computed, {} cached)", a.computed, a.cached);
-        results.push((label, c, r));
+        // Furrow ploughed: Σ over the bottoms of the bed length each share point crossed (bottom k starts
+        // k setbacks farther back and stops with the leader, so a short bed's rear bottoms plough less).
+        let lay = req.layout();
+        let furrow_m: f64 = (0..3)
+            .map(|k| (c.length_m - lay.end_clearance_m - k as f64 * lay.setback_m).max(0.0))
+            .sum();
+        results.push((label, c, r, furrow_m));
     }
     let mut md = format!(
         "# Cost per metre of furrow\n\n{}. Modified design, screening fidelity (R = 5 mm, 0.5 × 0.1 m bed), seed 1, \
          1 m/s; `cargo run --release --example cost_per_metre -- {} {}`. Per metre of travel: moving = particles \
          integrated, present = in the simulation (moving plus the held and frozen boundary layer); wall times on \
-         the shared 2-core machine while other work ran (compare ratios within this table only).\n\n\
-         | bed | particles | travel [m] | moving steps/m | present steps/m | wall [s/m] | peak moving | peak present \
-         | frozen | ploughing wall [s] |\n|---|---|---|---|---|---|---|---|---|---|\n",
+         the shared 2-core machine (compare ratios within this table only).\n\n\
+         Furrow = Σ over the three bottoms of the bed length each one ploughed (its share point's travel inside \
+         the bed): the rear bottoms start one and two setbacks (0.16 m) behind the leader and stop with it.\n\n\
+         | bed | particles | travel [m] | furrow [m] | moving steps/m | moving steps/furrow m | present steps/m \
+         | wall [s/m] | wall [s/furrow m] | peak moving | peak present | frozen | ploughing wall [s] |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
         Provenance::current().line(),
         out.display(),
         std::env::args().skip(2).collect::<Vec<_>>().join(" ")
     );
     let mut json_cases = Vec::new();
-    for (label, _, r) in &results {
+    for (label, _, r, furrow_m) in &results {
         let s = &r.speeds[0];
         let c = &s.cost;
         let per = |v: f64| v / c.travel_m;
         let _ = writeln!(
             md,
-            "| {label} | {} | {:.2} | {:.3e} | {:.3e} | {:.1} | {} | {} | {} | {:.0} |",
+            "| {label} | {} | {:.2} | {furrow_m:.2} | {:.3e} | {:.3e} | {:.3e} | {:.1} | {:.1} | {} | {} | {} | {:.0} |",
             r.particles,
             c.travel_m,
             per(c.moving_particle_steps as f64),
+            c.moving_particle_steps as f64 / furrow_m,
             per(c.present_particle_steps as f64),
             per(c.wall_s),
+            c.wall_s / furrow_m,
             c.peak_moving_particles,
             c.peak_present_particles,
             c.frozen_particles,
@@ -106,6 +117,7 @@ fn main() -> anyhow::Result<()> {
         json_cases.push(serde_json::json!({
             "case": label,
             "particles": r.particles,
+            "furrow_m": furrow_m,
             "cost": c,
             "metrics": CATALOGUE.iter().map(|m| serde_json::json!({
                 "key": m.key,
@@ -116,6 +128,39 @@ fn main() -> anyhow::Result<()> {
             "request_key": r.request_key,
         }));
     }
+    // Per added metre (consecutive lengths with freezing on) and the longest against the shortest.
+    let on: Vec<_> = results.iter().filter(|r| r.1.freeze).collect();
+    if on.len() >= 2 {
+        md += "\n## Per added metre and longest against shortest (freezing on)\n\n| from → to | Δ moving steps \
+               / Δ travel m | Δ wall s / Δ travel m |\n|---|---|---|\n";
+        for w in on.windows(2) {
+            let (a, b) = (&w[0].2.speeds[0].cost, &w[1].2.speeds[0].cost);
+            let dt = b.travel_m - a.travel_m;
+            let _ = writeln!(
+                md,
+                "| {} → {} | {:.3e} | {:.1} |",
+                w[0].0,
+                w[1].0,
+                (b.moving_particle_steps as f64 - a.moving_particle_steps as f64) / dt,
+                (b.wall_s - a.wall_s) / dt
+            );
+        }
+        let (first, last) = (on[0], on[on.len() - 1]);
+        let (a, b) = (&first.2.speeds[0].cost, &last.2.speeds[0].cost);
+        let ratio = |x: f64, y: f64| x / y;
+        let _ = writeln!(
+            md,
+            "\n{} against {}: moving particle-steps per metre of travel ×{:.3}, per metre of furrow ×{:.3}; \
+             wall time per metre of travel ×{:.3}, per metre of furrow ×{:.3}; peak moving particles ×{:.3}.",
+            last.0,
+            first.0,
+            ratio(b.moving_particle_steps as f64 / b.travel_m, a.moving_particle_steps as f64 / a.travel_m),
+            ratio(b.moving_particle_steps as f64 / last.3, a.moving_particle_steps as f64 / first.3),
+            ratio(b.wall_s / b.travel_m, a.wall_s / a.travel_m),
+            ratio(b.wall_s / last.3, a.wall_s / first.3),
+            ratio(b.peak_moving_particles as f64, a.peak_moving_particles as f64)
+        );
+    }
     md += "\n## Metrics\n\n| bed |";
     for m in CATALOGUE {
         let _ = write!(md, " {} [{}] |", m.key, m.unit);
@@ -123,7 +168,7 @@ fn main() -> anyhow::Result<()> {
     md += "\n|---|";
     md += &"---|".repeat(CATALOGUE.len());
     md += "\n";
-    for (label, _, r) in &results {
+    for (label, _, r, _) in &results {
         let _ = write!(md, "| {label} |");
         for m in CATALOGUE {
             let _ = match (m.of(&r.speeds), m.std_error_of(&r.speeds)) {
@@ -137,8 +182,8 @@ fn main() -> anyhow::Result<()> {
     // Freezing on − off on the same bed: independent realisations of the chaotic ploughing, so the
     // difference's standard error is √(SE_on² + SE_off²); resolved when |Δ| > 1.96 SE.
     let mut paired = Vec::new();
-    for (lon, con, ron) in results.iter().filter(|r| r.1.freeze) {
-        let Some((_, _, roff)) = results
+    for (lon, con, ron, _) in results.iter().filter(|r| r.1.freeze) {
+        let Some((_, _, roff, _)) = results
             .iter()
             .find(|r| !r.1.freeze && r.1.length_m == con.length_m)
         else {

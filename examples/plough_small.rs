@@ -30,6 +30,7 @@ fn main() {
         dt_factor: 0.2,
         soil: SoilFile::paper(),
         algorithm: bed::BED_ALGORITHM,
+        tile_length_m: None,
     };
     let t = Instant::now();
     let bed = bed::prepare(&spec, &mut |_| {}).unwrap();

@@ -57,6 +57,7 @@ fn a_bed_larger_than_the_machine_is_refused_at_once_with_the_estimate() {
         dt_factor: 0.2,
         soil: SoilFile::paper(),
         algorithm: BED_ALGORITHM,
+        tile_length_m: None,
     };
     let t = Instant::now();
     let e = prepare(&spec, &mut |_| {}).unwrap_err().to_string();

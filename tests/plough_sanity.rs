@@ -32,6 +32,7 @@ fn bed(seed: u64) -> Bed {
         dt_factor: 0.2,
         soil: SoilFile::paper(),
         algorithm: BED_ALGORITHM,
+        tile_length_m: None,
     };
     prepare(&spec, &mut |_| {}).unwrap()
 }

@@ -51,6 +51,10 @@ pub struct FidelitySection {
     /// dt ∝ 1/√E; Lommen et al. 2014); omitted = the soil file's.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub youngs_modulus_pa: Option<f64>,
+    /// Prepare the bed from one settled tile of at most this length repeated along travel, every second copy
+    /// mirrored (docs/design.md §4.1) [m]; omitted = the bed settles in one piece.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bed_tile_length_m: Option<f64>,
 }
 
 /// A fidelity file.
@@ -110,6 +114,17 @@ impl FidelityFile {
             "fidelity.youngs_modulus_pa",
             format!("{:?}", f.youngs_modulus_pa),
             "allowed: 1e5 … 1e11 Pa",
+        );
+        let least_tile = crate::scene::bed_tiling::MIN_TILE_RADII * f.particle_radius_mm * 1e-3;
+        c.rule(
+            f.bed_tile_length_m
+                .is_none_or(|t| t.is_finite() && t >= least_tile && t <= f.bed_length_m),
+            "fidelity.bed_tile_length_m",
+            format!("{:?}", f.bed_tile_length_m),
+            &format!(
+                "allowed: 40 particle radii ({least_tile} m) … fidelity.bed_length_m ({} m)",
+                f.bed_length_m
+            ),
         );
         if let Some((field, value, allowed)) = f.freeze.as_ref().and_then(|r| r.invalid_field()) {
             c.rule(
@@ -320,8 +335,8 @@ mod tests {
         }
     }
 
-    /// The freezing rule and the Young's modulus override are optional; out-of-range values are refused
-    /// with the field and its range.
+    /// The freezing rule, the Young's modulus override and the bed tile are optional; out-of-range values
+    /// are refused with the field and its range.
     #[test]
     fn freezing_and_stiffness_are_optional_and_checked() {
         let tiny = resolve("tiny").unwrap();
@@ -341,6 +356,15 @@ mod tests {
             (
                 "youngs_modulus_pa = 10.0\n",
                 Some("fidelity.youngs_modulus_pa"),
+            ),
+            ("bed_tile_length_m = 0.35\n", None),
+            (
+                "bed_tile_length_m = 0.01\n",
+                Some("fidelity.bed_tile_length_m"),
+            ),
+            (
+                "bed_tile_length_m = 50.0\n",
+                Some("fidelity.bed_tile_length_m"),
             ),
             ("[fidelity.freeze]\nenabled = false\n", None),
             (

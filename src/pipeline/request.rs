@@ -113,6 +113,7 @@ impl EvalRequest {
             dt_factor: f.dt_factor,
             soil: self.soil_at_fidelity(),
             algorithm: BED_ALGORITHM,
+            tile_length_m: f.bed_tile_length_m,
         }
     }
 

@@ -35,6 +35,10 @@ pub struct BedSpec {
     /// Bed-algorithm version: bump when the preparation or the engine changes the settled bed, so cached beds
     /// are rebuilt.
     pub algorithm: u32,
+    /// Prepare the bed from one settled tile of at most this length, repeated along travel
+    /// (`scene::bed_tiling`) [m]; `None`: settle the whole bed in one piece (and the key is as before).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tile_length_m: Option<f64>,
 }
 
 /// Current bed-preparation algorithm version.
@@ -72,7 +76,7 @@ impl BedSpec {
         self.dt_factor * rayleigh_time(rmin, p.density_kg_m3, g, p.poisson_ratio)
     }
 
-    fn check(&self) -> Result<(), SceneError> {
+    pub(super) fn check(&self) -> Result<(), SceneError> {
         let bad = |what: &str, v: f64, allowed: &str| {
             Err(SceneError::Invalid(format!(
                 "bed {what} = {v} is not allowed: {allowed}"
@@ -91,6 +95,16 @@ impl BedSpec {
         ] {
             if !(v.is_finite() && v > 6.0 * self.radius_m) {
                 return bad(n, v, "more than 6 particle radii");
+            }
+        }
+        if let Some(t) = self.tile_length_m {
+            let least = super::bed_tiling::MIN_TILE_RADII * self.radius_m;
+            if !(t.is_finite() && t >= least) {
+                return bad(
+                    "tile_length_m",
+                    t,
+                    &format!("at least 40 particle radii ({least} m)"),
+                );
             }
         }
         check_bed_memory(
@@ -174,11 +188,13 @@ fn lattice(spec: &BedSpec) -> Vec<ParticleInit> {
     out
 }
 
-/// Run until the RMS particle speed is below `v_rest` (checked every `every` steps) or `t_max` passes since
-/// the simulation's start; `boundary` runs after every check that goes on (where a checkpoint may be taken).
+/// Run until the RMS particle speed is below `v_rest` (checked every `every` steps) once `t_min` has passed, or
+/// until `t_max` passes, both since the simulation's start; `boundary` runs after every check that goes on
+/// (where a checkpoint may be taken).
 fn settle(
     sim: &mut Simulation,
     v_rest: f64,
+    t_min: f64,
     t_max: f64,
     progress: &mut dyn FnMut(f64),
     boundary: &mut dyn FnMut(&Simulation) -> Result<(), SceneError>,
@@ -195,11 +211,25 @@ fn settle(
             .sqrt();
         let t = sim.time();
         progress((t / t_max).min(1.0));
-        if (t > 0.1 && vrms < v_rest) || t > t_max {
+        if (t > t_min && vrms < v_rest) || t > t_max {
             return Ok(());
         }
         boundary(sim)?;
     }
+}
+
+/// RMS speed below which a trimmed (or joined) bed counts as settled [m/s].
+const V_SETTLED: f64 = 0.002;
+
+/// Let the bed in `sim` come to rest: at least `t_min`, then until its RMS speed is below [`V_SETTLED`], at
+/// most `t_max`.
+pub(super) fn relax(
+    sim: &mut Simulation,
+    t_min: f64,
+    t_max: f64,
+    progress: &mut dyn FnMut(f64),
+) -> Result<(), SceneError> {
+    settle(sim, V_SETTLED, t_min, t_max, progress, &mut |_| Ok(()))
 }
 
 /// Prepare a bed: fill a 2.2 R simple-cubic lattice with more solid than the bed holds, settle, trim every
@@ -224,6 +254,10 @@ pub fn prepare_checkpointed(
     checkpoint: Option<&mut Checkpointing>,
 ) -> Result<Bed, SceneError> {
     spec.check()?;
+    if let Some((tile, n)) = super::bed_tiling::tile_of(spec) {
+        let tile = prepare_checkpointed(&tile, &mut |f| progress(0.9 * f), checkpoint)?;
+        return super::bed_tiling::repeat_tile(spec, &tile, n, &mut |f| progress(0.9 + 0.1 * f));
+    }
     let fill = fill_layers(spec).3;
     let lattice_n = lattice_particles(spec) as u64;
     let mut keeper = checkpoint.map(|c| Keeper::new(c, Kind::Bed));
@@ -260,6 +294,7 @@ pub fn prepare_checkpointed(
             settle(
                 &mut sim,
                 0.005,
+                0.1,
                 3.0 * t_fall + 0.2,
                 &mut |f| progress(0.7 * f),
                 &mut |sim| match keeper.as_mut() {
@@ -282,7 +317,8 @@ pub fn prepare_checkpointed(
     };
     settle(
         &mut sim2,
-        0.002,
+        V_SETTLED,
+        0.1,
         0.3,
         &mut |f| progress(0.7 + 0.3 * f),
         &mut |sim| match keeper.as_mut() {
@@ -344,6 +380,7 @@ mod tests {
             dt_factor: 0.2,
             soil: SoilFile::paper(),
             algorithm: BED_ALGORITHM,
+            tile_length_m: None,
         };
         let bed = prepare(&spec, &mut |_| {}).unwrap();
         eprintln!(
@@ -385,6 +422,7 @@ mod tests {
                     dt_factor: f.dt_factor,
                     soil: SoilFile::paper(),
                     algorithm: BED_ALGORITHM,
+                    tile_length_m: None,
                 };
                 let n = lattice_particles(&spec) as f64;
                 let est = crate::config::fidelity::bed_memory(
@@ -433,6 +471,7 @@ mod tests {
             dt_factor: 0.2,
             soil: SoilFile::paper(),
             algorithm: BED_ALGORITHM,
+            tile_length_m: None,
         };
         let sc = std::f64::consts::PI / 6.0;
         // A wide bed, a shallow one, and the narrowest allowed width (0.1 m) with R = 12.5 mm in a deep bed:

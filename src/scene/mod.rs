@@ -3,6 +3,7 @@
 //! (bed cache, results).
 
 pub mod bed;
+pub mod bed_tiling;
 pub mod checkpoint;
 pub mod evaluate;
 pub mod materials;

@@ -110,6 +110,25 @@ pub fn load_or_prepare_checkpointed(
 ) -> anyhow::Result<(Bed, bool)> {
     if let Some(dir) = dir {
         let key = bed_key(spec)?;
+        if let Some((tile_spec, n)) = crate::scene::bed_tiling::tile_of(spec) {
+            // The tile is a bed of its own in the cache: every length tiled from it reuses it.
+            let path = path_of(dir, &key);
+            if let Ok(bed) = read_bed(&path, spec) {
+                return Ok((bed, true));
+            }
+            let (tile, _) = load_or_prepare_checkpointed(
+                Some(dir),
+                &tile_spec,
+                &mut |f| progress(0.9 * f),
+                checkpoint_every_s,
+            )?;
+            let bed = crate::scene::bed_tiling::repeat_tile(spec, &tile, n, &mut |f| {
+                progress(0.9 + 0.1 * f)
+            })
+            .map_err(|e: SceneError| anyhow::anyhow!(e))?;
+            write_bed(&path, &bed)?;
+            return Ok((bed, false));
+        }
         let path = path_of(dir, &key);
         let ckpt_path = path.with_extension("ckpt");
         if path.exists() {
@@ -152,6 +171,7 @@ mod tests {
             dt_factor: 0.2,
             soil: SoilFile::paper(),
             algorithm: crate::scene::bed::BED_ALGORITHM,
+            tile_length_m: None,
         };
         let bed = Bed {
             spec: spec.clone(),

@@ -23,6 +23,7 @@ pub fn bed_spec(length_m: f64, width_m: f64, depth_m: f64) -> BedSpec {
         dt_factor: 0.2,
         soil: SoilFile::paper(),
         algorithm: BED_ALGORITHM,
+        tile_length_m: None,
     }
 }
 
