@@ -5,19 +5,9 @@
 use mbopt::config::soil::SoilFile;
 use mbopt::scene::bed;
 
-fn status_kib(field: &str) -> u64 {
-    let s = std::fs::read_to_string("/proc/self/status").expect("/proc/self/status (Linux)");
-    let line = s
-        .lines()
-        .find(|l| l.starts_with(field))
-        .expect("field in /proc/self/status");
-    line[field.len()..]
-        .trim()
-        .trim_end_matches("kB")
-        .trim()
-        .parse()
-        .expect("a number of kB")
-}
+#[path = "common/proc_status.rs"]
+mod proc_status;
+use proc_status::status_kib;
 
 fn main() {
     let a: Vec<f64> = std::env::args()

@@ -13,19 +13,9 @@ use mbopt::scene::bed::BedSpec;
 use mbopt::store::beds::load_or_prepare;
 use std::path::{Path, PathBuf};
 
-fn status_kib(field: &str) -> u64 {
-    let s = std::fs::read_to_string("/proc/self/status").expect("/proc/self/status (Linux)");
-    let line = s
-        .lines()
-        .find(|l| l.starts_with(field))
-        .expect("field in /proc/self/status");
-    line[field.len()..]
-        .trim()
-        .trim_end_matches("kB")
-        .trim()
-        .parse()
-        .expect("a number of kB")
-}
+#[path = "common/proc_status.rs"]
+mod proc_status;
+use proc_status::status_kib;
 
 /// The spheres of `x`, `r` (inside the box `0 … extent`) scaled by `s` and mirrored across the box's faces
 /// until they fill `0 … target`, keeping those wholly inside `target`.

@@ -1,22 +1,16 @@
 //! A bed repeated from one settled tile has the packing statistics of a bed settled in one piece
 //! (`scene::bed_tiling`, docs/design.md §4.1), and costs a fraction of its particle-steps.
 
-use mbopt::config::soil::SoilFile;
-use mbopt::scene::bed::{lattice_particles, prepare, BedSpec, BED_ALGORITHM};
+mod small_scene;
+
+use mbopt::scene::bed::{lattice_particles, prepare, BedSpec};
 use mbopt::scene::bed_tiling::{repeat_tile, slab_packing, tile_of};
 
+/// The shared small-scene bed (5 mm ± 10 % particles, seed 3), 0.6 × 0.1 × 0.05 m.
 fn spec(tile: Option<f64>) -> BedSpec {
     BedSpec {
-        length_m: 0.6,
-        width_m: 0.1,
-        depth_m: 0.05,
-        radius_m: 0.005,
-        radius_spread: 0.1,
-        seed: 3,
-        dt_factor: 0.2,
-        soil: SoilFile::paper(),
-        algorithm: BED_ALGORITHM,
         tile_length_m: tile,
+        ..small_scene::bed_spec(0.6, 0.1, 0.05)
     }
 }
 

@@ -57,6 +57,19 @@ pub struct Bed {
 }
 
 impl Bed {
+    /// The bed of `spec` as the particles of `sim` lie now, after `steps` of preparation.
+    pub(super) fn settled(spec: &BedSpec, sim: &Simulation, steps: u64) -> Bed {
+        let snap = sim.snapshot();
+        let packing_fraction = interior_packing(spec, &snap.position, &snap.radius);
+        Bed {
+            spec: spec.clone(),
+            positions: snap.position,
+            radii: snap.radius,
+            packing_fraction,
+            steps,
+        }
+    }
+
     /// Particle masses [kg] (soil density × sphere volume), in bed order.
     pub fn masses(&self) -> Vec<f64> {
         let rho = self.spec.soil.particles.density_kg_m3;
@@ -326,15 +339,7 @@ pub fn prepare_checkpointed(
             None => Ok(()),
         },
     )?;
-    let snap = sim2.snapshot();
-    let packing_fraction = interior_packing(spec, &snap.position, &snap.radius);
-    Ok(Bed {
-        spec: spec.clone(),
-        positions: snap.position,
-        radii: snap.radius,
-        packing_fraction,
-        steps: steps_1 + sim2.step_count(),
-    })
+    Ok(Bed::settled(spec, &sim2, steps_1 + sim2.step_count()))
 }
 
 /// Solid fraction of the bed interior, two mean diameters away from the walls, the floor and the top: the

@@ -12,7 +12,7 @@
 //!
 //! Hand-written: no crate assembles DEM packings, and the assembly is a loop over the tile's particles.
 
-use super::bed::{interior_packing, relax, Bed, BedSpec};
+use super::bed::{relax, Bed, BedSpec};
 use super::SceneError;
 use crate::dem::{ParticleInit, Simulation, SOIL};
 
@@ -74,15 +74,7 @@ pub fn repeat_tile(
     let mut sim = Simulation::new(spec.sim_config(0.2)?)?;
     sim.add_particles(&lay_copies(tile, n))?;
     relax(&mut sim, RELAX_MIN_S, RELAX_MAX_S, progress)?;
-    let snap = sim.snapshot();
-    let packing_fraction = interior_packing(spec, &snap.position, &snap.radius);
-    Ok(Bed {
-        spec: spec.clone(),
-        positions: snap.position,
-        radii: snap.radius,
-        packing_fraction,
-        steps: tile.steps + sim.step_count(),
-    })
+    Ok(Bed::settled(spec, &sim, tile.steps + sim.step_count()))
 }
 
 /// Solid fraction of the bed in `slabs` equal slabs along `axis` (0 x, 1 y, 2 z) of its box, each sphere
