@@ -147,18 +147,21 @@ fn main() -> anyhow::Result<()> {
         }
         let (first, last) = (on[0], on[on.len() - 1]);
         let (a, b) = (&first.2.speeds[0].cost, &last.2.speeds[0].cost);
-        let ratio = |x: f64, y: f64| x / y;
+        // Ratios longest / shortest of the totals, then per metre of travel and of furrow.
+        let steps = b.moving_particle_steps as f64 / a.moving_particle_steps as f64;
+        let wall = b.wall_s / a.wall_s;
+        let (travel, furrow) = (b.travel_m / a.travel_m, last.3 / first.3);
         let _ = writeln!(
             md,
             "\n{} against {}: moving particle-steps per metre of travel ×{:.3}, per metre of furrow ×{:.3}; \
              wall time per metre of travel ×{:.3}, per metre of furrow ×{:.3}; peak moving particles ×{:.3}.",
             last.0,
             first.0,
-            ratio(b.moving_particle_steps as f64 / b.travel_m, a.moving_particle_steps as f64 / a.travel_m),
-            ratio(b.moving_particle_steps as f64 / last.3, a.moving_particle_steps as f64 / first.3),
-            ratio(b.wall_s / b.travel_m, a.wall_s / a.travel_m),
-            ratio(b.wall_s / last.3, a.wall_s / first.3),
-            ratio(b.peak_moving_particles as f64, a.peak_moving_particles as f64)
+            steps / travel,
+            steps / furrow,
+            wall / travel,
+            wall / furrow,
+            b.peak_moving_particles as f64 / a.peak_moving_particles as f64
         );
     }
     md += "\n## Metrics\n\n| bed |";

@@ -4,7 +4,8 @@
 mod small_scene;
 
 use mbopt::scene::bed::{lattice_particles, prepare, BedSpec};
-use mbopt::scene::bed_tiling::{repeat_tile, slab_packing, tile_of};
+use mbopt::scene::bed_tiling::{slab_packing, tile_of};
+use mbopt::store::beds::load_or_prepare;
 
 /// The shared small-scene bed (5 mm ± 10 % particles, seed 3), 0.6 × 0.1 × 0.05 m.
 fn spec(tile: Option<f64>) -> BedSpec {
@@ -24,8 +25,11 @@ fn tiled_bed_packs_like_a_bed_settled_in_one_piece() {
     let tiled_spec = spec(Some(0.2));
     let (tile_spec, n) = tile_of(&tiled_spec).unwrap();
     assert_eq!(n, 3);
-    let tiled = prepare(&tiled_spec, &mut |_| {}).unwrap();
-    let tile = prepare(&tile_spec, &mut |_| {}).unwrap();
+    // Through the bed cache: the tile is settled and cached, then repeated into the tiled bed.
+    let dir = tempfile::tempdir().unwrap();
+    let (tile, _) = load_or_prepare(Some(dir.path()), &tile_spec, &mut |_| {}).unwrap();
+    let (tiled, cached) = load_or_prepare(Some(dir.path()), &tiled_spec, &mut |_| {}).unwrap();
+    assert!(!cached);
     // Particle-steps of the preparation, each settled piece bounded by its lattice over its steps: the tile's
     // settling plus the joined bed's relaxation against the whole bed's settling.
     let tiled_cost = tile.steps as f64 * lattice_particles(&tile_spec) as f64
@@ -85,10 +89,14 @@ fn tiled_bed_packs_like_a_bed_settled_in_one_piece() {
         "{tiled_cost:.3e} vs {whole_cost:.3e}"
     );
     assert!((tiled.steps - tile.steps) * 10 < whole.steps);
-    // Deterministic, and the bed cache's path (tile cached, then repeated) gives the same bits.
-    let again = repeat_tile(&tiled_spec, &tile, n, &mut |_| {}).unwrap();
+    // Deterministic: preparing without the cache (tile settled again, then repeated) gives the same bits, and
+    // the cache now serves the tiled bed.
+    let again = prepare(&tiled_spec, &mut |_| {}).unwrap();
     assert_eq!(again.positions, tiled.positions);
     assert_eq!(again.steps, tiled.steps);
+    let (served, cached) = load_or_prepare(Some(dir.path()), &tiled_spec, &mut |_| {}).unwrap();
+    assert!(cached);
+    assert_eq!(served, tiled);
 }
 
 #[test]

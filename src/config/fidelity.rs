@@ -115,14 +115,15 @@ impl FidelityFile {
             format!("{:?}", f.youngs_modulus_pa),
             "allowed: 1e5 … 1e11 Pa",
         );
-        let least_tile = crate::scene::bed_tiling::MIN_TILE_RADII * f.particle_radius_mm * 1e-3;
+        let tile_radii = crate::scene::bed_tiling::MIN_TILE_RADII;
+        let least_tile = tile_radii * f.particle_radius_mm * 1e-3;
         c.rule(
             f.bed_tile_length_m
                 .is_none_or(|t| t.is_finite() && t >= least_tile && t <= f.bed_length_m),
             "fidelity.bed_tile_length_m",
             format!("{:?}", f.bed_tile_length_m),
             &format!(
-                "allowed: 40 particle radii ({least_tile} m) … fidelity.bed_length_m ({} m)",
+                "allowed: {tile_radii} particle radii ({least_tile} m) … fidelity.bed_length_m ({} m)",
                 f.bed_length_m
             ),
         );

@@ -116,7 +116,10 @@ impl BedSpec {
                 return bad(
                     "tile_length_m",
                     t,
-                    &format!("at least 40 particle radii ({least} m)"),
+                    &format!(
+                        "at least {} particle radii ({least} m)",
+                        super::bed_tiling::MIN_TILE_RADII
+                    ),
                 );
             }
         }

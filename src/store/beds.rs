@@ -110,12 +110,16 @@ pub fn load_or_prepare_checkpointed(
 ) -> anyhow::Result<(Bed, bool)> {
     if let Some(dir) = dir {
         let key = bed_key(spec)?;
-        if let Some((tile_spec, n)) = crate::scene::bed_tiling::tile_of(spec) {
-            // The tile is a bed of its own in the cache: every length tiled from it reuses it.
-            let path = path_of(dir, &key);
+        let path = path_of(dir, &key);
+        let ckpt_path = path.with_extension("ckpt");
+        if path.exists() {
             if let Ok(bed) = read_bed(&path, spec) {
+                let _ = std::fs::remove_file(&ckpt_path);
                 return Ok((bed, true));
             }
+        }
+        if let Some((tile_spec, n)) = crate::scene::bed_tiling::tile_of(spec) {
+            // The tile is a bed of its own in the cache: every length tiled from it reuses it.
             let (tile, _) = load_or_prepare_checkpointed(
                 Some(dir),
                 &tile_spec,
@@ -128,14 +132,6 @@ pub fn load_or_prepare_checkpointed(
             .map_err(|e: SceneError| anyhow::anyhow!(e))?;
             write_bed(&path, &bed)?;
             return Ok((bed, false));
-        }
-        let path = path_of(dir, &key);
-        let ckpt_path = path.with_extension("ckpt");
-        if path.exists() {
-            if let Ok(bed) = read_bed(&path, spec) {
-                let _ = std::fs::remove_file(&ckpt_path);
-                return Ok((bed, true));
-            }
         }
         let mut notify = |m: &str| eprintln!("{m}");
         let mut ckpt = checkpoint_every_s.map(|every_s| Checkpointing {
