@@ -1,4 +1,4 @@
-//! Batch width q of the search on a synthetic noisy problem (no DEM; `tests/batch_problem/mod.rs`):
+//! Batch width q of the search on a synthetic noisy problem (no DEM; `tests/suite/batch_problem.rs`):
 //! for q = 1, 2, 4, 8 over 24 noise seeds, the rounds and evaluations until the search's incumbent
 //! first reaches a fraction of the possible gain, mean ± standard error over the seeds that reach
 //! it, and how many do; the final gap μ* − μ(best) when the search stops. Two cases: noisy with the
@@ -8,7 +8,7 @@
 //! `cargo run --example batch_width [-- OUT_DIR]` (default `results/batch-width`); writes
 //! OUT_DIR/batch_width.md and OUT_DIR/batch_width.json.
 
-#[path = "../tests/batch_problem/mod.rs"]
+#[path = "../tests/suite/batch_problem.rs"]
 mod batch_problem;
 
 use batch_problem::{mu, run, settings, target, to_target, MU_STAR};
@@ -180,7 +180,7 @@ fn main() {
     let _ = writeln!(md, "Made by `{command}`.\n");
     let _ = writeln!(
         md,
-        "Problem (`tests/batch_problem/mod.rs`): max μ = −(a − 1.6)² − ½(b − 2.4)² − 2(c − 0.8)² subject to \
+        "Problem (`tests/suite/batch_problem.rs`): max μ = −(a − 1.6)² − ½(b − 2.4)² − 2(c − 0.8)² subject to \
          a + b ≤ 3 (reported by the evaluator), optimum μ* = −1/3 at (19/15, 26/15, 0.8); base anchor μ = {:.2}. \
          Noise per bed: bed effect 0.2 (shared, cancelled by the pairing), design-to-design scatter τ and \
          standard error se. Noisy: τ = 0.02, se = 0.01, the study defaults (paired comparisons on up to 4 beds, \

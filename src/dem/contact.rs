@@ -6,7 +6,7 @@
 //! `dem/simulation/pair_kernel.rs` (`lane_law`; `pair_contact` there builds this law's input): the
 //! same operations in the same order, so a change to `resolve` or to the functions it calls
 //! (`hertz_mindlin`, `rolling::cdt_torque`, `cohesion::sphere_sphere_area_inv`) is made there too.
-//! `every_pair_kernel_gives_the_same_bits` in `tests/dem_state.rs` checks the two agree bit for bit.
+//! `every_pair_kernel_gives_the_same_bits` in `tests/suite/dem_state.rs` checks the two agree bit for bit.
 
 use super::cohesion;
 use super::hertz_mindlin::{normal_force, tangential_force};

@@ -8,7 +8,7 @@
 //!
 //! Called through `dem::contact::resolve`; `dem/simulation/pair_kernel.rs` (`lane_law`) repeats
 //! [`normal_force`] and [`tangential_force`] lane by lane, checked bit for bit by
-//! `every_pair_kernel_gives_the_same_bits` (`tests/dem_state.rs`).
+//! `every_pair_kernel_gives_the_same_bits` (`tests/suite/dem_state.rs`).
 
 use super::vec3::{axpy, dot, norm2, scale, V3};
 

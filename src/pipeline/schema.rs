@@ -1,6 +1,6 @@
 //! JSON Schemas of the evaluation contract, generated from the types (schemars): the request file that
 //! `mbopt eval` reads ([`RequestFile`](super::request_file::RequestFile)) and the result file it writes
-//! (`commands::eval::EvalOutput`). Committed under `docs/schema/`; `tests/eval_contract.rs` regenerates
+//! (`commands::eval::EvalOutput`). Committed under `docs/schema/`; `tests/suite/eval_contract.rs` regenerates
 //! them and fails when the committed files differ.
 //!
 //! Types of `src/scene/` and `src/metrics/` (the ploughing metrics, the scene layout, the inversion

@@ -7,7 +7,7 @@
 //! side, touching, never overlapping (by at most twice the tile's wall overlap). Each joint is therefore a
 //! plane with the layering a wall leaves, and the bed repeats with period 2 L/n; its bulk is the tile's
 //! bulk. The particle-steps of the preparation drop from (lattice fill of L) × (settling steps) to those of one
-//! tile plus a short relaxation of the joined bed; `tests/bed_tiling.rs` checks the packing statistics
+//! tile plus a short relaxation of the joined bed; `tests/suite/bed_tiling.rs` checks the packing statistics
 //! against a bed prepared in one piece.
 //!
 //! Hand-written: no crate assembles DEM packings, and the assembly is a loop over the tile's particles.

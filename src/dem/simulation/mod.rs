@@ -21,7 +21,7 @@
 //! The contact law is written twice. `dem::contact::resolve` (with `dem::hertz_mindlin`,
 //! `dem::rolling` and `dem::cohesion`) serves walls, meshes and the scalar pair kernel;
 //! `pair_kernel.rs` (`lane_law`) repeats it for 8 particle pairs at a time, the same operations in
-//! the same order. `every_pair_kernel_gives_the_same_bits` (`tests/dem_state.rs`) checks that the
+//! the same order. `every_pair_kernel_gives_the_same_bits` (`tests/suite/dem_state.rs`) checks that the
 //! two agree bit for bit: a change to the law is made in both.
 
 mod config;

@@ -16,7 +16,7 @@
 //! with its parts in `dem/hertz_mindlin.rs` (normal force, tangential spring), `dem/rolling.rs`
 //! (`cdt_torque`) and `dem/cohesion.rs` (`sphere_sphere_area_inv`), and its lane copy here
 //! ([`lane_law`], whose comments name the scalar function each part repeats). A change to one is
-//! made in the other; `every_pair_kernel_gives_the_same_bits` in `tests/dem_state.rs` runs every
+//! made in the other; `every_pair_kernel_gives_the_same_bits` in `tests/suite/dem_state.rs` runs every
 //! [`PairKernel`] on a mixed scene and compares the whole state bit for bit.
 //!
 //! Hand-written rather than a crate: this is the hot path, and what makes it fast is the data flow

@@ -5,7 +5,7 @@
 //! standard error (a false alarm 0.3 % of the time per metric if freezing is harmless), that freezing did
 //! freeze a sizeable part of the bed, and that it saved moving particle-steps.
 
-mod small_scene;
+use crate::small_scene;
 
 use mbopt::objective::CATALOGUE;
 use mbopt::pipeline::{run_evaluation, EvalRequest};

@@ -4,7 +4,7 @@
 //! tell bad input, a failed evaluation and an I/O error apart, and `--eval-cache` stores the result in the
 //! evaluation cache's own format (a study's lookup reads it back).
 
-mod common;
+use crate::common;
 
 use clap::Parser;
 use common::{root, SyntheticBackend};
@@ -30,7 +30,7 @@ fn check_schema(file: &str, generated: String) {
     assert!(
         committed == generated,
         "{} differs from the schema the types generate: rerun with {WRITE_SCHEMAS}=1 \
-         `cargo test --test eval_contract` and commit the file",
+         `cargo test --test suite eval_contract` and commit the file",
         path.display()
     );
 }

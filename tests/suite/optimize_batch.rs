@@ -1,10 +1,10 @@
 //! Batch width q of the search (`SearchSettings::batch_width`, `mbopt::optimize` module doc) on the
-//! synthetic noisy problem of `tests/batch_problem/mod.rs`: wider rounds reach the target in fewer rounds,
+//! synthetic noisy problem of `tests/suite/batch_problem.rs`: wider rounds reach the target in fewer rounds,
 //! a batched search is deterministic and spends its budget exactly, and a bad width is refused with the
 //! field named (in the settings and in a study file).
 
-mod batch_problem;
-mod common;
+use crate::batch_problem;
+use crate::common;
 
 use batch_problem::{run, settings, target, to_target};
 use mbopt::optimize::{NoiseSettings, StopReason, Strategy};

@@ -3,7 +3,7 @@
 //! noise) is rejected at ≈ 95 %, the paired interval covers the true difference at ≈ 95 %, and a
 //! killed noisy search resumes without redoing an evaluation.
 
-mod batch_problem;
+use crate::batch_problem;
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 

@@ -1,5 +1,5 @@
 //! The synthetic problem of the batch-width measurement (`examples/batch_width.rs`,
-//! `tests/optimize_batch.rs`): no DEM. Three free variables, a concave objective whose optimum lies
+//! `tests/suite/optimize_batch.rs`): no DEM. Three free variables, a concave objective whose optimum lies
 //! on a constraint the evaluator reports (the optimizer does not know it is linear), and Gaussian
 //! noise per bed: a bed effect shared by every design (common random numbers cancel it), the
 //! design-to-design scatter τ and the within-evaluation error se (reported as the objective's
@@ -21,7 +21,7 @@ use mbopt::optimize::{
     Penalty, SearchProblem, SearchResult, SearchSettings, Strategy, Variable,
 };
 
-/// splitmix64 finalizer (also the draws of `tests/optimize_noise.rs`).
+/// splitmix64 finalizer (also the draws of `tests/suite/optimize_noise.rs`).
 pub fn mix(mut h: u64) -> u64 {
     h = (h ^ (h >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
     h = (h ^ (h >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);

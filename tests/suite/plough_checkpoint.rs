@@ -5,8 +5,8 @@
 //! damaged or foreign checkpoint is refused, naming the file, and the run starts over. A bed stopped in
 //! either settling phase resumes to the same bed.
 
-mod common;
-mod small_scene;
+use crate::common;
+use crate::small_scene;
 
 use mbopt::metrics::wear::ArchardParams;
 use mbopt::scene::bed::{prepare, prepare_checkpointed, Bed, BedSpec};

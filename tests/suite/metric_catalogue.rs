@@ -2,7 +2,7 @@
 //! study limit and the objective's furrows are catalogue keys, and every catalogue metric appears in each
 //! report that lists metrics.
 
-mod common;
+use crate::common;
 
 use mbopt::config::study::{Furrow, Limit, Limits};
 use mbopt::objective::{self, furrow_key, metric, CATALOGUE};

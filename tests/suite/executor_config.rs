@@ -1,7 +1,7 @@
 //! The executor settings: a study file's `[executor]` table is checked like every other table (file, field,
 //! range), the command-line flags override it, and a bad flag is refused before anything is evaluated.
 
-mod common;
+use crate::common;
 
 use mbopt::config::executor::{ExecutorKind, ExecutorSection};
 use mbopt::config::study::StudyFile;

@@ -1,7 +1,7 @@
 //! A bed repeated from one settled tile has the packing statistics of a bed settled in one piece
 //! (`scene::bed_tiling`, docs/design.md §4.1), and costs a fraction of its particle-steps.
 
-mod small_scene;
+use crate::small_scene;
 
 use mbopt::scene::bed::{lattice_particles, prepare, BedSpec};
 use mbopt::scene::bed_tiling::{slab_packing, tile_of};

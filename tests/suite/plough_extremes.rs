@@ -6,7 +6,7 @@
 //! Scene: the modified design at model scale 0.12 (a = 18 mm, b = 30 mm) on a short 0.4 × 0.25 × 0.04 m bed
 //! of R = 5 mm spheres (±10 %) of the paper's soil, far soil held at rest beyond 0.05 m.
 
-mod small_scene;
+use crate::small_scene;
 
 use mbopt::geometry::paper;
 use mbopt::metrics::wear::ArchardParams;

@@ -2,7 +2,7 @@
 //! objective and constraints, cache keys of requests, the seed spread, and thread-count independence (with
 //! the analytic backend, which exercises the plumbing, not physics).
 
-mod common;
+use crate::common;
 
 use common::SyntheticBackend;
 use mbopt::config::study::StudyFile;

@@ -3,7 +3,7 @@
 //! evaluations' times, more slots never cost more, and a rerun served entirely by the cache logs the same
 //! rounds and predicts the same times.
 
-mod common;
+use crate::common;
 
 use common::{synthetic_study, SyntheticBackend};
 use mbopt::study::executor::rounds::{predict_wall_s, RoundLog};
