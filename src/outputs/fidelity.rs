@@ -276,7 +276,7 @@ pub fn plots(levels: &[LevelSummary], out: &Path) -> Result<()> {
     if !series.is_empty() {
         panel_chart(
             &PanelChart {
-                title: "error against the reference level (mean |error| of both designs ± its standard error)"
+                title: "|error| against the reference level (mean of both designs ± its standard error)"
                     .into(),
                 panels: vec![Panel {
                     title: String::new(),

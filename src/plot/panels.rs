@@ -204,7 +204,12 @@ pub fn panel_chart(c: &PanelChart, stem: &Path) -> Result<(PathBuf, PathBuf), St
     let n = c.panels.len().max(1);
     let cols = (n as f64).sqrt().ceil() as u32;
     let rows = (n as u32).div_ceil(cols);
-    let size = (420 * cols, 320 * rows + 40);
+    // A lone panel gets a figure's size, so that it and the chart's title are readable.
+    let size = if n == 1 {
+        (960, 600)
+    } else {
+        (420 * cols, 320 * rows + 40)
+    };
     let svg = stem.with_extension("svg");
     let png = stem.with_extension("png");
     super::draw_atomic(&svg, |tmp| {
