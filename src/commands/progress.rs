@@ -13,6 +13,9 @@ pub struct Progress {
     start: Instant,
     last_line: Instant,
     label: String,
+    /// The first position reported and when: a run resumed from a checkpoint starts part done, and its ETA
+    /// comes from the progress made since.
+    first: Option<(Instant, f64)>,
 }
 
 impl Progress {
@@ -36,27 +39,30 @@ impl Progress {
             start: Instant::now(),
             last_line: Instant::now() - Duration::from_secs(3600),
             label: label.to_string(),
+            first: None,
         }
     }
 
     /// Set the position (`pos` of `total`) and the stage message.
     pub fn set(&mut self, msg: &str, pos: u64, total: u64) {
+        let frac = pos as f64 / total.max(1) as f64;
+        let first = *self.first.get_or_insert((Instant::now(), frac));
         if let Some(b) = &self.bar {
             b.set_length(total);
             b.set_position(pos);
+            if first.1 == frac && frac > 0.0 {
+                // A resumed run's first position is not progress made at this rate.
+                b.reset_eta();
+            }
             if b.message() != msg {
                 b.set_message(msg.to_string());
             }
         } else if self.last_line.elapsed() > Duration::from_secs(10) || pos == total {
             // Plain line at most every 10 s.
             self.last_line = Instant::now();
-            let frac = pos as f64 / total.max(1) as f64;
             let el = self.start.elapsed().as_secs_f64();
-            let eta = if frac > 0.0 {
-                format!("{:.0} s", el / frac - el)
-            } else {
-                "–".to_string()
-            };
+            let eta = eta_s(first.0.elapsed().as_secs_f64(), first.1, frac)
+                .map_or("–".to_string(), |s| format!("{s:.0} s"));
             eprintln!(
                 "[{}] {msg}: {:5.1} %  elapsed {el:.0} s  ETA {eta}",
                 self.label,
@@ -76,6 +82,12 @@ impl Progress {
             b.finish_and_clear();
         }
     }
+}
+
+/// Seconds left at the rate of this process's progress: `since_s` seconds ago the fraction done was `from`, now
+/// it is `now`. `None` before any progress.
+fn eta_s(since_s: f64, from: f64, now: f64) -> Option<f64> {
+    (now > from).then(|| since_s * (1.0 - now) / (now - from))
 }
 
 /// Runs `label` work with a progress bar of `total` evaluations.
@@ -109,4 +121,20 @@ pub fn with_progress<T>(
         b.finish();
     }
     r
+}
+
+#[cfg(test)]
+mod tests {
+    use super::eta_s;
+
+    #[test]
+    fn eta_counts_only_the_progress_made_in_this_process() {
+        // Fresh run: 25 % in 100 s leaves 300 s.
+        assert_eq!(eta_s(100.0, 0.0, 0.25), Some(300.0));
+        // Resumed at 60 % from a checkpoint, 70 % after 100 s: 300 s more, not the 43 s that elapsed / done
+        // would give.
+        let e = eta_s(100.0, 0.6, 0.7).unwrap();
+        assert!((e - 300.0).abs() < 1e-9, "{e}");
+        assert_eq!(eta_s(100.0, 0.6, 0.6), None);
+    }
 }

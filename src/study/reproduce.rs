@@ -6,7 +6,8 @@ use crate::store::Evaluations;
 use anyhow::Result;
 
 /// Both designs' results, in the order literature, modified, and how many speed runs the cache answered;
-/// `progress(label, fraction)`.
+/// `progress(label, fraction of the whole comparison)`, the label naming the design, its stage and the stage's
+/// own fraction (a paper-scale bed alone takes hours).
 pub fn run_reproduce(
     literature: &EvalRequest,
     modified: &EvalRequest,
@@ -18,7 +19,8 @@ pub fn run_reproduce(
     for (i, req) in [literature, modified].into_iter().enumerate() {
         let name = req.design.design.name.clone();
         let answer = evaluations.evaluate(req, &mut |stage, f| {
-            progress(&format!("{name}: {stage}"), (i as f64 + f) / 2.0)
+            let label = format!("{name}: {stage} {:.1} %", 100.0 * f.clamp(0.0, 1.0));
+            progress(&label, (i as f64 + f) / 2.0)
         })?;
         cached += answer.cached;
         results.push(answer.result.map_err(|reason| {
