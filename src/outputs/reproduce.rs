@@ -2,7 +2,9 @@
 //! and inversion index; total wear; stress) with the paper's numbers beside ours, the catalogue metrics of
 //! both designs, `reproduce.json` and the draft-vs-speed plot.
 
+use crate::metrics::steady::SteadyStats;
 use crate::objective::CATALOGUE;
+use crate::optimize::noise::t975_real;
 use crate::pipeline::{EvalRequest, EvalResult, Provenance};
 use crate::study::paper_data as paper;
 use anyhow::Result;
@@ -35,6 +37,72 @@ fn rel_mag(lit: f64, md: f64) -> f64 {
     rel(lit.abs(), md.abs())
 }
 
+/// Modified − literature of one estimate each (one run per design on the same bed): the two values, the
+/// standard error of their difference √(se_l² + se_m²) (the runs' sampling errors are independent), and its
+/// degrees of freedom (Welch–Satterthwaite from each error's own; `None`: large, as for tracer counts).
+/// The bed is common to both, so a resolved change is resolved on this bed: the bed-to-bed spread of the
+/// change is not in it (`mbopt fidelity` measures that over seeds).
+#[derive(Clone, Copy, Debug)]
+struct Change {
+    lit: f64,
+    md: f64,
+    se_lit: f64,
+    se_md: f64,
+    dof: Option<f64>,
+}
+
+impl Change {
+    /// Of two steady-window means; each batch-means error has (batches − 1) degrees of freedom.
+    fn of_steady(l: &SteadyStats, m: &SteadyStats) -> Change {
+        let k = |s: &SteadyStats| (s.samples / s.batch_size.max(1)).max(2) as f64 - 1.0;
+        let (vl, vm) = (l.std_error.powi(2), m.std_error.powi(2));
+        let den = vl * vl / k(l) + vm * vm / k(m);
+        Change {
+            lit: l.mean,
+            md: m.mean,
+            se_lit: l.std_error,
+            se_md: m.std_error,
+            dof: (den > 0.0).then(|| (vl + vm).powi(2) / den),
+        }
+    }
+
+    /// Whether |Δ| > t · SE (two-sided 95 %; t = 1.96 for large degrees of freedom), Δ taken on the
+    /// magnitudes when `magnitude`.
+    fn resolved(&self, magnitude: bool) -> bool {
+        let d = if magnitude {
+            self.md.abs() - self.lit.abs()
+        } else {
+            self.md - self.lit
+        };
+        let se = self.se_lit.hypot(self.se_md);
+        let t = self.dof.map_or(1.96, t975_real);
+        se.is_finite() && d.abs() > t * se
+    }
+
+    /// Relative change [%] (of the magnitudes when `magnitude`) and its standard error to first order,
+    /// 100 √(se_m² + (m/l)² se_l²) / |l|.
+    fn relative(&self, magnitude: bool) -> (f64, f64) {
+        let (l, m) = if magnitude {
+            (self.lit.abs(), self.md.abs())
+        } else {
+            (self.lit, self.md)
+        };
+        let se = 100.0 * self.se_md.hypot(m / l * self.se_lit) / l.abs();
+        (rel(l, m), se)
+    }
+}
+
+/// The "resolved" column: whether our change is resolved (`Change::resolved`) and, if so, whether it has
+/// the sign of the paper's change (`NaN`: the paper has none at this speed).
+fn verdict(resolved: bool, ours: f64, paper: f64) -> &'static str {
+    match (resolved, paper.is_nan()) {
+        (false, _) => "no",
+        (true, true) => "yes",
+        (true, false) if (ours > 0.0) == (paper > 0.0) => "yes, paper's sign",
+        (true, false) => "yes, opposite to the paper",
+    }
+}
+
 /// Index of `v` among the paper's speeds, if it is one.
 fn paper_speed(v: f64) -> Option<usize> {
     paper::SPEEDS.iter().position(|s| (s - v).abs() < 1e-9)
@@ -51,13 +119,22 @@ pub fn tables(lit: &EvalResult, md: &EvalResult) -> String {
     );
     let _ = writeln!(
         s,
+        "Δ ± SE: the standard error of the difference from both runs' sampling errors (batch means over the \
+         steady window for forces, tracer counts for the inversion index). \"resolved\": |Δ| exceeds its 95 % \
+         bound (Student's t with Welch's degrees of freedom for forces, 1.96 otherwise), and whether it has the \
+         paper's sign. Both designs ploughed the same bed, so this resolves the change on this bed only: the \
+         bed-to-bed spread is not in it (`mbopt fidelity` measures it over seeds). Wear and stress are one \
+         number per run, without a standard error.\n"
+    );
+    let _ = writeln!(
+        s,
         "## Forces on the bottoms [N] (soil on tool; steady-window mean ± standard error)\n"
     );
     let _ = writeln!(
         s,
-        "| v [m/s] | bottom | component | literature | modified | Δ|F| ours | Δ|F| paper |"
+        "| v [m/s] | bottom | component | literature | modified | Δ|F| ours ± SE | resolved | Δ|F| paper |"
     );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
     for (sl, sm) in lit.speeds.iter().zip(&md.speeds) {
         let pi = paper_speed(sl.speed_m_s);
         for (k, (bl, bm)) in sl
@@ -77,9 +154,12 @@ pub fn tables(lit: &EvalResult, md: &EvalResult) -> String {
                 let (pl, pm) = pi
                     .map(|i| (paper::forces(i, false)[c][k], paper::forces(i, true)[c][k]))
                     .unwrap_or((f64::NAN, f64::NAN));
+                let change = Change::of_steady(&l, &m);
+                let (d, se) = change.relative(true);
+                let pd = rel_mag(pl, pm);
                 let _ = writeln!(
                     s,
-                    "| {} | {} | {} | {:.2} ± {:.2} [{:.2}] | {:.2} ± {:.2} [{:.2}] | {:+.1} % | {:+.1} % |",
+                    "| {} | {} | {} | {:.2} ± {:.2} [{:.2}] | {:.2} ± {:.2} [{:.2}] | {d:+.1} ± {se:.1} % | {} | {pd:+.1} % |",
                     sl.speed_m_s,
                     names[k],
                     cname,
@@ -89,8 +169,7 @@ pub fn tables(lit: &EvalResult, md: &EvalResult) -> String {
                     m.mean,
                     m.std_error,
                     pm,
-                    rel_mag(l.mean, m.mean),
-                    rel_mag(pl, pm)
+                    verdict(change.resolved(true), d, pd),
                 );
             }
         }
@@ -101,6 +180,7 @@ pub fn tables(lit: &EvalResult, md: &EvalResult) -> String {
         "| v [m/s] | design | furrow | H_T | H_B | V_T | V_B | I ± SE | tracers top + bottom | I paper |"
     );
     let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
+    let mut deltas = Vec::new();
     for (sl, sm) in lit.speeds.iter().zip(&md.speeds) {
         let pi = paper_speed(sl.speed_m_s);
         for (dname, sp, modified) in [("literature", sl, false), ("modified", sm, true)] {
@@ -138,11 +218,20 @@ pub fn tables(lit: &EvalResult, md: &EvalResult) -> String {
         }
         for (f, fname) in [(0usize, "left"), (1, "centre")] {
             let get = |r: &crate::pipeline::SpeedResult| {
+                let m = &r.metrics;
                 if f == 0 {
-                    r.metrics.inversion.left.index
+                    (m.inversion.left.index, m.inversion_error.left.std_error)
                 } else {
-                    r.metrics.inversion.centre.index
+                    (m.inversion.centre.index, m.inversion_error.centre.std_error)
                 }
+            };
+            let ((l, el), (m, em)) = (get(sl), get(sm));
+            let change = Change {
+                lit: l,
+                md: m,
+                se_lit: el,
+                se_md: em,
+                dof: None,
             };
             let pd = pi
                 .map(|i| {
@@ -152,13 +241,22 @@ pub fn tables(lit: &EvalResult, md: &EvalResult) -> String {
                     )
                 })
                 .unwrap_or(f64::NAN);
-            let _ = writeln!(
-                s,
-                "| {} | Δ | {fname} | | | | | {:+.1} % | | {pd:+.1} % |",
-                sl.speed_m_s,
-                rel(get(sl), get(sm))
-            );
+            deltas.push((sl.speed_m_s, fname, change, pd));
         }
+    }
+    let _ = writeln!(
+        s,
+        "\nΔ of the inversion index, modified − literature:\n\n| v [m/s] | furrow | Δ I ± SE | relative ± SE | resolved | paper's relative Δ |\n|---|---|---|---|---|---|"
+    );
+    for (v, fname, c, pd) in deltas {
+        let (d, se) = c.relative(false);
+        let _ = writeln!(
+            s,
+            "| {v} | {fname} | {:+.3} ± {:.3} | {d:+.1} ± {se:.1} % | {} | {pd:+.1} % |",
+            c.md - c.lit,
+            c.se_lit.hypot(c.se_md),
+            verdict(c.resolved(false), d, pd)
+        );
     }
     bottom_table(
         &mut s,
@@ -194,20 +292,41 @@ fn catalogue_table(s: &mut String, lit: &EvalResult, md: &EvalResult) {
         "\n## Catalogue metrics over the speeds {:?} m/s\n",
         lit.speeds.iter().map(|x| x.speed_m_s).collect::<Vec<_>>()
     );
-    let _ = writeln!(s, "| metric | over speeds | literature | modified | Δ |");
-    let _ = writeln!(s, "|---|---|---|---|---|");
+    let _ = writeln!(
+        s,
+        "| metric | over speeds | literature | modified | Δ ± SE | resolved |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|");
     for m in &CATALOGUE {
         let (l, d) = (m.of(&lit.speeds), m.of(&md.speeds));
-        let f = |v: Option<f64>| v.map_or("–".to_string(), |v| format!("{v:.4}"));
+        let (el, ed) = (m.std_error_of(&lit.speeds), m.std_error_of(&md.speeds));
+        let f = |v: Option<f64>, e: Option<f64>| match (v, e) {
+            (None, _) => "–".to_string(),
+            (Some(v), None) => format!("{v:.4}"),
+            (Some(v), Some(e)) => format!("{v:.4} ± {e:.4}"),
+        };
+        let change = l.zip(d).zip(el.zip(ed)).map(|((l, d), (el, ed))| Change {
+            lit: l,
+            md: d,
+            se_lit: el,
+            se_md: ed,
+            dof: None,
+        });
+        let resolved = match (l.zip(d), change) {
+            (None, _) => "–",
+            (Some(_), None) => "no SE",
+            (Some(_), Some(c)) => verdict(c.resolved(false), 0.0, f64::NAN),
+        };
+        let delta = l.zip(d).map(|(l, d)| d - l);
         let _ = writeln!(
             s,
-            "| {} `{}` | {:?} | {} | {} | {} |",
+            "| {} `{}` | {:?} | {} | {} | {} | {resolved} |",
             m.label_with_unit(),
             m.key,
             m.over_speeds,
-            f(l),
-            f(d),
-            f(l.zip(d).map(|(l, d)| d - l))
+            f(l, el),
+            f(d, ed),
+            f(delta, change.map(|c| c.se_lit.hypot(c.se_md)))
         );
     }
 }

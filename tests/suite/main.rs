@@ -36,6 +36,7 @@ mod profile_family;
 mod repose_cli;
 mod repose_config;
 mod repose_lift;
+mod reproduce_report;
 mod search_eval;
 mod search_study;
 mod share_edge;
