@@ -414,3 +414,47 @@ pub fn draft_vs_speed(
     )?;
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn stats(mean: f64, std_error: f64) -> SteadyStats {
+        SteadyStats {
+            start_m: 0.0,
+            end_m: 1.0,
+            samples: 200,
+            mean,
+            std: 1.0,
+            std_error,
+            naive_std_error: std_error,
+            autocorrelation_time: 1.0,
+            batch_size: 10,
+            batch_size_ok: true,
+            drift: 0.0,
+            drift_std_error: 1.0,
+            steady: true,
+        }
+    }
+
+    #[test]
+    fn welch_degrees_of_freedom_of_two_batch_means_errors() {
+        // 20 batches each (19 dof): equal errors give 2 · 19 = 38; a negligible second error leaves 19.
+        let c = Change::of_steady(&stats(-10.0, 1.0), &stats(-12.0, 1.0));
+        assert!((c.dof.unwrap() - 38.0).abs() < 1e-12, "{c:?}");
+        let c = Change::of_steady(&stats(-10.0, 1.0), &stats(-12.0, 1e-9));
+        assert!((c.dof.unwrap() - 19.0).abs() < 1e-6, "{c:?}");
+        // |Δ| = 2 against t(19) · 1 = 2.10: not resolved; against 2.10 · 0.5 it is.
+        assert!(!c.resolved(true));
+        let c = Change::of_steady(&stats(-10.0, 0.5), &stats(-12.0, 1e-9));
+        assert!(c.resolved(true));
+    }
+
+    #[test]
+    fn verdicts_name_the_papers_sign() {
+        assert_eq!(verdict(false, 5.0, 3.0), "no");
+        assert_eq!(verdict(true, 5.0, f64::NAN), "yes");
+        assert_eq!(verdict(true, 5.0, 3.0), "yes, paper's sign");
+        assert_eq!(verdict(true, -5.0, 3.0), "yes, opposite to the paper");
+    }
+}
