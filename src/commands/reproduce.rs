@@ -72,12 +72,20 @@ pub fn run(args: &Args) -> Result<()> {
     let wall = t.elapsed().as_secs_f64();
     // Cached speeds cost nothing now: report what the evaluations took when they ran.
     let eval_wall = lit.wall_s + md.wall_s;
+    // A run resumed from checkpoints sums its pieces in `cost.wall_s`; `wall_s` is the finishing process's.
+    let plough_wall: f64 = lit
+        .speeds
+        .iter()
+        .chain(&md.speeds)
+        .map(|s| s.cost.wall_s)
+        .sum();
     let runs = 2 * args.speed.len();
     let provenance = Provenance::current();
     let mut report = format!(
         "# mbopt reproduce: literature vs modified\n\n{}, machine: {}; the {runs} ploughing runs took \
-         {eval_wall:.0} s of wall time when they ran (bed preparation included; {hits} of them read from the \
-         evaluation cache by this command, which took {wall:.0} s)\n\n",
+         {plough_wall:.0} s of wall time when they ran (every piece of a run resumed from checkpoints; bed \
+         preparation not included, see \"Cost\" at the end); {hits} of them were read from the evaluation \
+         cache by this command, which took {wall:.0} s\n\n",
         provenance.line(),
         machine(),
     );
@@ -91,6 +99,7 @@ pub fn run(args: &Args) -> Result<()> {
             machine: machine(),
             wall_s: wall,
             evaluations_wall_s: eval_wall,
+            ploughing_wall_s: plough_wall,
             cached_runs: hits,
             literature: (&lit_req, &lit),
             modified: (&mod_req, &md),

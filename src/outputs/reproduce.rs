@@ -19,8 +19,11 @@ pub struct Saved<'a> {
     pub machine: String,
     /// This command's wall time [s].
     pub wall_s: f64,
-    /// Σ of the evaluations' own wall times, measured when they ran [s].
+    /// Σ of the evaluations' own wall times, measured when they ran, in the processes that finished them
+    /// (bed preparation included) [s].
     pub evaluations_wall_s: f64,
+    /// Σ of the ploughing runs' wall times, every piece of a run resumed from checkpoints included [s].
+    pub ploughing_wall_s: f64,
     /// Speed runs answered from the evaluation cache.
     pub cached_runs: usize,
     pub literature: (&'a EvalRequest, &'a EvalResult),
@@ -282,7 +285,45 @@ pub fn tables(lit: &EvalResult, md: &EvalResult) -> String {
         &paper::stress,
     );
     catalogue_table(&mut s, lit, md);
+    cost_table(&mut s, lit, md);
     s
+}
+
+/// What each run cost: the bed's preparation and, per speed, the ploughing's wall time (summed over the pieces
+/// of a run resumed from checkpoints) and particle-steps.
+fn cost_table(s: &mut String, lit: &EvalResult, md: &EvalResult) {
+    let _ = writeln!(
+        s,
+        "\n## Cost\n\nPloughing wall time sums every piece of a run resumed from checkpoints. The bed's \
+         wall time is this process's preparation (0 when read from the cache; when its preparation resumed \
+         from a checkpoint, the last piece only).\n"
+    );
+    let _ = writeln!(
+        s,
+        "| design | v [m/s] | particles | bed | ploughing wall [s] | moving particle-steps | peak moving particles | frozen by the end | steps |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|");
+    for (name, r) in [("literature", lit), ("modified", md)] {
+        let bed = if r.bed_from_cache {
+            "from the cache".to_string()
+        } else {
+            format!("prepared, {:.0} s", r.bed_wall_s)
+        };
+        for sp in &r.speeds {
+            let c = &sp.cost;
+            let _ = writeln!(
+                s,
+                "| {name} | {} | {} | {bed} | {:.0} | {:.3e} | {} | {} | {} |",
+                sp.speed_m_s,
+                r.particles,
+                c.wall_s,
+                c.moving_particle_steps as f64,
+                c.peak_moving_particles,
+                c.frozen_particles,
+                sp.steps
+            );
+        }
+    }
 }
 
 /// Every catalogue metric of both designs (combined over the speeds as the catalogue says) and Δ.

@@ -117,6 +117,7 @@ fn reproduce_then_fidelity_share_the_evaluation_cache() {
         "## Mass fractions and inversion index",
         "## Total wear",
         "fidelity `micro`, seed 1",
+        "## Cost",
     ] {
         assert!(md.contains(want), "reproduce.md lacks {want:?}:\n{md}");
     }
@@ -128,6 +129,12 @@ fn reproduce_then_fidelity_share_the_evaluation_cache() {
     )
     .unwrap();
     assert_eq!(rj["cached_runs"], 0);
+    // A fresh run: its ploughing is part of the evaluations' wall time, which includes the bed.
+    let (plough, evals) = (
+        rj["ploughing_wall_s"].as_f64().unwrap(),
+        rj["evaluations_wall_s"].as_f64().unwrap(),
+    );
+    assert!(plough > 0.0 && plough < evals, "{plough} s of {evals} s");
     assert_eq!(
         std::fs::read_dir(dir.path().join("evals")).unwrap().count(),
         2

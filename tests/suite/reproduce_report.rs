@@ -73,4 +73,8 @@ fn every_change_says_whether_it_is_resolved_and_has_the_papers_sign() {
         .find(|l| l.contains("`wear_total_mm`"))
         .expect("catalogue row of the total wear");
     assert!(w.ends_with("| no SE |"), "{w}");
+    // The cost table: one row per design and speed, with the run's own particle-steps.
+    let cost = row(&t, "| modified | 1 |");
+    let steps = md.speeds[0].cost.moving_particle_steps as f64;
+    assert_eq!(cost[6], format!("{steps:.3e}"), "{cost:?}");
 }
