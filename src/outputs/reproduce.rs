@@ -294,9 +294,9 @@ pub fn tables(lit: &EvalResult, md: &EvalResult) -> String {
 fn cost_table(s: &mut String, lit: &EvalResult, md: &EvalResult) {
     let _ = writeln!(
         s,
-        "\n## Cost\n\nPloughing wall time sums every piece of a run resumed from checkpoints. The bed's \
-         wall time is this process's preparation (0 when read from the cache; when its preparation resumed \
-         from a checkpoint, the last piece only).\n"
+        "\n## Cost\n\nWall times sum every piece of a run or bed preparation resumed from checkpoints (a \
+         piece's work after its last checkpoint counts twice; a bed checkpointed by a build before 2026-12-17 \
+         counts its last piece only). A bed read from the cache cost nothing here.\n"
     );
     let _ = writeln!(
         s,

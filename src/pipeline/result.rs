@@ -42,6 +42,8 @@ pub struct EvalResult {
     pub particles: usize,
     pub bed_packing_fraction: f64,
     pub bed_from_cache: bool,
+    /// Wall time of the bed's preparation, every piece of one resumed from checkpoints included (the time to
+    /// read it when it came from the cache) [s].
     pub bed_wall_s: f64,
     pub design_area_cm2: f64,
     pub speeds: Vec<SpeedResult>,

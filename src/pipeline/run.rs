@@ -108,8 +108,8 @@ fn checkpoint_of(dir: &Path, req: &EvalRequest, v: f64) -> Result<(PathBuf, Stri
 
 /// As [`run_evaluation_with_frames`], checkpointing the bed preparation and each speed's ploughing through
 /// `checkpoints` and resuming from a checkpoint an earlier run of the same request left. The result is
-/// bit-identical to an uninterrupted run's but for the wall times and `bed_from_cache` (`cost.wall_s` sums
-/// the pieces; `wall_s` and `bed_wall_s` are this process's).
+/// bit-identical to an uninterrupted run's but for the wall times and `bed_from_cache` (`cost.wall_s` and
+/// `bed_wall_s` sum the pieces; `wall_s` is this process's).
 pub fn run_evaluation_checkpointed(
     req: &EvalRequest,
     bed_cache: Option<&Path>,
@@ -142,13 +142,15 @@ pub fn run_evaluation_checkpointed(
             .with_context(|| format!("fidelity `{}` at {v} m/s", req.fidelity.name))?;
     }
     let t_bed = Instant::now();
-    let (bed, cached) = crate::store::beds::load_or_prepare_checkpointed(
+    let (bed, prepared_s) = crate::store::beds::load_or_prepare_checkpointed(
         bed_cache,
         &bed_spec,
         &mut |f| progress("bed", f),
         checkpoints.map(|c| c.every_s),
     )?;
-    let bed_wall_s = t_bed.elapsed().as_secs_f64();
+    let cached = prepared_s.is_none();
+    // A preparation resumed from checkpoints counts every piece; a cached bed, the time to read it.
+    let bed_wall_s = prepared_s.unwrap_or_else(|| t_bed.elapsed().as_secs_f64());
     let archard = ArchardParams {
         wear_constant_per_pa: req.soil.tool.archard_w_per_pa,
     };

@@ -12,6 +12,7 @@ use crate::dem::{rayleigh_time, AxisWall, ParticleInit, SimConfig, Simulation, S
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
+use std::time::Instant;
 
 /// Everything that makes a bed (its cache key is a hash of this).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -251,14 +252,23 @@ pub(super) fn relax(
 /// Prepare a bed: fill a 2.2 R simple-cubic lattice with more solid than the bed holds, settle, trim every
 /// particle whose top is above the depth, settle again. `progress` gets 0…1.
 pub fn prepare(spec: &BedSpec, progress: &mut dyn FnMut(f64)) -> Result<Bed, SceneError> {
-    prepare_checkpointed(spec, progress, None)
+    Ok(prepare_checkpointed(spec, progress, None)?.bed)
 }
 
-/// A bed checkpoint's scene part: the phase (1: first settling, 2: after the trim), the steps of phase 1
-/// and the lattice size.
-fn bed_state(phase: u64, steps_1: u64, lattice: u64) -> Vec<u8> {
+/// A prepared bed and the wall time its preparation took [s], summed over the pieces of a preparation
+/// resumed from checkpoints (a piece's time after its last checkpoint, redone by the next, counts twice).
+#[derive(Clone, Debug)]
+pub struct Prepared {
+    pub bed: Bed,
+    pub wall_s: f64,
+}
+
+/// A bed checkpoint's scene part: the phase (1: first settling, 2: after the trim), the steps of phase 1,
+/// the lattice size and the wall time of the preparation so far [s] (f64 bits; absent in checkpoints of
+/// builds before it was recorded).
+fn bed_state(phase: u64, steps_1: u64, lattice: u64, wall_s: f64) -> Vec<u8> {
     let mut w = Writer::default();
-    w.u64s(&[phase, steps_1, lattice]);
+    w.u64s(&[phase, steps_1, lattice, wall_s.to_bits()]);
     w.buf
 }
 
@@ -268,11 +278,18 @@ pub fn prepare_checkpointed(
     spec: &BedSpec,
     progress: &mut dyn FnMut(f64),
     checkpoint: Option<&mut Checkpointing>,
-) -> Result<Bed, SceneError> {
+) -> Result<Prepared, SceneError> {
     spec.check()?;
+    let clock = Instant::now();
     if let Some((tile, n)) = super::bed_tiling::tile_of(spec) {
         let tile = prepare_checkpointed(&tile, &mut |f| progress(0.9 * f), checkpoint)?;
-        return super::bed_tiling::repeat_tile(spec, &tile, n, &mut |f| progress(0.9 + 0.1 * f));
+        let repeated = Instant::now();
+        let bed =
+            super::bed_tiling::repeat_tile(spec, &tile.bed, n, &mut |f| progress(0.9 + 0.1 * f))?;
+        return Ok(Prepared {
+            bed,
+            wall_s: tile.wall_s + repeated.elapsed().as_secs_f64(),
+        });
     }
     let fill = fill_layers(spec).3;
     let lattice_n = lattice_particles(spec) as u64;
@@ -281,19 +298,30 @@ pub fn prepare_checkpointed(
         let got = k.restore(|scene, engine| {
             let mut r = Reader::new(scene);
             let v = r.u64s().map_err(|e| e.to_string())?;
-            if v.len() != 3 || !(1..=2).contains(&v[0]) || v[2] != lattice_n || !r.finished() {
+            if !(3..=4).contains(&v.len())
+                || !(1..=2).contains(&v[0])
+                || v[2] != lattice_n
+                || !r.finished()
+            {
                 return Err("made for another bed (phase or lattice size)".into());
             }
             let sim = Simulation::restore(engine).map_err(|e| e.to_string())?;
-            Ok((v[0], v[1], sim))
+            Ok((v[0], v[1], sim, v.get(3).map(|b| f64::from_bits(*b))))
         })?;
         k.resumed(&format!(
-            "bed settling phase {} of 2 at t = {:.4} s",
+            "bed settling phase {} of 2 at t = {:.4} s, {}",
             got.0,
-            got.2.time()
+            got.2.time(),
+            got.3.map_or(
+                "the earlier pieces' wall time not recorded".to_string(),
+                |w| { format!("{w:.0} s of wall time so far") }
+            )
         ));
         Some(got)
     });
+    let earlier_s = restored.as_ref().and_then(|r| r.3).unwrap_or(0.0);
+    let wall_s = || earlier_s + clock.elapsed().as_secs_f64();
+    let restored = restored.map(|(phase, steps_1, sim, _)| (phase, steps_1, sim));
     // Free fall of the fill takes sqrt(2 · 0.6 fill / g); allow ample time for the pile to come to rest.
     let t_fall = (2.0 * fill / 9.81).sqrt();
     let (mut sim2, steps_1) = match restored {
@@ -314,7 +342,9 @@ pub fn prepare_checkpointed(
                 3.0 * t_fall + 0.2,
                 &mut |f| progress(0.7 * f),
                 &mut |sim| match keeper.as_mut() {
-                    Some(k) => k.boundary(|| (bed_state(1, 0, lattice_n), sim.checkpoint())),
+                    Some(k) => {
+                        k.boundary(|| (bed_state(1, 0, lattice_n, wall_s()), sim.checkpoint()))
+                    }
                     None => Ok(()),
                 },
             )?;
@@ -338,11 +368,16 @@ pub fn prepare_checkpointed(
         0.3,
         &mut |f| progress(0.7 + 0.3 * f),
         &mut |sim| match keeper.as_mut() {
-            Some(k) => k.boundary(|| (bed_state(2, steps_1, lattice_n), sim.checkpoint())),
+            Some(k) => {
+                k.boundary(|| (bed_state(2, steps_1, lattice_n, wall_s()), sim.checkpoint()))
+            }
             None => Ok(()),
         },
     )?;
-    Ok(Bed::settled(spec, &sim2, steps_1 + sim2.step_count()))
+    Ok(Prepared {
+        bed: Bed::settled(spec, &sim2, steps_1 + sim2.step_count()),
+        wall_s: wall_s(),
+    })
 }
 
 /// Solid fraction of the bed interior, two mean diameters away from the walls, the floor and the top: the
@@ -372,6 +407,52 @@ pub fn interior_packing(spec: &BedSpec, positions: &[[f64; 3]], radii: &[f64]) -
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A bed checkpoint written before the preparation's wall time was recorded (three entries in its scene
+    /// state) still resumes to the same bed, and says that the earlier pieces' time is unknown.
+    #[test]
+    fn a_checkpoint_without_the_wall_time_resumes_to_the_same_bed() {
+        use super::super::checkpoint::{read, split, two_parts, write};
+        let spec = BedSpec {
+            length_m: 0.12,
+            width_m: 0.12,
+            depth_m: 0.06,
+            radius_m: 0.005,
+            radius_spread: 0.1,
+            seed: 3,
+            dt_factor: 0.2,
+            soil: SoilFile::paper(),
+            algorithm: BED_ALGORITHM,
+            tile_length_m: None,
+        };
+        let reference = prepare(&spec, &mut |_| {}).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("bed.ckpt");
+        let mut notes = Vec::new();
+        let mut run = |stop_after: Option<u64>| {
+            let mut note = |m: &str| notes.push(m.to_string());
+            let mut c = Checkpointing {
+                path: path.clone(),
+                key: "bed".into(),
+                every_s: 0.0,
+                stop_after,
+                notify: &mut note,
+            };
+            prepare_checkpointed(&spec, &mut |_| {}, Some(&mut c))
+        };
+        assert!(matches!(run(Some(3)), Err(SceneError::Stopped(_))));
+        let body = read(&path, Kind::Bed, "bed").unwrap().unwrap();
+        let (scene, engine) = split(&body).unwrap();
+        let state = Reader::new(scene).u64s().unwrap();
+        assert_eq!(state.len(), 4, "{state:?}");
+        assert!(f64::from_bits(state[3]) > 0.0, "wall time so far");
+        let mut old = Writer::default();
+        old.u64s(&state[..3]);
+        write(&path, Kind::Bed, "bed", &[&two_parts(old.buf), engine]).unwrap();
+        let resumed = run(None).unwrap();
+        assert_eq!(resumed.bed, reference);
+        assert!(notes[0].contains("not recorded"), "{notes:?}");
+    }
 
     #[test]
     fn small_bed_settles_to_a_random_packing() {

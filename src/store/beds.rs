@@ -6,7 +6,7 @@
 //! Written to a temp file and renamed, so a kill leaves no partial bed.
 
 use super::canonical::key_of;
-use crate::scene::bed::{prepare, prepare_checkpointed, Bed, BedSpec};
+use crate::scene::bed::{prepare_checkpointed, Bed, BedSpec};
 use crate::scene::checkpoint::Checkpointing;
 use crate::scene::SceneError;
 use std::io::Read;
@@ -96,18 +96,21 @@ pub fn load_or_prepare(
     spec: &BedSpec,
     progress: &mut dyn FnMut(f64),
 ) -> anyhow::Result<(Bed, bool)> {
-    load_or_prepare_checkpointed(dir, spec, progress, None)
+    let (bed, prepared_s) = load_or_prepare_checkpointed(dir, spec, progress, None)?;
+    Ok((bed, prepared_s.is_none()))
 }
 
 /// As [`load_or_prepare`]; with `checkpoint_every_s` and a `dir`, a bed being prepared is checkpointed
 /// beside its cache file (`bed-<key>.ckpt`, every that many seconds of wall time; 0: none written) and a
 /// preparation killed earlier resumes from its checkpoint. The checkpoint is deleted once the bed is stored.
+/// Returns the bed and, when it was prepared now, the wall time of its preparation, every piece of one resumed
+/// from a checkpoint included [s] (`None`: read from the cache).
 pub fn load_or_prepare_checkpointed(
     dir: Option<&Path>,
     spec: &BedSpec,
     progress: &mut dyn FnMut(f64),
     checkpoint_every_s: Option<f64>,
-) -> anyhow::Result<(Bed, bool)> {
+) -> anyhow::Result<(Bed, Option<f64>)> {
     if let Some(dir) = dir {
         let key = bed_key(spec)?;
         let path = path_of(dir, &key);
@@ -115,23 +118,27 @@ pub fn load_or_prepare_checkpointed(
         if path.exists() {
             if let Ok(bed) = read_bed(&path, spec) {
                 let _ = std::fs::remove_file(&ckpt_path);
-                return Ok((bed, true));
+                return Ok((bed, None));
             }
         }
         if let Some((tile_spec, n)) = crate::scene::bed_tiling::tile_of(spec) {
             // The tile is a bed of its own in the cache: every length tiled from it reuses it.
-            let (tile, _) = load_or_prepare_checkpointed(
+            let (tile, tile_s) = load_or_prepare_checkpointed(
                 Some(dir),
                 &tile_spec,
                 &mut |f| progress(0.9 * f),
                 checkpoint_every_s,
             )?;
+            let repeated = std::time::Instant::now();
             let bed = crate::scene::bed_tiling::repeat_tile(spec, &tile, n, &mut |f| {
                 progress(0.9 + 0.1 * f)
             })
             .map_err(|e: SceneError| anyhow::anyhow!(e))?;
             write_bed(&path, &bed)?;
-            return Ok((bed, false));
+            return Ok((
+                bed,
+                Some(tile_s.unwrap_or(0.0) + repeated.elapsed().as_secs_f64()),
+            ));
         }
         let mut notify = |m: &str| eprintln!("{m}");
         let mut ckpt = checkpoint_every_s.map(|every_s| Checkpointing {
@@ -141,13 +148,14 @@ pub fn load_or_prepare_checkpointed(
             stop_after: None,
             notify: &mut notify,
         });
-        let bed = prepare_checkpointed(spec, progress, ckpt.as_mut())
+        let prepared = prepare_checkpointed(spec, progress, ckpt.as_mut())
             .map_err(|e: SceneError| anyhow::anyhow!(e))?;
-        write_bed(&path, &bed)?;
+        write_bed(&path, &prepared.bed)?;
         let _ = std::fs::remove_file(&ckpt_path);
-        return Ok((bed, false));
+        return Ok((prepared.bed, Some(prepared.wall_s)));
     }
-    Ok((prepare(spec, progress)?, false))
+    let prepared = prepare_checkpointed(spec, progress, None)?;
+    Ok((prepared.bed, Some(prepared.wall_s)))
 }
 
 #[cfg(test)]

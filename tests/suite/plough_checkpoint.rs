@@ -9,7 +9,7 @@ use crate::common;
 use crate::small_scene;
 
 use mbopt::metrics::wear::ArchardParams;
-use mbopt::scene::bed::{prepare, prepare_checkpointed, Bed, BedSpec};
+use mbopt::scene::bed::{prepare, prepare_checkpointed, Bed, BedSpec, Prepared};
 use mbopt::scene::checkpoint::Checkpointing;
 use mbopt::scene::evaluate::bottom_loads;
 use mbopt::scene::plough::{run, run_checkpointed, PloughRun, PloughSpec};
@@ -197,9 +197,21 @@ fn a_bed_stopped_in_either_settling_phase_resumes_to_the_same_bed() {
         let path = dir.path().join(format!("bed-{k}.ckpt"));
         let (stopped, _) = settle(&spec, &path, Some(k));
         assert!(matches!(stopped, Err(SceneError::Stopped(_))), "k = {k}");
-        let (bed, notes) = settle(&spec, &path, None);
-        assert_eq!(bed.unwrap(), reference, "stopped after {k} checks");
+        let t = Instant::now();
+        let (resumed, notes) = settle(&spec, &path, None);
+        let this_piece_s = t.elapsed().as_secs_f64();
+        let resumed = resumed.unwrap();
+        assert_eq!(resumed.bed, reference, "stopped after {k} checks");
         phases.push(notes[0].contains("phase 2"));
+        // The preparation's wall time counts the piece before the stop too, as its checkpoint recorded.
+        assert!(notes[0].contains("s of wall time so far"), "{notes:?}");
+        if k == late {
+            assert!(
+                resumed.wall_s > this_piece_s,
+                "{} s reported, {this_piece_s} s in the resumed piece alone",
+                resumed.wall_s
+            );
+        }
     }
     assert_eq!(phases, [false, true], "one stop in each phase");
 }
@@ -209,7 +221,7 @@ fn settle(
     spec: &BedSpec,
     path: &Path,
     stop_after: Option<u64>,
-) -> (Result<Bed, SceneError>, Vec<String>) {
+) -> (Result<Prepared, SceneError>, Vec<String>) {
     let mut notes = Vec::new();
     let mut note = |m: &str| notes.push(m.to_string());
     let mut c = Checkpointing {
