@@ -22,7 +22,12 @@ def seconds(hms):
 
 
 def short(stage):
-    """`[reproduce] literature: bed:   6.6 %  elapsed …` as `literature: bed 6.6 %` (of the whole comparison)."""
+    """`[reproduce] literature: bed:   6.6 %  elapsed …` as `literature: bed 6.6 %` (of the whole comparison);
+    from commit fc61d53 on, `[reproduce] literature: bed 2.0 %:   1.0 %  …` (the stage's own fraction, then
+    the whole comparison's) as `literature: bed 2.0 %, run 1.0 %`."""
+    m = re.match(r"\[\w+\] (\w+: \w+ [\d.]+ %):\s+([\d.]+) %", stage)
+    if m:
+        return f"{m.group(1)}, run {m.group(2)} %"
     m = re.match(r"\[\w+\] (.*?):\s+([\d.]+) %", stage)
     return f"{m.group(1)} {m.group(2)} %" if m else stage.strip()
 
