@@ -295,8 +295,9 @@ fn cost_table(s: &mut String, lit: &EvalResult, md: &EvalResult) {
     let _ = writeln!(
         s,
         "\n## Cost\n\nWall times sum every piece of a run or bed preparation resumed from checkpoints (a \
-         piece's work after its last checkpoint counts twice; a bed checkpointed by a build before 2026-12-17 \
-         counts its last piece only). A bed read from the cache cost nothing here.\n"
+         stopped piece's time after its last checkpoint is lost with it and the work redone counts once, so the \
+         sum is about an uninterrupted run's; a bed checkpointed by a build before 2026-12-17 counts its last \
+         piece only). A bed read from the cache cost nothing here.\n"
     );
     let _ = writeln!(
         s,

@@ -256,7 +256,8 @@ pub fn prepare(spec: &BedSpec, progress: &mut dyn FnMut(f64)) -> Result<Bed, Sce
 }
 
 /// A prepared bed and the wall time its preparation took [s], summed over the pieces of a preparation
-/// resumed from checkpoints (a piece's time after its last checkpoint, redone by the next, counts twice).
+/// resumed from checkpoints: a stopped piece's time after its last checkpoint is lost with it, and the next
+/// piece counts the redone work once, so the sum is about an uninterrupted preparation's.
 #[derive(Clone, Debug)]
 pub struct Prepared {
     pub bed: Bed,

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Run-to-run noise of the per-metre wall times (README, "Cost per metre of furrow"): the 1 m and 3 m screening
+# Run-to-run noise of the per-metre wall times (README, "Cost per metre of furrow"): the 1 m, 2 m and 3 m screening
 # ploughs of `table.md` run three times in one sitting, alternating which comes first, each time into a fresh
 # evaluation cache (beds come from out/beds, so only the first run settles them). Writes run-K.json (the
 # example's table.json) here; `python3 results/cost-per-metre/repeats/summary.py` makes summary.md.
@@ -8,7 +8,7 @@ cd "$(dirname "$0")/../../.."
 cargo build --release --example cost_per_metre
 here=results/cost-per-metre/repeats
 for k in 1 2 3; do
-  if [ "$k" = 2 ]; then cases="3 1"; else cases="1 3"; fi
+  if [ "$k" = 2 ]; then cases="3 2 1"; else cases="1 2 3"; fi
   out=$(mktemp -d)
   target/release/examples/cost_per_metre "$out" $cases
   mv "$out/table.json" "$here/run-$k.json"
