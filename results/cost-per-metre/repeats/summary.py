@@ -1,63 +1,96 @@
 #!/usr/bin/env python3
-"""Wall time per metre of travel of the 1 m and 3 m screening ploughs over repeated runs in one sitting
-(run-K.json from run.sh): mean ± standard error over the runs, and the 3 m / 1 m ratio with its standard error
-(the ratio of each run, then their mean; paired by run, so drift through the sitting cancels to first order).
-The moving particle-steps are deterministic: the script checks they are equal in every run.
-Usage: python3 results/cost-per-metre/repeats/summary.py > results/cost-per-metre/repeats/summary.md"""
+"""Wall time per metre of travel of the 1, 2 and 3 m screening ploughs over repeated runs in one sitting
+(run-K.json from run.sh): per bed, mean ± standard error over the runs; per added metre (1 → 2 m, 2 → 3 m) the
+wall time of the extra travel; and the 3 m / 1 m ratios per metre of travel and of furrow (each run's ratio,
+then their mean, so the runs are paired and a drift through the sitting cancels to first order), with 95 %
+intervals (Student's t over the runs). The moving particle-steps are deterministic: the script checks that
+every run has the same. Usage: python3 results/cost-per-metre/repeats/summary.py SITTING_DIR > SITTING_DIR/summary.md"""
 import json
 import math
 import pathlib
 import statistics
+import sys
 
-here = pathlib.Path(__file__).parent
-runs = sorted(here.glob("run-*.json"))
-rows = []
-for p in runs:
+here = pathlib.Path(sys.argv[1])
+T975 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447}
+
+runs = []
+for p in sorted(here.glob("run-*.json")):
     d = json.loads(p.read_text())
-    by = {c["case"]: c["cost"] for c in d["cases"]}
-    rows.append((p.stem, by, d["cases"][0]["case"], d["provenance"]))
+    by = {c["case"]: c for c in d["cases"]}
+    runs.append({"name": p.stem, "by": by, "order": " → ".join(c["case"] for c in d["cases"]), "prov": d["provenance"]})
 
 
-def mean_se(xs):
+def stats(xs):
+    """Mean, standard error and half-width of the 95 % interval (Student's t)."""
     m = statistics.fmean(xs)
-    se = statistics.stdev(xs) / math.sqrt(len(xs)) if len(xs) > 1 else float("nan")
-    return m, se
+    se = statistics.stdev(xs) / math.sqrt(len(xs))
+    return m, se, T975[len(xs) - 1] * se
 
 
-steps = {case: {r[1][case]["moving_particle_steps"] for r in rows} for case in ("1 m", "3 m")}
-assert all(len(s) == 1 for s in steps.values()), f"moving particle-steps differ between runs: {steps}"
+CASES = [c for c in ("1 m", "2 m", "3 m") if all(c in r["by"] for r in runs)]
+for c in CASES:
+    s = {r["by"][c]["cost"]["moving_particle_steps"] for r in runs}
+    assert len(s) == 1, f"{c}: moving particle-steps differ between runs: {s}"
 
-print("# Run-to-run noise of the per-metre wall time\n")
-prov = rows[0][3]
+prov = runs[0]["prov"]
 e = prov["engine"]
+print("# Run-to-run noise of the per-metre wall time\n")
 print(
-    f"{len(rows)} runs in one sitting of `results/cost-per-metre/repeats/run.sh` (mbopt {prov['mbopt_version']}, "
-    f"engine {e['crate_version']}+bed{e['bed_algorithm']}+results{e['results_version']}, commit {prov['git_commit']}): the modified design at 1 m/s, seed 1, "
-    "screening, 1 m and 3 m beds, freezing on. Moving particle-steps are the same in every run "
-    f"(1 m: {steps['1 m'].pop():.4e}, 3 m: {steps['3 m'].pop():.4e}).\n"
+    f"{len(runs)} runs in one sitting of `results/cost-per-metre/repeats/run.sh` (mbopt {prov['mbopt_version']}, engine "
+    f"{e['crate_version']}+bed{e['bed_algorithm']}+results{e['results_version']}, commit {prov['git_commit']}): the "
+    f"modified design at 1 m/s, seed 1, screening, beds of {', '.join(CASES)}, freezing on, each run into an empty "
+    "evaluation cache with the beds cached. Moving particle-steps are equal in every run. Wall times are of the "
+    "ploughing only. Means ± SE over the runs, 95 % intervals from Student's t.\n"
 )
-print("| run | first | 1 m wall [s] | 3 m wall [s] | 1 m wall / m travel [s] | 3 m wall / m travel [s] | ratio 3 m / 1 m per m travel |")
-print("|---|---|---|---|---|---|---|")
-per1, per3, ratio = [], [], []
-for name, by, first, _ in rows:
-    a, b = by["1 m"], by["3 m"]
-    x, y = a["wall_s"] / a["travel_m"], b["wall_s"] / b["travel_m"]
-    per1.append(x)
-    per3.append(y)
-    ratio.append(y / x)
-    print(f"| {name} | {first} | {a['wall_s']:.1f} | {b['wall_s']:.1f} | {x:.1f} | {y:.1f} | {y / x:.3f} |")
-m1, s1 = mean_se(per1)
-m3, s3 = mean_se(per3)
-mr, sr = mean_se(ratio)
-t = {2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571}.get(len(rows) - 1, 1.96)
+print("| run | order | " + " | ".join(f"{c} wall [s]" for c in CASES) + " |")
+print("|---|---|" + "---|" * len(CASES))
+for r in runs:
+    print(f"| {r['name']} | {r['order']} | " + " | ".join(f"{r['by'][c]['cost']['wall_s']:.1f}" for c in CASES) + " |")
+
 print(
-    f"\nMean ± SE over the runs: 1 m {m1:.1f} ± {s1:.1f} s per metre of travel "
-    f"(run-to-run SD {statistics.stdev(per1) / m1 * 100:.1f} %), 3 m {m3:.1f} ± {s3:.1f} s "
-    f"(SD {statistics.stdev(per3) / m3 * 100:.1f} %)."
+    "\n| bed | travel [m] | furrow [m] | moving particle-steps / m travel | present particle-steps / m travel "
+    "| wall / m travel [s] | SD over runs | wall / moving particle-step [s] | wall / present particle-step [s] |"
 )
-lo, hi = mr - t * sr, mr + t * sr
-print(
-    f"Ratio 3 m / 1 m per metre of travel: {mr:.3f} ± {sr:.3f}, 95 % interval [{lo:.3f}, {hi:.3f}] "
-    f"(Student's t, {len(rows) - 1} dof): {'within' if hi <= 1.15 else ('above' if lo > 1.15 else 'not resolved against')} "
-    "the issue's 1.15 target."
-)
+print("|---|---|---|---|---|---|---|---|---|")
+for c in CASES:
+    cost = runs[0]["by"][c]["cost"]
+    per = [r["by"][c]["cost"]["wall_s"] / cost["travel_m"] for r in runs]
+    m, se, _ = stats(per)
+    sd = statistics.stdev(per) / m * 100
+    wall = statistics.fmean(r["by"][c]["cost"]["wall_s"] for r in runs)
+    print(
+        f"| {c} | {cost['travel_m']:.2f} | {runs[0]['by'][c]['furrow_m']:.2f} | "
+        f"{cost['moving_particle_steps'] / cost['travel_m']:.3e} | {cost['present_particle_steps'] / cost['travel_m']:.3e} "
+        f"| {m:.1f} ± {se:.1f} | {sd:.1f} % | {wall / cost['moving_particle_steps']:.3e} "
+        f"| {wall / cost['present_particle_steps']:.3e} |"
+    )
+
+print("\nPer added metre of travel (the wall time of the extra travel, run by run):\n")
+print("| from → to | Δ moving particle-steps / Δ travel m | Δ wall / Δ travel m [s] | 95 % interval |")
+print("|---|---|---|---|")
+for a, b in zip(CASES, CASES[1:]):
+    ca, cb = runs[0]["by"][a]["cost"], runs[0]["by"][b]["cost"]
+    dt = cb["travel_m"] - ca["travel_m"]
+    dsteps = (cb["moving_particle_steps"] - ca["moving_particle_steps"]) / dt
+    dw = [(r["by"][b]["cost"]["wall_s"] - r["by"][a]["cost"]["wall_s"]) / dt for r in runs]
+    m, se, h = stats(dw)
+    print(f"| {a} → {b} | {dsteps:.3e} | {m:.1f} ± {se:.1f} | [{m - h:.1f}, {m + h:.1f}] |")
+
+
+def verdict(lo, hi, target=1.15):
+    return "within" if hi <= target else ("above" if lo > target else "not resolved against")
+
+
+print("\n3 m against 1 m (the issue's target: within 15 %):\n")
+print("| per metre of | moving particle-steps ratio | wall ratio | 95 % interval | against 1.15 |")
+print("|---|---|---|---|---|")
+c1, c3 = runs[0]["by"]["1 m"], runs[0]["by"]["3 m"]
+for label, l1, l3 in (
+    ("travel", c1["cost"]["travel_m"], c3["cost"]["travel_m"]),
+    ("furrow", c1["furrow_m"], c3["furrow_m"]),
+):
+    sr = (c3["cost"]["moving_particle_steps"] / l3) / (c1["cost"]["moving_particle_steps"] / l1)
+    ratios = [(r["by"]["3 m"]["cost"]["wall_s"] / l3) / (r["by"]["1 m"]["cost"]["wall_s"] / l1) for r in runs]
+    m, se, h = stats(ratios)
+    print(f"| {label} | {sr:.3f} | {m:.3f} ± {se:.3f} | [{m - h:.3f}, {m + h:.3f}] | {verdict(m - h, m + h)} |")
