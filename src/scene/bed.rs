@@ -409,23 +409,28 @@ pub fn interior_packing(spec: &BedSpec, positions: &[[f64; 3]], radii: &[f64]) -
 mod tests {
     use super::*;
 
-    /// A bed checkpoint written before the preparation's wall time was recorded (three entries in its scene
-    /// state) still resumes to the same bed, and says that the earlier pieces' time is unknown.
-    #[test]
-    fn a_checkpoint_without_the_wall_time_resumes_to_the_same_bed() {
-        use super::super::checkpoint::{read, split, two_parts, write};
-        let spec = BedSpec {
+    /// A 0.12 × 0.12 × 0.06 m box of R = 5 mm spheres (±10 %), about 300 particles.
+    fn small_box(seed: u64) -> BedSpec {
+        BedSpec {
             length_m: 0.12,
             width_m: 0.12,
             depth_m: 0.06,
             radius_m: 0.005,
             radius_spread: 0.1,
-            seed: 3,
+            seed,
             dt_factor: 0.2,
             soil: SoilFile::paper(),
             algorithm: BED_ALGORITHM,
             tile_length_m: None,
-        };
+        }
+    }
+
+    /// A bed checkpoint written before the preparation's wall time was recorded (three entries in its scene
+    /// state) still resumes to the same bed, and says that the earlier pieces' time is unknown.
+    #[test]
+    fn a_checkpoint_without_the_wall_time_resumes_to_the_same_bed() {
+        use super::super::checkpoint::{read, split, two_parts, write};
+        let spec = small_box(3);
         let reference = prepare(&spec, &mut |_| {}).unwrap();
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("bed.ckpt");
@@ -460,18 +465,7 @@ mod tests {
         // 0.12 × 0.12 × 0.06 m of R = 5 mm spheres (~300 particles): the settled solid fraction of a
         // poured, frictional, cohesive monodisperse packing lies in the loose-to-random range 0.5–0.64
         // (walls lower it a few per cent in a box only 12 diameters wide).
-        let spec = BedSpec {
-            length_m: 0.12,
-            width_m: 0.12,
-            depth_m: 0.06,
-            radius_m: 0.005,
-            radius_spread: 0.1,
-            seed: 7,
-            dt_factor: 0.2,
-            soil: SoilFile::paper(),
-            algorithm: BED_ALGORITHM,
-            tile_length_m: None,
-        };
+        let spec = small_box(7);
         let bed = prepare(&spec, &mut |_| {}).unwrap();
         eprintln!(
             "{} particles, interior packing {:.4}, {} steps",
