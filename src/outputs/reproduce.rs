@@ -69,6 +69,22 @@ impl Change {
         }
     }
 
+    /// Of two estimates with many degrees of freedom (tracer counts): the normal 95 % bound.
+    fn normal(lit: f64, md: f64, se_lit: f64, se_md: f64) -> Change {
+        Change {
+            lit,
+            md,
+            se_lit,
+            se_md,
+            dof: None,
+        }
+    }
+
+    /// Standard error of the difference, √(se_l² + se_m²).
+    fn se(&self) -> f64 {
+        self.se_lit.hypot(self.se_md)
+    }
+
     /// Whether |Δ| > t · SE (two-sided 95 %; t = 1.96 for large degrees of freedom), Δ taken on the
     /// magnitudes when `magnitude`.
     fn resolved(&self, magnitude: bool) -> bool {
@@ -77,7 +93,7 @@ impl Change {
         } else {
             self.md - self.lit
         };
-        let se = self.se_lit.hypot(self.se_md);
+        let se = self.se();
         let t = self.dof.map_or(1.96, t975_real);
         se.is_finite() && d.abs() > t * se
     }
@@ -229,13 +245,7 @@ pub fn tables(lit: &EvalResult, md: &EvalResult) -> String {
                 }
             };
             let ((l, el), (m, em)) = (get(sl), get(sm));
-            let change = Change {
-                lit: l,
-                md: m,
-                se_lit: el,
-                se_md: em,
-                dof: None,
-            };
+            let change = Change::normal(l, m, el, em);
             let pd = pi
                 .map(|i| {
                     rel(
@@ -257,7 +267,7 @@ pub fn tables(lit: &EvalResult, md: &EvalResult) -> String {
             s,
             "| {v} | {fname} | {:+.3} ± {:.3} | {d:+.1} ± {se:.1} % | {} | {pd:+.1} % |",
             c.md - c.lit,
-            c.se_lit.hypot(c.se_md),
+            c.se(),
             verdict(c.resolved(false), d, pd)
         );
     }
@@ -347,13 +357,10 @@ fn catalogue_table(s: &mut String, lit: &EvalResult, md: &EvalResult) {
             (Some(v), None) => format!("{v:.4}"),
             (Some(v), Some(e)) => format!("{v:.4} ± {e:.4}"),
         };
-        let change = l.zip(d).zip(el.zip(ed)).map(|((l, d), (el, ed))| Change {
-            lit: l,
-            md: d,
-            se_lit: el,
-            se_md: ed,
-            dof: None,
-        });
+        let change = l
+            .zip(d)
+            .zip(el.zip(ed))
+            .map(|((l, d), (el, ed))| Change::normal(l, d, el, ed));
         let resolved = match (l.zip(d), change) {
             (None, _) => "–",
             (Some(_), None) => "no SE",
@@ -368,7 +375,7 @@ fn catalogue_table(s: &mut String, lit: &EvalResult, md: &EvalResult) {
             m.over_speeds,
             f(l, el),
             f(d, ed),
-            f(delta, change.map(|c| c.se_lit.hypot(c.se_md)))
+            f(delta, change.map(|c| c.se()))
         );
     }
 }
