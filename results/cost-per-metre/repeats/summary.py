@@ -94,3 +94,21 @@ for label, l1, l3 in (
     ratios = [(r["by"]["3 m"]["cost"]["wall_s"] / l3) / (r["by"]["1 m"]["cost"]["wall_s"] / l1) for r in runs]
     m, se, h = stats(ratios)
     print(f"| {label} | {sr:.3f} | {m:.3f} ± {se:.3f} | [{m - h:.3f}, {m + h:.3f}] | {verdict(m - h, m + h)} |")
+
+if len(CASES) == 3:
+    # Whether cost grows with the bed, without the 1 m bed's start-up (its rear bottoms plough less and its soil
+    # window never fills): the third metre's cost against the second's, run by run.
+    c1, c2, c3 = (runs[0]["by"][c]["cost"] for c in CASES)
+    d12, d23 = c2["travel_m"] - c1["travel_m"], c3["travel_m"] - c2["travel_m"]
+    sr = ((c3["moving_particle_steps"] - c2["moving_particle_steps"]) / d23) / (
+        (c2["moving_particle_steps"] - c1["moving_particle_steps"]) / d12
+    )
+    ratios = []
+    for r in runs:
+        w1, w2, w3 = (r["by"][c]["cost"]["wall_s"] for c in CASES)
+        ratios.append(((w3 - w2) / d23) / ((w2 - w1) / d12))
+    m, se, h = stats(ratios)
+    print("\nAdded metre against added metre (2 → 3 m over 1 → 2 m; does the cost of a metre grow with the bed?):\n")
+    print("| moving particle-steps ratio | wall ratio | 95 % interval | against 1.15 |")
+    print("|---|---|---|---|")
+    print(f"| {sr:.3f} | {m:.3f} ± {se:.3f} | [{m - h:.3f}, {m + h:.3f}] | {verdict(m - h, m + h)} |")
