@@ -30,7 +30,7 @@ pub struct FidelitySection {
     pub bed_width_m: f64,
     /// Bed depth [m] (paper: 0.1 m).
     pub bed_depth_m: f64,
-    /// Time step as a fraction of the Rayleigh time T_R.
+    /// Time step as a fraction of the Rayleigh time T_R of the smallest particle, (0, 0.4] (the engine's limit).
     pub dt_factor: f64,
     /// Particles farther than this from every tool are held at rest [m]; 0 = everything moves.
     pub active_margin_m: f64,
@@ -84,7 +84,13 @@ impl FidelityFile {
         .range("fidelity.bed_length_m", f.bed_length_m, 0.2, 10.0, "m")
         .range("fidelity.bed_width_m", f.bed_width_m, 0.1, 2.0, "m")
         .range("fidelity.bed_depth_m", f.bed_depth_m, 0.02, 0.5, "m")
-        .range_open_low("fidelity.dt_factor", f.dt_factor, 0.0, 0.5, "× T_R")
+        .range_open_low(
+            "fidelity.dt_factor",
+            f.dt_factor,
+            0.0,
+            crate::dem::StabilityLimits::default().max_rayleigh_fraction,
+            "× T_R (the engine's stable limit)",
+        )
         .range(
             "fidelity.active_margin_m",
             f.active_margin_m,
@@ -397,6 +403,39 @@ mod tests {
                     "{extra}: {:?} (expected an error naming {f:?})",
                     r.map(drop)
                 ),
+            }
+        }
+    }
+
+    /// A time step the engine would refuse at run time (above 0.4 T_R of the smallest particle) is refused
+    /// by the preset check already, with the field and its range.
+    #[test]
+    fn time_steps_beyond_the_engine_limit_are_refused_by_the_check() {
+        let text = toml::to_string(&resolve("tiny").unwrap()).unwrap();
+        assert!(text.contains("dt_factor = 0.2\n"), "{text}");
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("f.toml");
+        for (factor, ok) in [
+            ("0.4", true),
+            ("0.45", false),
+            ("0.5", false),
+            ("0.0", false),
+        ] {
+            std::fs::write(
+                &p,
+                text.replace("dt_factor = 0.2\n", &format!("dt_factor = {factor}\n")),
+            )
+            .unwrap();
+            match FidelityFile::load(&p) {
+                Ok(_) => assert!(ok, "dt_factor {factor} accepted"),
+                Err(e) => {
+                    let e = e.to_string();
+                    assert!(!ok, "dt_factor {factor} refused: {e}");
+                    assert!(
+                        e.contains("fidelity.dt_factor") && e.contains("at most 0.4"),
+                        "{e}"
+                    );
+                }
             }
         }
     }

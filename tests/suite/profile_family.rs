@@ -113,7 +113,7 @@ fn family_reproduces_both_published_designs() {
                 assert!(rel(fam.area_quadrature, own.area_quadrature) < 1e-9);
                 // The same segments give the same mesh; segments that differ by rounding (1e-16 m) can
                 // flip spade's choice between cocircular boundary samples, which moves the mesh area
-                // within its discretization error (≤ 3.2e-5 here, tolerance 1e-3).
+                // within its discretization error (≤ 3.2e-5 here, tolerance 1e-4).
                 let r = rel(fam.area_mesh, own.area_mesh);
                 let tol = if own.profile.segments == fam.profile.segments {
                     0.0
