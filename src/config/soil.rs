@@ -41,7 +41,8 @@ pub struct PairSection {
     pub restitution: f64,
     /// Coefficient of static/sliding friction μ.
     pub friction_coefficient: f64,
-    /// Coefficient of rolling friction μr (EDEM convention: lever arm = particle radius).
+    /// Coefficient of rolling friction μr (EDEM convention by default: lever arm = contact-point distance,
+    /// `[models] rolling_lever_arm`).
     pub rolling_friction_coefficient: f64,
     /// Linear cohesion energy density Γ [J/m³].
     pub cohesion_energy_density_j_m3: f64,

@@ -1,8 +1,9 @@
 //! Stress recovery: per-triangle fibre stresses, von Mises, the peak and the safety factor.
 //!
-//! Each triangle reports the stress at its centroid (ξ = η = ⅓), where the DKT moments (linear in
-//! the element) and the CST membrane stress (constant) are most accurate; "top" is the fibre at
-//! +t/2 along the triangle normal (the side the normal points to), "bottom" at −t/2.
+//! Each triangle reports the stress at its centroid (ξ = η = ⅓), where the DKT moments (linear in the
+//! element) and the membrane stress (constant for CST, linear for the default Allman element) are most
+//! accurate; "top" is the fibre at +t/2 along the triangle normal (the side the normal points to), "bottom"
+//! at −t/2.
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};

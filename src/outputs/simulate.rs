@@ -473,7 +473,7 @@ pub fn write_outputs(out: &Path, req: &EvalRequest, r: &EvalResult, d: &EvalDeta
             &out.join(format!("wear_map{tag}")),
         )?;
         if let Some(stress) = d.stress.get(k).filter(|s| !s.is_empty()) {
-            let margin_mm = req.stress.clone().unwrap_or_default().mount_margin_m * 1e3;
+            let margin_mm = req.stress_options().mount_margin_m * 1e3;
             write_stress_map(
                 tool,
                 &stress

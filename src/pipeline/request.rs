@@ -5,7 +5,7 @@ use crate::config::design::DesignFile;
 use crate::config::fidelity::{self, FidelityFile, FidelitySection};
 use crate::config::soil::{load_or_paper, SoilFile};
 use crate::config::validate::Checker;
-use crate::fea::FeaOptions;
+use crate::fea::{FeaOptions, ShellMaterial};
 use crate::scene::bed::{BedSpec, BED_ALGORITHM};
 use crate::scene::plough::Layout;
 use anyhow::{Context, Result};
@@ -26,7 +26,8 @@ pub struct EvalRequest {
     #[serde(default)]
     #[schemars(with = "Option<super::schema::LayoutSchema>")]
     pub layout: Option<Layout>,
-    /// Stress model options; `None` = defaults (structural steel, 2 mm plate, frog mount).
+    /// Stress model options; `None` = [`EvalRequest::stress_options`]: 2 mm plate, frog mount, the soil file's
+    /// tool steel.
     #[serde(default)]
     pub stress: Option<FeaOptions>,
 }
@@ -127,6 +128,22 @@ impl EvalRequest {
         soil
     }
 
+    /// The stress model's options: the request's, else the defaults (2 mm plate, frog mount) with the plate
+    /// material of the soil file's `[tool]` (E, ν, yield strength), the steel the DEM ploughs with.
+    pub fn stress_options(&self) -> FeaOptions {
+        self.stress.clone().unwrap_or_else(|| {
+            let t = &self.soil.tool;
+            FeaOptions {
+                material: ShellMaterial {
+                    youngs_pa: t.youngs_modulus_pa,
+                    poisson: t.poisson_ratio,
+                    yield_pa: t.yield_strength_pa,
+                },
+                ..FeaOptions::default()
+            }
+        })
+    }
+
     /// The scene layout: the request's, else [`default_layout`].
     pub fn layout(&self) -> Layout {
         self.layout
@@ -143,5 +160,43 @@ pub fn default_layout(scale: f64, fidelity: &FidelitySection) -> Layout {
         active_margin_m: fidelity.active_margin_m,
         freeze: fidelity.freeze.clone().unwrap_or_default(),
         ..Layout::default()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn request() -> EvalRequest {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        EvalRequest::from_files(&root.join("configs/modified.toml"), &[1.0], "tiny", None, 1)
+            .unwrap()
+    }
+
+    /// The plate is the soil file's tool steel unless the request sets the stress model itself; the paper's
+    /// table gives the stress model's own defaults to the bit, so results made before this rule are unchanged.
+    #[test]
+    fn the_plate_material_is_the_soil_files_tool_steel() {
+        let mut req = request();
+        assert_eq!(req.stress_options(), FeaOptions::default());
+        req.soil.tool.youngs_modulus_pa = 200e9;
+        req.soil.tool.poisson_ratio = 0.29;
+        req.soil.tool.yield_strength_pa = 355e6;
+        let o = req.stress_options();
+        assert_eq!(
+            o.material,
+            ShellMaterial {
+                youngs_pa: 200e9,
+                poisson: 0.29,
+                yield_pa: 355e6
+            }
+        );
+        assert_eq!(o.section, FeaOptions::default().section);
+        let own = FeaOptions {
+            mount_margin_m: 0.01,
+            ..FeaOptions::default()
+        };
+        req.stress = Some(own.clone());
+        assert_eq!(req.stress_options(), own);
     }
 }

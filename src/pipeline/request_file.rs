@@ -68,7 +68,7 @@ pub struct RequestFile {
     #[serde(default)]
     #[schemars(with = "Option<LayoutSchema>")]
     pub layout: Option<Layout>,
-    /// Stress model options; omitted = structural steel, 2 mm plate, frog mount.
+    /// Stress model options; omitted = 2 mm plate, frog mount, the soil file's tool steel (E, ν, yield).
     #[serde(default)]
     pub stress: Option<FeaOptions>,
 }

@@ -154,7 +154,7 @@ pub fn run_evaluation_checkpointed(
     let archard = ArchardParams {
         wear_constant_per_pa: req.soil.tool.archard_w_per_pa,
     };
-    let stress_opts = req.stress.clone().unwrap_or_default();
+    let stress_opts = req.stress_options();
     let want_stress = req.fidelity.metrics.contains(&Metric::Stress);
     let mut speeds = Vec::new();
     let mut runs = Vec::new();

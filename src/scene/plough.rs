@@ -11,7 +11,8 @@
 //!
 //! Active region (`active_margin_m` > 0): a particle outside every tool's lateral span ± margin, or more than
 //! the margin ahead of the leading front, is held at rest (it still supports its neighbours). Once activated
-//! it stays active, so thrown soil comes to rest under physics.
+//! it moves under physics until it has come to rest behind the last bottom, where it may freeze
+//! (`scene::soil_window`, docs/design.md §4.3).
 
 use super::bed::Bed;
 use super::checkpoint::{Checkpointing, Keeper, Kind};
