@@ -59,7 +59,8 @@ impl EvalRequest {
             seed,
             layout: None,
             stress: None,
-        })
+        }
+        .with_tool_plate())
     }
 
     /// Reads and validates a request file (JSON, `super::request_file`: soil and fidelity inline, by
@@ -144,6 +145,20 @@ impl EvalRequest {
         })
     }
 
+    /// The request with its stress model written out when the soil file's tool steel is not the stress
+    /// model's default steel. Such a request then has a key of its own, so an evaluation made while the plate
+    /// was always the default steel is never served for it; a request on the default steel keeps its key and
+    /// its result bits. Every constructor of a request applies it.
+    pub fn with_tool_plate(mut self) -> Self {
+        if self.stress.is_none() {
+            let o = self.stress_options();
+            if o != FeaOptions::default() {
+                self.stress = Some(o);
+            }
+        }
+        self
+    }
+
     /// The scene layout: the request's, else [`default_layout`].
     pub fn layout(&self) -> Layout {
         self.layout
@@ -179,6 +194,7 @@ mod tests {
     fn the_plate_material_is_the_soil_files_tool_steel() {
         let mut req = request();
         assert_eq!(req.stress_options(), FeaOptions::default());
+        assert_eq!(req.stress, None);
         req.soil.tool.youngs_modulus_pa = 200e9;
         req.soil.tool.poisson_ratio = 0.29;
         req.soil.tool.yield_strength_pa = 355e6;
@@ -192,6 +208,12 @@ mod tests {
             }
         );
         assert_eq!(o.section, FeaOptions::default().section);
+        // Written out, so the request's key differs from the same request before the plate followed the tool.
+        let key = |r: &EvalRequest| crate::store::canonical::request_key(r).unwrap();
+        let written = req.clone().with_tool_plate();
+        assert_eq!(written.stress, Some(o.clone()));
+        assert_ne!(key(&written), key(&req));
+        assert_eq!(written.stress_options(), o);
         let own = FeaOptions {
             mount_margin_m: 0.01,
             ..FeaOptions::default()

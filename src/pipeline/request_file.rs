@@ -131,7 +131,8 @@ impl RequestFile {
             seed: self.seed,
             layout: self.layout,
             stress: self.stress,
-        };
+        }
+        .with_tool_plate();
         req.validate(path)?;
         Ok(req)
     }

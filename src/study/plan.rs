@@ -287,6 +287,7 @@ impl StudyPlan {
             layout: None,
             stress: None,
         }
+        .with_tool_plate()
     }
 
     /// The request of search vector `x` on a seed (design named after the study).
