@@ -227,11 +227,8 @@ fn main() {
         );
     }
     std::fs::create_dir_all(&out).unwrap();
-    std::fs::write(format!("{out}/batch_width.md"), &md).unwrap();
-    std::fs::write(
-        format!("{out}/batch_width.json"),
-        serde_json::to_string_pretty(&rep).unwrap() + "\n",
-    )
-    .unwrap();
+    let out = std::path::Path::new(&out);
+    mbopt::io::write_text(&out.join("batch_width.md"), &md).unwrap();
+    mbopt::io::write_json(&out.join("batch_width.json"), &rep).unwrap();
     print!("{md}");
 }

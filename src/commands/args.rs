@@ -50,9 +50,9 @@ pub struct StudyArgs {
 /// `--checkpoint-every-s S`, on the commands that keep an evaluation cache.
 #[derive(clap::Args, Debug, Clone, Copy)]
 pub struct CheckpointArgs {
-    /// Wall time between checkpoints of a running evaluation and of a bed being settled [s]; a killed run,
-    /// rerun with the same command, resumes from its checkpoint with the same result bits (0: no
-    /// checkpoints written).
+    /// Wall time between checkpoints of a running evaluation and of a bed being settled [s], 0 (no
+    /// checkpoints written) or 1 … 1e6; a killed run, rerun with the same command, resumes from its
+    /// checkpoint with the same result bits.
     #[arg(long, value_name = "S", default_value_t = crate::pipeline::DEFAULT_CHECKPOINT_EVERY_S,
           value_parser = checkpoint_every_s)]
     pub checkpoint_every_s: f64,
@@ -60,9 +60,9 @@ pub struct CheckpointArgs {
 
 fn checkpoint_every_s(text: &str) -> Result<f64, String> {
     match text.parse::<f64>() {
-        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        Ok(v) if v == 0.0 || (1.0..=1e6).contains(&v) => Ok(v),
         _ => Err(format!(
-            "`{text}` is not a wall time in seconds: allowed 0 (off) or a positive number"
+            "`{text}` is not a checkpoint interval: allowed 0 (off) or 1 … 1000000 s of wall time"
         )),
     }
 }

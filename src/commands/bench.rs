@@ -45,12 +45,22 @@ pub fn run(args: &Args) -> Result<()> {
         args.bed.as_path(),
         args.out.as_deref(),
     );
+    if steps == 0 || steps > 10_000_000 {
+        anyhow::bail!("--steps {steps}: allowed 1 … 10000000 timed steps");
+    }
+    if let Some(&t) = threads.iter().find(|&&t| t == 0 || t > 4096) {
+        anyhow::bail!("--threads {t}: allowed 1 … 4096 threads per timing");
+    }
+    if let Some(mm) = skin_mm.filter(|mm| !(mm.is_finite() && *mm > 0.0 && *mm <= 10.0)) {
+        anyhow::bail!("--skin-mm {mm}: the Verlet skin must be in (0, 10] mm");
+    }
     let cfg = BenchConfig {
         steps,
         threads: threads.to_vec(),
         ..BenchConfig::default()
     };
-    let (mut sim, secs) = if bed.exists() {
+    let reused = bed.exists();
+    let (mut sim, secs) = if reused {
         let bytes = std::fs::read(bed).with_context(|| format!("cannot read {}", bed.display()))?;
         (Simulation::restore(&bytes)?, 0.0)
     } else {
@@ -64,9 +74,6 @@ pub fn run(args: &Args) -> Result<()> {
         (sim, secs)
     };
     if let Some(mm) = skin_mm {
-        if !(mm.is_finite() && mm > 0.0 && mm <= 10.0) {
-            anyhow::bail!("--skin-mm {mm}: the Verlet skin must be in (0, 10] mm");
-        }
         sim.set_skin(mm * 1e-3)?;
     }
     use crate::dem::PairKernel;
@@ -109,6 +116,13 @@ pub fn run(args: &Args) -> Result<()> {
         struct Saved<'a> {
             provenance: crate::pipeline::Provenance,
             machine: String,
+            /// The scene and what the flags changed in it.
+            config: &'a BenchConfig,
+            skin_mm: Option<f64>,
+            pair_kernel: &'a str,
+            /// The settled bed's checkpoint, and whether this run settled it or read it.
+            bed: &'a std::path::Path,
+            bed_settled_here: bool,
             report: &'a crate::dem::bench::BenchReport,
         }
         crate::io::write_json(
@@ -116,6 +130,11 @@ pub fn run(args: &Args) -> Result<()> {
             &Saved {
                 provenance: crate::pipeline::Provenance::current(),
                 machine: machine(),
+                config: &cfg,
+                skin_mm,
+                pair_kernel,
+                bed,
+                bed_settled_here: !reused,
                 report: &r,
             },
         )?;

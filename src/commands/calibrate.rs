@@ -77,6 +77,7 @@ pub fn run(args: &Args) -> Result<()> {
         tolerance_deg: file.target.tolerance_deg,
         lift_speed_m_s: file.target.lift_speed_m_s,
         points: c.points.len(),
+        max_points_override: args.max_points,
         computed_runs: c.computed_runs,
         cached_runs: c.cached_runs,
         calibrated_soil: &c.soil,

@@ -121,6 +121,18 @@ pub fn run(args: &Args) -> Result<()> {
             println!("angle-of-repose sweep with soil `{}`:", soil.name);
             println!("{}", toml::to_string_pretty(&f).unwrap_or_default());
         }
+        FileKind::Calibration => {
+            let (f, soil) = crate::repose::calibrate::config::CalibrationFile::load(file)?;
+            println!(
+                "calibration of soil `{}` to {}° ± {}° at {} m/s, {} parameters:",
+                soil.name,
+                f.target.angle_deg,
+                f.target.tolerance_deg,
+                f.target.lift_speed_m_s,
+                f.parameters.len()
+            );
+            println!("{}", toml::to_string_pretty(&f).unwrap_or_default());
+        }
         FileKind::Study => {
             let s = config::study::StudyFile::load(file)?;
             let st = &s.study;

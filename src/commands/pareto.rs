@@ -53,7 +53,7 @@ pub fn execute_with<'a>(
     })?;
     write_outputs(plan, &report, &dirs.out)?;
     let log = rounds.lock().map(|l| l.clone()).unwrap_or_default();
-    crate::outputs::cost_model::write(&dirs.out, &plan.study.study.name, &log)?;
+    crate::outputs::cost_model::write(&dirs.out, &plan.study.study.name, &plan.file, &log)?;
     eprintln!(
         "{} levels, {} evaluations ({} computed, {} from the cache, {} recomputed: cached by another engine), front of {} designs; outputs in {}",
         report.levels.len(),

@@ -54,7 +54,23 @@ pub fn run(args: &Args) -> Result<()> {
         threads: rayon::current_num_threads(),
     };
     io::write_json(&out.join("surface.json"), &summary)?;
-    io::write_json(&out.join("check.json"), &summary.check)?;
+    #[derive(serde::Serialize)]
+    struct CheckFile<'a, T> {
+        provenance: &'a Provenance,
+        input_file: &'a str,
+        seeds: &'a [u64],
+        #[serde(flatten)]
+        check: &'a T,
+    }
+    io::write_json(
+        &out.join("check.json"),
+        &CheckFile {
+            provenance: &summary.provenance,
+            input_file: &summary.input_file,
+            seeds: &file.repose.seeds,
+            check: &summary.check,
+        },
+    )?;
     io::write_text(&out.join("check.txt"), &check_text)?;
     print!("{table}{check_text}");
     println!(

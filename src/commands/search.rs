@@ -56,7 +56,7 @@ pub fn execute_with<'a>(
     )?;
     write_outputs(plan, &report, &dirs.out)?;
     let log = rounds.lock().map(|l| l.clone()).unwrap_or_default();
-    crate::outputs::cost_model::write(&dirs.out, &plan.study.study.name, &log)?;
+    crate::outputs::cost_model::write(&dirs.out, &plan.study.study.name, &plan.file, &log)?;
     eprintln!(
         "{}",
         summary_text(&report)

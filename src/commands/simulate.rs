@@ -66,9 +66,11 @@ pub fn run(args: &Args) -> Result<()> {
         args.soil.as_deref(),
         args.seed,
     )?;
-    if args.frames && !(args.frame_interval_s > 0.0 && args.frame_interval_s <= 1.0) {
+    // At least 1 ms of simulated time between frames: a run then writes at most 1000 frames per simulated
+    // second (one per time step would fill a disk).
+    if args.frames && !(args.frame_interval_s >= 1e-3 && args.frame_interval_s <= 1.0) {
         anyhow::bail!(
-            "--frame-interval-s {} is out of range; allowed: greater than 0, at most 1 s",
+            "--frame-interval-s {} is out of range; allowed: 0.001 … 1 s",
             args.frame_interval_s
         );
     }

@@ -58,11 +58,12 @@ pub fn run(args: &Args) -> Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("out").join(format!("surface-{}", input.design.name)));
-    let summary = SurfaceSummary::new(design, &input, &spec, &surface);
+    let mut summary = SurfaceSummary::new(design, &input, &spec, &surface);
     let name = &input.design.name;
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
     let mesh = &surface.mesh;
     let (factor, frame) = export_factor(args, input.design.scale);
+    summary.mesh_files = Some(format!("{name}.stl, {name}.obj: {frame}"));
     let export = crate::mesh::TriMesh {
         vertices: mesh
             .vertices

@@ -61,6 +61,7 @@ pub enum FileKind {
     Study,
     FidelityStudy,
     Repose,
+    Calibration,
 }
 
 /// Detect the kind of a config file from its top-level tables (`[design]`, `[particles]`, `[fidelity]`,
@@ -78,6 +79,7 @@ pub fn detect_kind(path: &Path) -> Result<FileKind, ConfigError> {
         ("fidelity_study", FileKind::FidelityStudy),
         ("study", FileKind::Study),
         ("repose", FileKind::Repose),
+        ("target", FileKind::Calibration),
     ];
     kinds
         .iter()
@@ -87,7 +89,7 @@ pub fn detect_kind(path: &Path) -> Result<FileKind, ConfigError> {
             file: path.to_path_buf(),
             message:
                 "not an mbopt file: expected a top-level [design], [particles] (soil), [fidelity] \
-                      [study], [fidelity_study] or [repose] table"
+                      [study], [fidelity_study], [repose] or [target] (calibration) table"
                     .into(),
         })
 }

@@ -330,6 +330,11 @@ impl StudyFile {
             "[]".into(),
             "list at least one fresh seed",
         )
+        .distinct_seeds(
+            "study.spread_seeds",
+            &s.spread_seeds,
+            Some(("study.seed", s.seed)),
+        )
         .int_range("study.max_evaluations", s.max_evaluations, 3, 100_000)
         .int_range(
             "study.parallel_evaluations",
@@ -428,7 +433,8 @@ impl StudyFile {
                 "verify.seeds",
                 "[]".into(),
                 "list at least one seed",
-            );
+            )
+            .distinct_seeds("verify.seeds", &v.seeds, None);
         }
         for (i, p) in self.promote.iter().enumerate() {
             c.int_range(&format!("promote[{i}].candidates"), p.candidates, 2, 32)
@@ -443,7 +449,8 @@ impl StudyFile {
                     &format!("promote[{i}].seeds"),
                     "[]".into(),
                     "list at least one seed",
-                );
+                )
+                .distinct_seeds(&format!("promote[{i}].seeds"), &p.seeds, None);
         }
         let q = &self.search;
         c.int_range("search.batch_width", q.batch_width, 1, 1024);

@@ -78,6 +78,36 @@ impl Checker {
         self
     }
 
+    /// A seed list in which no seed appears twice and, with `fresh_from`, none is that seed (a bed that must
+    /// stay fresh: a repeated seed would count one bed twice in a spread or an interval).
+    pub fn distinct_seeds(
+        &mut self,
+        field: &str,
+        seeds: &[u64],
+        fresh_from: Option<(&str, u64)>,
+    ) -> &mut Self {
+        let mut seen = std::collections::BTreeSet::new();
+        for &k in seeds {
+            if !seen.insert(k) {
+                return self.rule(
+                    false,
+                    field,
+                    format!("{seeds:?}"),
+                    &format!("seed {k} appears twice: list distinct seeds"),
+                );
+            }
+            if let Some((name, s)) = fresh_from.filter(|&(_, s)| s == k) {
+                return self.rule(
+                    false,
+                    field,
+                    format!("{seeds:?}"),
+                    &format!("seed {s} is {name}: list fresh seeds"),
+                );
+            }
+        }
+        self
+    }
+
     /// A cross-field rule; `message` explains it.
     pub fn rule(&mut self, ok: bool, field: &str, value: String, message: &str) -> &mut Self {
         if !ok && self.first.is_none() {

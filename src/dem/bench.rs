@@ -18,7 +18,7 @@ use super::simulation::{SimConfig, Simulation};
 use super::walls::AxisWall;
 
 /// The benchmark scene and what to time.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct BenchConfig {
     /// Particle radius [m].
     pub radius: f64,

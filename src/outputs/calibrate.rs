@@ -47,6 +47,8 @@ pub struct Report<'a> {
     pub tolerance_deg: f64,
     pub lift_speed_m_s: f64,
     pub points: usize,
+    /// `--max-points` of this invocation, when it overrode the file's `solver.max_points`.
+    pub max_points_override: Option<u16>,
     pub computed_runs: usize,
     pub cached_runs: usize,
     pub calibrated_soil: &'a SoilFile,
@@ -330,7 +332,20 @@ pub fn write_all(out: &Path, r: &Report, c: &Calibration) -> Result<()> {
         &soil_toml(r.input, c, &r.provenance)?,
     )?;
     io::write_text(&out.join("path.csv"), &path_csv(r.input, &c.points))?;
-    io::write_json(&out.join("path.json"), &c.points)?;
+    #[derive(serde::Serialize)]
+    struct PathFile<'a, P> {
+        provenance: &'a Provenance,
+        input: &'a CalibrationFile,
+        points: &'a [P],
+    }
+    io::write_json(
+        &out.join("path.json"),
+        &PathFile {
+            provenance: &r.provenance,
+            input: r.input,
+            points: &c.points,
+        },
+    )?;
     plot(r.input, c, out)?;
     io::write_json(&out.join("calibration.json"), r)?;
     io::write_text(&out.join("calibration.md"), &markdown(r, c))?;

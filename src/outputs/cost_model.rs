@@ -110,10 +110,30 @@ pub fn markdown(m: &CostModel) -> String {
     s
 }
 
-/// Writes `rounds.json`, `cost_model.json` and `cost_model.md` into `out`.
-pub fn write(out: &Path, study: &str, log: &RoundLog) -> Result<()> {
+/// `rounds.json`: the round log with the provenance and the study file it belongs to (the log's own fields
+/// stay at the top level, so the file reads back as a [`RoundLog`]).
+#[derive(Serialize)]
+struct RoundsFile<'a> {
+    provenance: Provenance,
+    study: &'a str,
+    study_file: &'a Path,
+    #[serde(flatten)]
+    log: &'a RoundLog,
+}
+
+/// Writes `rounds.json`, `cost_model.json` and `cost_model.md` into `out`; `study_file` is the study
+/// they belong to (its fidelity and seeds are in the `summary.json` beside them).
+pub fn write(out: &Path, study: &str, study_file: &Path, log: &RoundLog) -> Result<()> {
     std::fs::create_dir_all(out)?;
-    crate::io::write_json(&out.join("rounds.json"), log)?;
+    crate::io::write_json(
+        &out.join("rounds.json"),
+        &RoundsFile {
+            provenance: Provenance::current(),
+            study,
+            study_file,
+            log,
+        },
+    )?;
     let m = cost_model(study, log);
     crate::io::write_json(&out.join("cost_model.json"), &m)?;
     crate::io::write_text(&out.join("cost_model.md"), &markdown(&m))?;

@@ -40,6 +40,10 @@ pub struct SurfaceSummary {
     pub bounding_box_min_mm: [f64; 3],
     pub bounding_box_max_mm: [f64; 3],
     pub note: &'static str,
+    /// Units and scale of the STL/OBJ files `surface` wrote (`--units`, `--full-scale`); the VTP is always
+    /// metres at model scale.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mesh_files: Option<String>,
 }
 
 impl SurfaceSummary {
@@ -79,6 +83,7 @@ impl SurfaceSummary {
             bounding_box_max_mm: hi.map(|v| v * 1e3),
             note: "lengths at model scale unless named full_scale; p, zmax, h, r1 at model scale; \
                    axes: x lateral (toward the wing), y travel, z up, origin at the share point O",
+            mesh_files: None,
         }
     }
 

@@ -90,6 +90,12 @@ impl EvalRequest {
         for (i, v) in self.speeds_m_s.iter().enumerate() {
             c.range(&format!("speeds_m_s[{i}]"), *v, lo, hi, "m/s");
         }
+        if let Some(l) = &self.layout {
+            check_layout(&mut c, l);
+        }
+        if let Some(o) = &self.stress {
+            check_stress(&mut c, o);
+        }
         c.finish()?;
         Ok(())
     }
@@ -165,6 +171,50 @@ impl EvalRequest {
             .clone()
             .unwrap_or_else(|| default_layout(self.design.design.scale, &self.fidelity))
     }
+}
+
+/// A request's own scene layout: every field in its range, before anything runs (the bottoms' clearance from
+/// the walls and the floor is checked against the bed when the scene is placed).
+fn check_layout(c: &mut Checker, l: &Layout) {
+    c.range_open_low("layout.setback_m", l.setback_m, 0.0, 2.0, "m")
+        .range("layout.start_gap_m", l.start_gap_m, 0.0, 1.0, "m")
+        .range("layout.end_clearance_m", l.end_clearance_m, 0.0, 1.0, "m")
+        .range("layout.active_margin_m", l.active_margin_m, 0.0, 10.0, "m")
+        .rule(
+            (1..=1_000_000).contains(&l.sample_steps),
+            "layout.sample_steps",
+            l.sample_steps.to_string(),
+            "allowed: 1 … 1000000 steps",
+        );
+    if let Some(x) = l.left_landside_x_m {
+        c.range("layout.left_landside_x_m", x, -2.0, 2.0, "m");
+    }
+    if let Some((field, value, allowed)) = l.freeze.invalid_field() {
+        c.rule(
+            false,
+            &format!("layout.freeze.{field}"),
+            value.to_string(),
+            &format!("allowed: {allowed}"),
+        );
+    }
+}
+
+/// A request's own stress model, checked before the DEM runs (the soil file's tool steel has the same
+/// ranges; support node indices are checked against the mesh when the model is built).
+fn check_stress(c: &mut Checker, o: &FeaOptions) {
+    let (m, s) = (&o.material, &o.section);
+    c.range("stress.material.youngs_pa", m.youngs_pa, 1e6, 1e12, "Pa")
+        .range("stress.material.poisson", m.poisson, 0.0, 0.49, "")
+        .range("stress.material.yield_pa", m.yield_pa, 1e6, 1e10, "Pa")
+        .range_open_low("stress.section.thickness_m", s.thickness_m, 0.0, 0.1, "m")
+        .range_open_low(
+            "stress.section.drilling_factor",
+            s.drilling_factor,
+            0.0,
+            1.0,
+            "",
+        )
+        .range("stress.mount_margin_m", o.mount_margin_m, 0.0, 0.1, "m");
 }
 
 /// The layout defaults for a design at model `scale` (setback 0.64 × scale: 0.16 m at 1/4 scale) with the

@@ -204,7 +204,7 @@ impl SceneSection {
             4.0 * s.cylinder_diameter_mm,
             "mm (3 particle diameters … 4 cylinder diameters)",
         )
-        .range_open_low(&f("dt_factor"), s.dt_factor, 0.0, 0.5, "× T_R")
+        .range(&f("dt_factor"), s.dt_factor, 1e-3, 0.5, "× T_R")
         .range(&f("rest_speed_m_s"), s.rest_speed_m_s, 1e-5, 1.0, "m/s")
         .range(&f("max_rest_time_s"), s.max_rest_time_s, 0.01, 60.0, "s")
         .rule(
@@ -212,7 +212,8 @@ impl SceneSection {
             &f("seeds"),
             format!("{:?}", s.seeds),
             "list 1 to 100 seeds",
-        );
+        )
+        .distinct_seeds(&f("seeds"), &s.seeds, None);
     }
 
     /// The lift test of this scene on `soil` (its particle radius and spread replaced by the scene's) at

@@ -169,8 +169,16 @@ impl StudyPlan {
             .map(|(key, _)| (objective::known(key).computed_by, format!("limits.{key}")))
             .collect();
         needs.push((Metric::Inversion, "objective".into()));
+        let mut promote_fidelity = Vec::new();
+        for (i, p) in study.promote_fidelity_paths(path)?.iter().enumerate() {
+            promote_fidelity.push((
+                format!("promote[{i}].fidelity"),
+                FidelityFile::load(p)?.fidelity,
+            ));
+        }
         let levels = std::iter::once(("study.fidelity", &fidelity))
-            .chain(verify_fidelity.iter().map(|f| ("verify.fidelity", f)));
+            .chain(verify_fidelity.iter().map(|f| ("verify.fidelity", f)))
+            .chain(promote_fidelity.iter().map(|(n, f)| (n.as_str(), f)));
         for (level_field, level) in levels {
             for (m, f) in &needs {
                 if !level.metrics.contains(m) {

@@ -83,6 +83,7 @@ fn a_calibration_cut_short_resumes_from_its_cache_without_repeating_a_run() {
         serde_json::from_str(&std::fs::read_to_string(out1.join("path.json")).unwrap()).unwrap();
     let path2: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out2.join("path.json")).unwrap()).unwrap();
+    let (path1, path2) = (&path1["points"], &path2["points"]);
     for k in 0..2 {
         assert_eq!(path1[k]["params"], path2[k]["params"]);
         assert_eq!(

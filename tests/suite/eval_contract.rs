@@ -118,6 +118,15 @@ fn mbopt(args: &[&str]) -> std::process::Output {
         .unwrap()
 }
 
+/// A request layout with the given start gap and freeze margin, the rest the defaults.
+fn layout(start_gap_m: &str, freeze_margin_m: &str) -> String {
+    format!(
+        "{{\"left_landside_x_m\": null, \"setback_m\": 0.16, \"start_gap_m\": {start_gap_m}, \
+         \"end_clearance_m\": 0.1, \"active_margin_m\": 0.1, \"sample_steps\": 50, \
+         \"freeze\": {{\"margin_m\": {freeze_margin_m}}}}}"
+    )
+}
+
 #[test]
 fn bad_input_exits_2_naming_file_and_field() {
     let dir = tempfile::tempdir().unwrap();
@@ -147,6 +156,31 @@ fn bad_input_exits_2_naming_file_and_field() {
             "inline.json",
             example.replace("\"paper\"", "{\"name\": 3}"),
             "line 23",
+        ),
+        // A layout or stress model of the request's own is checked before anything runs.
+        (
+            "layout.json",
+            example.replace(
+                "\"seed\": 1",
+                &format!("\"seed\": 1, \"layout\": {}", layout("1e5", "0.05")),
+            ),
+            "layout.start_gap_m",
+        ),
+        (
+            "freeze.json",
+            example.replace(
+                "\"seed\": 1",
+                &format!("\"seed\": 1, \"layout\": {}", layout("0.02", "-1")),
+            ),
+            "layout.freeze.margin_m",
+        ),
+        (
+            "stress.json",
+            example.replace(
+                "\"seed\": 1",
+                "\"seed\": 1, \"stress\": {\"mount_margin_m\": -1}",
+            ),
+            "stress.mount_margin_m",
         ),
     ];
     for (name, text, want) in cases {

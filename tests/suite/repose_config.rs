@@ -55,10 +55,10 @@ fn out_of_range_values_name_file_field_value_and_range() {
         ),
         (
             "dt_factor = 0.25",
-            "dt_factor = 0.0",
+            "dt_factor = 0.0005",
             "repose.dt_factor",
-            "0",
-            "greater than 0",
+            "0.0005",
+            "0.001 … 0.5",
         ),
         (
             "band_high = 0.8",

@@ -82,6 +82,15 @@ fn bad_study_files_name_file_field_value_and_range() {
             Box::new(|s: String| s.replace("max_evaluations = 16", "max_evaluations = 2")),
             vec!["study.max_evaluations", "2", "3 … 100000"],
         ),
+        // Fresh beds must be distinct and not the study's bed.
+        (
+            Box::new(|s: String| s.replace("spread_seeds = [2, 3]", "spread_seeds = [2, 2]")),
+            vec!["study.spread_seeds", "seed 2 appears twice"],
+        ),
+        (
+            Box::new(|s: String| s.replace("spread_seeds = [2, 3]", "spread_seeds = [2, 1]")),
+            vec!["study.spread_seeds", "seed 1 is study.seed"],
+        ),
         (
             Box::new(|s: String| s.replace("speeds_m_s = [1.0, 1.5]", "speeds_m_s = [1.0, 9.0]")),
             vec!["study.speeds_m_s[1]", "9", "0.1 … 3 m/s"],
@@ -141,6 +150,22 @@ fn bad_study_files_name_file_field_value_and_range() {
             ],
         ),
     ];
+    // A promoted level must compute what the objective and the limits need.
+    let forces_only = dir.path().join("forces-only.toml");
+    let micro =
+        std::fs::read_to_string(common::root().join("configs/fidelity/micro.toml")).unwrap();
+    let all = "metrics = [\"forces\", \"inversion\", \"wear\", \"stress\"]";
+    assert!(micro.contains(all));
+    std::fs::write(&forces_only, micro.replace(all, "metrics = [\"forces\"]")).unwrap();
+    let promote = format!(
+        "\n[[promote]]\nfidelity = \"{}\"\ncandidates = 2\nseeds = [4]\n",
+        forces_only.display()
+    );
+    let mut cases = cases;
+    cases.push((
+        Box::new(move |s: String| s + &promote),
+        vec!["promote[0].fidelity", "does not compute"],
+    ));
     for (k, (edit, want)) in cases.iter().enumerate() {
         let sub = dir.path().join(format!("case{k}"));
         std::fs::create_dir_all(&sub).unwrap();
