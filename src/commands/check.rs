@@ -90,6 +90,9 @@ pub fn run(args: &Args) -> Result<()> {
         FileKind::FidelityStudy => {
             let f = config::fidelity_study::FidelityStudyFile::load(file)?;
             let s = &f.fidelity_study;
+            // The files it names, as `mbopt fidelity` will read them.
+            crate::study::fidelity::designs(&f)?;
+            config::soil::load_or_paper(s.soil.as_deref())?;
             println!(
                 "fidelity study `{}`: {} vs {} at {:?} m/s, output {}",
                 s.name,

@@ -54,14 +54,17 @@ pub fn run(args: &Args) -> Result<()> {
     let mut text = format!(
         "# mbopt fidelity: `{}`\n\n{}, machine: {}, load average at start {load_start}, at end {}; \
          this command's wall time {wall:.0} s (cached evaluations are not rerun: their wall time is the one \
-         measured when they ran). Speeds {:?} m/s; designs {} and {}.\n\n",
+         measured when they ran). Speeds {:?} m/s; designs {} and {}; soil {}.\n\n",
         s.name,
         provenance.line(),
         machine(),
         loadavg(),
         s.speeds_m_s,
         s.literature_design.display(),
-        s.modified_design.display()
+        s.modified_design.display(),
+        s.soil
+            .as_ref()
+            .map_or("the paper's table".to_string(), |p| p.display().to_string())
     );
     text.push_str(&report(&levels));
     let (literature_design, modified_design) = designs(&study)?;

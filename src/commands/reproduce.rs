@@ -85,9 +85,18 @@ pub fn run(args: &Args) -> Result<()> {
         "# mbopt reproduce: literature vs modified\n\n{}, machine: {}; the {runs} ploughing runs took \
          {plough_wall:.0} s of wall time when they ran (every piece of a run resumed from checkpoints; bed \
          preparation not included, see \"Cost\" at the end); {hits} of them were read from the evaluation \
-         cache by this command, which took {wall:.0} s\n\n",
+         cache by this command, which took {wall:.0} s\n\nDesigns `{}` and `{}`, soil {}, fidelity `{}`, bed seed {}, \
+         speeds {:?} m/s.\n\n",
         provenance.line(),
         machine(),
+        args.literature.display(),
+        args.modified.display(),
+        args.soil
+            .as_ref()
+            .map_or("the paper's table".to_string(), |p| format!("`{}`", p.display())),
+        lit_req.fidelity.name,
+        args.seed,
+        args.speed,
     );
     report.push_str(&tables(&lit, &md));
     std::fs::create_dir_all(&out)?;

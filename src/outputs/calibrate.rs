@@ -252,7 +252,12 @@ fn outcome_text(o: Outcome) -> &'static str {
 pub fn markdown(r: &Report, c: &Calibration) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "# Calibration `{}`\n", r.input.scene.name);
-    let _ = writeln!(s, "{}\n", r.provenance.line());
+    let _ = writeln!(
+        s,
+        "{} · calibration file `{}`\n",
+        r.provenance.line(),
+        r.input_file
+    );
     let sc = &r.input.scene;
     let _ = writeln!(
         s,

@@ -310,9 +310,10 @@ pub fn verdict_text(v: &Verdict, r: &SearchReport) -> String {
 /// `summary.md`: best vs literature vs modified with the seed spread.
 pub fn summary_text(r: &SearchReport) -> String {
     let mut s = format!(
-        "# Design search `{}`\n\n{} · backend {} · fidelity `{}` · bed seed {} · spread seeds {:?} · {} search evaluations ({} computed now, {} from the cache) · {:.0} s\n\n",
+        "# Design search `{}`\n\n{} · study file `{}` · backend {} · fidelity `{}` · bed seed {} · spread seeds {:?} · {} search evaluations ({} computed now, {} from the cache) · {:.0} s\n\n",
         r.study.study.name,
         r.provenance.line(),
+        r.study_file,
         r.backend,
         r.fidelity.name,
         r.study.study.seed,
