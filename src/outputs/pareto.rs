@@ -51,8 +51,23 @@ pub fn write_outputs(plan: &StudyPlan, report: &ParetoReport, out: &Path) -> Res
             &report.rows,
         ),
     )?;
-    crate::io::write_json(&out.join("pareto_sweep.json"), report)
-        .with_context(|| format!("writing {}", out.join("pareto_sweep.json").display()))?;
+    // The report's own fields stay at the top level; beside them the study and the fidelity it ran at.
+    #[derive(serde::Serialize)]
+    struct Sweep<'a> {
+        study: &'a crate::config::study::StudyFile,
+        fidelity: &'a crate::config::fidelity::FidelitySection,
+        #[serde(flatten)]
+        report: &'a ParetoReport,
+    }
+    crate::io::write_json(
+        &out.join("pareto_sweep.json"),
+        &Sweep {
+            study: &plan.study,
+            fidelity: &plan.fidelity,
+            report,
+        },
+    )
+    .with_context(|| format!("writing {}", out.join("pareto_sweep.json").display()))?;
     let hl = report
         .anchors
         .iter()
