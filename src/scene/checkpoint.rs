@@ -61,8 +61,9 @@ pub fn read(path: &Path, kind: Kind, key: &str) -> Result<Option<Vec<u8>>, Refus
     };
     let mut at = 0usize;
     let mut take = |n: usize| -> Result<&[u8], Refused> {
-        let s = bytes
-            .get(at..at + n)
+        let s = at
+            .checked_add(n)
+            .and_then(|end| bytes.get(at..end))
             .ok_or_else(|| refuse(format!("truncated at byte {at}")))?;
         at += n;
         Ok(s)

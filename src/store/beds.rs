@@ -62,7 +62,10 @@ fn read_bed(path: &Path, spec: &BedSpec) -> anyhow::Result<Bed> {
         return Err(bad());
     }
     let n = u64_at(12) as usize;
-    let body = 36 + 32 * n;
+    // A damaged count must not overflow (a panic in debug builds): it is refused like a short file.
+    let Some(body) = n.checked_mul(32).and_then(|b| b.checked_add(36)) else {
+        return Err(bad());
+    };
     if bytes.len() < body {
         return Err(bad());
     }
@@ -196,5 +199,11 @@ mod tests {
         let bytes = std::fs::read(&p).unwrap();
         std::fs::write(&p, &bytes[..50]).unwrap();
         assert!(read_bed(&p, &spec).is_err());
+        // So is one whose particle count is damaged past any size (no overflow, no panic).
+        let mut huge = bytes.clone();
+        huge[12..20].copy_from_slice(&u64::MAX.to_le_bytes());
+        std::fs::write(&p, &huge).unwrap();
+        let e = read_bed(&p, &spec).unwrap_err().to_string();
+        assert!(e.contains("not a valid mbopt bed file"), "{e}");
     }
 }
