@@ -133,13 +133,8 @@ impl FidelityFile {
                 f.bed_length_m
             ),
         );
-        if let Some((field, value, allowed)) = f.freeze.as_ref().and_then(|r| r.invalid_field()) {
-            c.rule(
-                false,
-                &format!("fidelity.freeze.{field}"),
-                format!("{value}"),
-                &format!("allowed: {allowed}"),
-            );
+        if let Some(r) = &f.freeze {
+            check_freeze(&mut c, "fidelity.freeze", r);
         }
         c.rule(
             !f.metrics.is_empty(),
@@ -305,6 +300,18 @@ pub fn resolve(name_or_path: &str) -> Result<FidelityFile, ConfigError> {
                 EMBEDDED.map(|e| e.0).join(", ")
             ),
         }),
+    }
+}
+
+/// A freezing rule's first field out of range, named under `prefix` (`fidelity.freeze`, `layout.freeze`).
+pub fn check_freeze(c: &mut Checker, prefix: &str, rule: &crate::scene::soil_window::FreezeRule) {
+    if let Some((field, value, allowed)) = rule.invalid_field() {
+        c.rule(
+            false,
+            &format!("{prefix}.{field}"),
+            format!("{value}"),
+            &format!("allowed: {allowed}"),
+        );
     }
 }
 

@@ -189,14 +189,7 @@ fn check_layout(c: &mut Checker, l: &Layout) {
     if let Some(x) = l.left_landside_x_m {
         c.range("layout.left_landside_x_m", x, -2.0, 2.0, "m");
     }
-    if let Some((field, value, allowed)) = l.freeze.invalid_field() {
-        c.rule(
-            false,
-            &format!("layout.freeze.{field}"),
-            value.to_string(),
-            &format!("allowed: {allowed}"),
-        );
-    }
+    fidelity::check_freeze(c, "layout.freeze", &l.freeze);
 }
 
 /// A request's own stress model, checked before the DEM runs (the soil file's tool steel has the same
