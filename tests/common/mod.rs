@@ -162,3 +162,28 @@ draft_total_n = {{ max = 230.0, weight = 10.0 }}
     );
     write_study(dir, &text)
 }
+
+/// Fills the bed cache `dir` (created if missing) with the micro preset's seed-1 bed, the bed of every
+/// micro run of the CLI tests. It is prepared once per test process and copied: those tests check outputs
+/// and caches, not the preparation, which `cli_simulate` and the bed tests run in full.
+pub fn micro_bed_cache(dir: &std::path::Path) {
+    static SHARED: std::sync::OnceLock<(String, Vec<u8>)> = std::sync::OnceLock::new();
+    let (name, bytes) = SHARED.get_or_init(|| {
+        let req = EvalRequest::from_files(
+            &root().join("studies/modified-tiny.toml"),
+            &[1.0],
+            "micro",
+            None,
+            1,
+        )
+        .unwrap();
+        let spec = req.bed_spec();
+        let tmp = tempfile::tempdir().unwrap();
+        mbopt::store::beds::load_or_prepare(Some(tmp.path()), &spec, &mut |_| {}).unwrap();
+        let path = mbopt::store::beds::bed_path(tmp.path(), &spec).unwrap();
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        (name, std::fs::read(&path).unwrap())
+    });
+    std::fs::create_dir_all(dir).unwrap();
+    std::fs::write(dir.join(name), bytes).unwrap();
+}

@@ -83,6 +83,7 @@ fn bad_fidelity_studies_name_the_field() {
 #[test]
 fn reproduce_then_fidelity_share_the_evaluation_cache() {
     let dir = tempfile::tempdir().unwrap();
+    crate::common::micro_bed_cache(&dir.path().join("beds"));
     let rep = Command::new(bin())
         .current_dir(dir.path())
         .args([
@@ -129,7 +130,7 @@ fn reproduce_then_fidelity_share_the_evaluation_cache() {
     )
     .unwrap();
     assert_eq!(rj["cached_runs"], 0);
-    // A fresh run: its ploughing is part of the evaluations' wall time, which includes the bed.
+    // A fresh run (on a cached bed): its ploughing is part of the evaluations' wall time.
     let (plough, evals) = (
         rj["ploughing_wall_s"].as_f64().unwrap(),
         rj["evaluations_wall_s"].as_f64().unwrap(),

@@ -12,21 +12,15 @@ use mbopt::metrics::wear::ArchardParams;
 use mbopt::scene::bed::{prepare, prepare_checkpointed, Bed, BedSpec, Prepared};
 use mbopt::scene::checkpoint::Checkpointing;
 use mbopt::scene::evaluate::bottom_loads;
-use mbopt::scene::plough::{run, run_checkpointed, PloughRun, PloughSpec};
+use mbopt::scene::plough::{run_checkpointed, PloughRun, PloughSpec};
 use mbopt::scene::SceneError;
-use small_scene::{bed_spec, windowed_scene};
+use small_scene::bed_spec;
 use std::path::Path;
-use std::sync::OnceLock;
 use std::time::Instant;
 
-/// The windowed scene (`small_scene::windowed_scene`) with its uninterrupted run (shared by the tests).
+/// The windowed scene with its uninterrupted run on two threads (shared with `plough_freeze.rs`).
 fn scene() -> &'static (Bed, PloughSpec, PloughRun) {
-    static SCENE: OnceLock<(Bed, PloughSpec, PloughRun)> = OnceLock::new();
-    SCENE.get_or_init(|| {
-        let (bed, spec) = windowed_scene();
-        let reference = run(&bed, &spec, &mut |_| {}).unwrap();
-        (bed, spec, reference)
-    })
+    small_scene::windowed_reference()
 }
 
 /// Plough with checkpoints at `path` under `key`, stopping after `stop_after` samples if given; the

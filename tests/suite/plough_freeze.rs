@@ -52,19 +52,17 @@ fn freezing_changes_no_metric_beyond_its_noise_at_tiny() {
 }
 
 /// The soil window (admission, freezing, removal) keeps the engine's guarantee: the same bits on one
-/// thread and on two. Small scene: the modified design at scale 0.15 on a 0.5 m bed, active margin 0.06 m.
+/// thread and on two. Small scene: the modified design at scale 0.15 on a 0.5 m bed, active margin 0.06 m;
+/// its two-thread run is the one `plough_checkpoint.rs` resumes against.
 #[test]
 fn windowed_ploughing_is_bit_identical_on_one_and_two_threads() {
     use mbopt::scene::plough::run;
-    let (bed, spec) = small_scene::windowed_scene();
-    let on = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| run(&bed, &spec, &mut |_| {}).unwrap())
-    };
-    let (a, b) = (on(1), on(2));
+    let (bed, spec, b) = small_scene::windowed_reference();
+    let a = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap()
+        .install(|| run(bed, spec, &mut |_| {}).unwrap());
     assert!(a.cost.frozen_particles > 0, "{:?}", a.cost);
     // Soil that no moving particle can reach was left out for part of the run.
     let all = bed.positions.len() as u64 * a.steps;

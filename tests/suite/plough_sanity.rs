@@ -1,7 +1,8 @@
 //! End-to-end ploughing sanity on a tiny scene (issue 4, item 6; issue 4, item 2 for the active region).
 //!
 //! Scene: the modified design at model scale 0.15 (a = 22.5 mm, b = 37.5 mm), a 0.5 × 0.3 × 0.05 m bed of
-//! R = 5 mm spheres (±10 %) of the paper's soil. Physical expectations:
+//! R = 5 mm spheres (±10 %) of the paper's soil (seed 3: the windowed scene's bed, prepared once for the
+//! suite; seed 2 for the seed spread). Physical expectations:
 //! - draft (soil on tool, Y) opposes travel: negative on every bottom;
 //! - the leading (right) bottom lifts the most soil (no open furrow beside it): largest draft magnitude;
 //! - draft grows with speed (the soil's momentum flux ρ v² adds to the quasi-static cutting force);
@@ -12,27 +13,23 @@
 //! The bed is too short for the inversion index's traced stretch (`scene::traced`): the full metrics refuse
 //! it, naming the bed length, and the forces are read with `bottom_loads`.
 
-use mbopt::config::soil::SoilFile;
+use crate::small_scene;
 use mbopt::geometry::paper;
 use mbopt::metrics::wear::ArchardParams;
-use mbopt::scene::bed::{prepare, Bed, BedSpec, BED_ALGORITHM};
+use mbopt::scene::bed::{prepare, Bed, BedSpec};
 use mbopt::scene::evaluate::{bottom_loads, evaluate, BottomMetrics};
 use mbopt::scene::plough::{run, Layout, PloughSpec};
 
 const SCALE: f64 = 0.15;
 
+/// The bed of `seed`: seed 3 is the windowed scene's bed, prepared once for the suite.
 fn bed(seed: u64) -> Bed {
+    if seed == 3 {
+        return small_scene::windowed_bed().clone();
+    }
     let spec = BedSpec {
-        length_m: 0.5,
-        width_m: 0.3,
-        depth_m: 0.05,
-        radius_m: 0.005,
-        radius_spread: 0.1,
         seed,
-        dt_factor: 0.2,
-        soil: SoilFile::paper(),
-        algorithm: BED_ALGORITHM,
-        tile_length_m: None,
+        ..small_scene::bed_spec(0.5, 0.3, 0.05)
     };
     prepare(&spec, &mut |_| {}).unwrap()
 }
@@ -72,7 +69,7 @@ fn plough(bed: &Bed, v: f64, margin: f64) -> (Loads, f64) {
 
 #[test]
 fn three_bottoms_plough_with_physical_forces() {
-    let b1 = bed(1);
+    let b1 = bed(3);
     let (slow, vmax_slow) = plough(&b1, 0.5, 0.06);
     let (fast, vmax_fast) = plough(&b1, 1.5, 0.06);
     for (m, v, vmax) in [(&slow, 0.5, vmax_slow), (&fast, 1.5, vmax_fast)] {
@@ -102,13 +99,13 @@ fn three_bottoms_plough_with_physical_forces() {
         fast.draft_total_n,
         slow.draft_total_n
     );
-    // Active region: all particles moving vs far soil at rest, against the spread of two seeds.
+    // Active region: all particles moving vs far soil at rest, against the spread of two seeds (3 and 2).
     let (all, _) = plough(&b1, 1.5, 0.0);
     let b2 = bed(2);
     let (all2, _) = plough(&b2, 1.5, 0.0);
     let spread = (all.draft_total_n - all2.draft_total_n).abs();
     let change = (all.draft_total_n - fast.draft_total_n).abs();
-    // The two runs on bed 1 diverge chaotically, so their difference carries each mean's own
+    // The two runs on bed 3 diverge chaotically, so their difference carries each mean's own
     // sampling noise: σΔ = sqrt(Σ se² over the three bottoms of both runs). One seed pair's spread
     // alone is a single draw of the bed-to-bed scatter and can come out far below it (0.6 N against
     // 4.5 N in two versions that differ only in the last bits), which made the test flaky.
@@ -120,7 +117,7 @@ fn three_bottoms_plough_with_physical_forces() {
     };
     let sigma = (se2(&all) + se2(&fast)).sqrt();
     eprintln!(
-        "total draft: margin 0 seed 1 {:.3} N, seed 2 {:.3} N, margin 0.06 seed 1 {:.3} N, σΔ {:.3} N",
+        "total draft: margin 0 seed 3 {:.3} N, seed 2 {:.3} N, margin 0.06 seed 3 {:.3} N, σΔ {:.3} N",
         all.draft_total_n, all2.draft_total_n, fast.draft_total_n, sigma
     );
     let tol = spread.max(2.0 * sigma).max(0.05 * all.draft_total_n);

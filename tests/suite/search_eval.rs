@@ -1,5 +1,5 @@
 //! `mbopt eval` on a real ploughing evaluation (the only DEM run of the search tests: micro fidelity, the
-//! 1/8-scale modified design, one speed; ≈ 1–2 min on 2 cores in the dev profile): the result records its
+//! 1/8-scale modified design, one speed, on the micro bed the suite prepares once): the result records its
 //! request, key and version, and its metrics are physically sane.
 
 use mbopt::config::design::DesignFile;
@@ -28,8 +28,12 @@ fn eval_runs_one_real_evaluation_and_records_its_inputs() {
     let rp = dir.path().join("req.json");
     std::fs::write(&rp, serde_json::to_string_pretty(&req).unwrap()).unwrap();
     let out = dir.path().join("res.json");
+    let beds = dir.path().join("beds");
+    crate::common::micro_bed_cache(&beds);
     let o = Command::new(env!("CARGO_BIN_EXE_mbopt"))
         .args(["eval", rp.to_str().unwrap(), "--out", out.to_str().unwrap()])
+        .arg("--bed-cache")
+        .arg(&beds)
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -54,6 +58,10 @@ fn eval_runs_one_real_evaluation_and_records_its_inputs() {
     let r = &doc["result"];
     assert_eq!(r["seed"], 1);
     assert_eq!(r["fidelity"], "micro");
+    assert_eq!(
+        r["bed_from_cache"], true,
+        "the shared micro bed was not used"
+    );
     // 0.65 × 0.25 × 0.04 m = 6.5e-3 m³ of spheres of 5.24e-7 m³ (R = 5 mm): 2000–10000 spheres is a packing
     // fraction of 0.16–0.81 of the nominal box, wide because the bed settles below its nominal height.
     let n = r["particles"].as_u64().unwrap();
