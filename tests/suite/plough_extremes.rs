@@ -101,9 +101,16 @@ fn speeds_outside_the_range_are_refused() {
 }
 
 /// Too little soil under the share for the particle size is refused before any step, with the needed depth.
+/// The refusal reads the bed's spec alone, so the bed holds no particles: none is settled, none is stepped.
 #[test]
 fn share_too_close_to_the_floor_is_refused() {
-    let bed = bed(0.035);
+    let bed = Bed {
+        spec: small_scene::bed_spec(0.4, 0.25, 0.035),
+        positions: Vec::new(),
+        radii: Vec::new(),
+        packing_fraction: 0.0,
+        steps: 0,
+    };
     let surf = paper::modified(SCALE, 0.0024).generate().unwrap();
     let plough = PloughSpec {
         tool: surf.mesh,
