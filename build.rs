@@ -23,8 +23,16 @@ fn main() {
     }
     let commit = match git(&["rev-parse", "HEAD"]) {
         Some(hash) if !hash.is_empty() => {
-            let dirty = git(&["status", "--porcelain", "--untracked-files=no"])
-                .is_some_and(|s| !s.is_empty());
+            // Without optional locks: a plain `git status` rewrites `.git/index` to refresh its stat cache
+            // (on every fresh clone), which the rerun-if-changed above sees, so the next cargo command
+            // would rerun this script and rebuild the crate (4 min of CI).
+            let dirty = git(&[
+                "--no-optional-locks",
+                "status",
+                "--porcelain",
+                "--untracked-files=no",
+            ])
+            .is_some_and(|s| !s.is_empty());
             if dirty {
                 format!("{hash}+dirty")
             } else {
