@@ -14,14 +14,9 @@ use mbopt::scene::checkpoint::Checkpointing;
 use mbopt::scene::evaluate::bottom_loads;
 use mbopt::scene::plough::{run_checkpointed, PloughRun, PloughSpec};
 use mbopt::scene::SceneError;
-use small_scene::bed_spec;
+use small_scene::{bed_spec, on_threads, windowed_reference};
 use std::path::Path;
 use std::time::Instant;
-
-/// The windowed scene with its uninterrupted run on two threads (shared with `plough_freeze.rs`).
-fn scene() -> &'static (Bed, PloughSpec, PloughRun) {
-    small_scene::windowed_reference()
-}
 
 /// Plough with checkpoints at `path` under `key`, stopping after `stop_after` samples if given; the
 /// notices it printed.
@@ -43,14 +38,6 @@ fn plough(
     };
     let r = run_checkpointed(bed, spec, &mut |_| {}, None, Some(&mut c));
     (r, notes)
-}
-
-fn on_threads<T: Send>(n: usize, f: impl FnOnce() -> T + Send) -> T {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(n)
-        .build()
-        .unwrap()
-        .install(f)
 }
 
 /// Every bit a result is made of, but the wall time.
@@ -108,7 +95,7 @@ fn measure(path: &Path, bed_particles: usize) {
 
 #[test]
 fn a_stopped_run_resumed_from_its_checkpoint_ends_bit_identical() {
-    let (bed, spec, reference) = scene();
+    let (bed, spec, reference) = windowed_reference();
     let samples = reference.bottoms[0].travel_m.len() as u64;
     assert!(reference.cost.frozen_particles > 0, "{:?}", reference.cost);
     let dir = tempfile::tempdir().unwrap();
@@ -141,7 +128,7 @@ fn a_stopped_run_resumed_from_its_checkpoint_ends_bit_identical() {
 
 #[test]
 fn a_damaged_or_foreign_checkpoint_is_refused_by_name_and_the_run_starts_over() {
-    let (bed, spec, reference) = scene();
+    let (bed, spec, reference) = windowed_reference();
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("run.ckpt");
     let (stopped, _) = plough(bed, spec, &path, "request A", Some(40));

@@ -58,11 +58,7 @@ fn freezing_changes_no_metric_beyond_its_noise_at_tiny() {
 fn windowed_ploughing_is_bit_identical_on_one_and_two_threads() {
     use mbopt::scene::plough::run;
     let (bed, spec, b) = small_scene::windowed_reference();
-    let a = rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
-        .build()
-        .unwrap()
-        .install(|| run(bed, spec, &mut |_| {}).unwrap());
+    let a = small_scene::on_threads(1, || run(bed, spec, &mut |_| {}).unwrap());
     assert!(a.cost.frozen_particles > 0, "{:?}", a.cost);
     // Soil that no moving particle can reach was left out for part of the run.
     let all = bed.positions.len() as u64 * a.steps;

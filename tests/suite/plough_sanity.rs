@@ -22,11 +22,7 @@ use mbopt::scene::plough::{run, Layout, PloughSpec};
 
 const SCALE: f64 = 0.15;
 
-/// The bed of `seed`: seed 3 is the windowed scene's bed, prepared once for the suite.
 fn bed(seed: u64) -> Bed {
-    if seed == 3 {
-        return small_scene::windowed_bed().clone();
-    }
     let spec = BedSpec {
         seed,
         ..small_scene::bed_spec(0.5, 0.3, 0.05)
@@ -69,9 +65,10 @@ fn plough(bed: &Bed, v: f64, margin: f64) -> (Loads, f64) {
 
 #[test]
 fn three_bottoms_plough_with_physical_forces() {
-    let b1 = bed(3);
-    let (slow, vmax_slow) = plough(&b1, 0.5, 0.06);
-    let (fast, vmax_fast) = plough(&b1, 1.5, 0.06);
+    // Seed 3: the windowed scene's bed, prepared once for the suite.
+    let b1 = small_scene::windowed_bed();
+    let (slow, vmax_slow) = plough(b1, 0.5, 0.06);
+    let (fast, vmax_fast) = plough(b1, 1.5, 0.06);
     for (m, v, vmax) in [(&slow, 0.5, vmax_slow), (&fast, 1.5, vmax_fast)] {
         let d: Vec<f64> = m.bottoms.iter().map(|b| b.force.draft.mean).collect();
         let se: Vec<f64> = m.bottoms.iter().map(|b| b.force.draft.std_error).collect();
@@ -100,7 +97,7 @@ fn three_bottoms_plough_with_physical_forces() {
         slow.draft_total_n
     );
     // Active region: all particles moving vs far soil at rest, against the spread of two seeds (3 and 2).
-    let (all, _) = plough(&b1, 1.5, 0.0);
+    let (all, _) = plough(b1, 1.5, 0.0);
     let b2 = bed(2);
     let (all2, _) = plough(&b2, 1.5, 0.0);
     let spread = (all.draft_total_n - all2.draft_total_n).abs();

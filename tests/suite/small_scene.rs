@@ -40,13 +40,18 @@ pub fn windowed_reference() -> &'static (Bed, PloughSpec, PloughRun) {
     static SCENE: OnceLock<(Bed, PloughSpec, PloughRun)> = OnceLock::new();
     SCENE.get_or_init(|| {
         let (bed, spec) = windowed_scene();
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(2)
-            .build()
-            .unwrap();
-        let reference = pool.install(|| run(&bed, &spec, &mut |_| {}).unwrap());
+        let reference = on_threads(2, || run(&bed, &spec, &mut |_| {}).unwrap());
         (bed, spec, reference)
     })
+}
+
+/// `f` run on a pool of `n` threads.
+pub fn on_threads<T: Send>(n: usize, f: impl FnOnce() -> T + Send) -> T {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(n)
+        .build()
+        .unwrap()
+        .install(f)
 }
 
 /// The modified design at scale 0.15 on the 0.5 × 0.3 × 0.05 m bed of [`windowed_bed`], active margin
