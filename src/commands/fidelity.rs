@@ -49,7 +49,8 @@ pub fn run(args: &Args) -> Result<()> {
     bar.finish();
     let levels = summarise(&study, &rows)?;
     let wall = t.elapsed().as_secs_f64();
-    let reference = levels.last().map_or("", |l| l.level.as_str());
+    let reference =
+        crate::outputs::fidelity::reference_of(&levels).map_or("", |l| l.level.as_str());
     let provenance = Provenance::current();
     let mut text = format!(
         "# mbopt fidelity: `{}`\n\n{}, machine: {}, load average at start {load_start}, at end {}; \

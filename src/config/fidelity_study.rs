@@ -1,6 +1,6 @@
 //! Fidelity study files (`mbopt fidelity`): the literature and modified designs ploughed at a ladder of
-//! fidelity levels, each with its own seeds; the last level is the reference ("finest") every other level's
-//! error is measured against. Paths are relative to the study file.
+//! fidelity levels, each with its own seeds; the reference level (`reference`, by default the last, finest one)
+//! is the one every other level's error is measured against. Paths are relative to the study file.
 
 use super::fidelity;
 use super::validate::Checker;
@@ -21,6 +21,10 @@ pub struct FidelityStudySection {
     /// Speeds [m/s]; each metric is the mean over them.
     pub speeds_m_s: Vec<f64>,
     pub output_dir: PathBuf,
+    /// Preset name of the level every error is measured against; omitted = the last (finest) level. A finer
+    /// level with fewer seeds can then be listed after the reference without becoming it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reference: Option<String>,
 }
 
 /// `[[level]]`: one fidelity preset (name or file) and the seeds it is run with.
@@ -36,7 +40,7 @@ pub struct Level {
 #[serde(deny_unknown_fields)]
 pub struct FidelityStudyFile {
     pub fidelity_study: FidelityStudySection,
-    /// Coarse to fine; the last is the reference.
+    /// Coarse to fine; the last is the reference unless `fidelity_study.reference` names another.
     pub level: Vec<Level>,
 }
 
@@ -136,6 +140,36 @@ impl FidelityStudyFile {
             }
             names.push(f.fidelity.name);
         }
+        if let Some(r) = &self.fidelity_study.reference {
+            if !names.contains(r) {
+                return Err(ConfigError::Invalid {
+                    file: path.to_path_buf(),
+                    message: format!(
+                        "field `fidelity_study.reference` = \"{r}\": not the preset name of a level; \
+                         allowed: {}",
+                        names.join(", ")
+                    ),
+                });
+            }
+        }
         Ok(())
+    }
+
+    /// Preset name of the reference level: `fidelity_study.reference`, else the last level's.
+    pub fn reference_name(&self) -> Result<String, ConfigError> {
+        if let Some(r) = &self.fidelity_study.reference {
+            return Ok(r.clone());
+        }
+        let last = self.level.last().ok_or_else(|| ConfigError::Invalid {
+            file: PathBuf::new(),
+            message: "a fidelity study needs at least one level".into(),
+        })?;
+        Ok(fidelity::resolve(&last.fidelity)
+            .map_err(|e| ConfigError::Invalid {
+                file: PathBuf::new(),
+                message: format!("field `level[{}].fidelity`: {e}", self.level.len() - 1),
+            })?
+            .fidelity
+            .name)
     }
 }

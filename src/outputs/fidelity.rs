@@ -65,15 +65,20 @@ fn pct(x: Option<f64>) -> String {
     x.map_or("–".into(), |x| format!("{x:+.1}"))
 }
 
+/// The level marked as the study's reference.
+pub fn reference_of(levels: &[LevelSummary]) -> Option<&LevelSummary> {
+    levels.iter().find(|l| l.is_reference)
+}
+
 /// The report (markdown).
 pub fn report(levels: &[LevelSummary]) -> String {
     let mut s = String::new();
-    let Some(reference) = levels.last() else {
+    let Some(reference) = reference_of(levels) else {
         return s;
     };
     let _ = writeln!(
         s,
-        "Reference (finest level run): `{}`. Cost = moving particle-steps of one evaluation (active particles × \
+        "Reference: `{}` (the study's `reference`, else its finest level). Cost = moving particle-steps of one evaluation (active particles × \
          steps, every speed: independent of what else the machine ran) and its ploughing wall time (metrics and \
          stress included; bed preparation, once per seed, listed apart). \
          Spread = sample standard deviation over seeds (each seed its own bed); SE of one evaluation = the root-mean-square standard error within one evaluation (tracer counting and slabs for inversion, batch means for forces; – where a metric has none), to set beside the spread; n = mean tracers (top + bottom) behind one evaluation's inversion index. Δ = modified − literature, \
@@ -249,7 +254,7 @@ pub fn plots(levels: &[LevelSummary], out: &Path) -> Result<()> {
         &out.join("metrics_vs_wall_time"),
     )
     .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
-    let Some(reference) = levels.last() else {
+    let Some(reference) = reference_of(levels) else {
         return Ok(());
     };
     let mut series = Vec::new();

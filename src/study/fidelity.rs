@@ -78,10 +78,12 @@ pub struct LevelSummary {
     pub particle_steps_per_evaluation: f64,
     pub particle_steps_ratio_vs_reference: f64,
     pub bed_prepare_s: Option<f64>,
+    /// This level is the study's reference.
+    pub is_reference: bool,
     pub metrics: BTreeMap<String, MetricAtLevel>,
 }
 
-/// Summaries of every level from the rows, the last level being the reference.
+/// Summaries of every level from the rows, errors against the study's reference level (by default the last).
 pub fn summarise(study: &FidelityStudyFile, rows: &[Row]) -> Result<Vec<LevelSummary>> {
     let stat = |level: &str, design: &str, key: &str| {
         let v: Vec<f64> = rows
@@ -133,10 +135,7 @@ pub fn summarise(study: &FidelityStudyFile, rows: &[Row]) -> Result<Vec<LevelSum
             .collect();
         (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
     };
-    let reference = &sections
-        .last()
-        .context("a fidelity study needs at least one level")?
-        .name;
+    let reference = &study.reference_name()?;
     // Mean over a level's evaluations of one cost measure.
     let level_mean = |level: &str, cost: fn(&Row) -> f64| {
         let v: Vec<f64> = rows.iter().filter(|r| r.level == level).map(cost).collect();
@@ -195,6 +194,7 @@ pub fn summarise(study: &FidelityStudyFile, rows: &[Row]) -> Result<Vec<LevelSum
             particle_steps_ratio_vs_reference: ref_psteps / psteps(name),
             bed_prepare_s: (!preps.is_empty())
                 .then(|| preps.iter().sum::<f64>() / preps.len() as f64),
+            is_reference: name == reference,
             metrics,
         });
     }
@@ -310,6 +310,7 @@ mod tests {
                 soil: None,
                 speeds_m_s: vec![1.0],
                 output_dir: "o".into(),
+                reference: None,
             },
             level: vec![
                 Level {
@@ -387,5 +388,37 @@ mod tests {
             text.contains("| tiny |") && text.contains("+10.0"),
             "{text}"
         );
+        assert!(!l[0].is_reference && l[1].is_reference);
+    }
+
+    /// An explicit reference that is not the last level: errors and ranking are measured against it, and the
+    /// finer level after it gets its own error (tiny's literature draft 11 against screening's mean of 10: the
+    /// last level is 10 % below tiny's 11).
+    #[test]
+    fn an_explicit_reference_need_not_be_the_last_level() {
+        let mut s = study();
+        s.fidelity_study.reference = Some("tiny".into());
+        let rows = vec![
+            row("tiny", 1, "literature", 11.0, 1.0),
+            row("tiny", 1, "modified", 10.0, 1.0),
+            row("tiny", 2, "literature", 11.0, 3.0),
+            row("tiny", 2, "modified", 10.5, 3.0),
+            row("screening", 1, "literature", 9.0, 40.0),
+            row("screening", 1, "modified", 11.0, 40.0),
+            row("screening", 2, "literature", 11.0, 40.0),
+            row("screening", 2, "modified", 13.2, 40.0),
+        ];
+        let l = summarise(&s, &rows).unwrap();
+        assert!(l[0].is_reference && !l[1].is_reference);
+        assert!((l[1].speedup_vs_reference - 0.05).abs() < 1e-12);
+        let t = &l[1].metrics["draft_total_n"];
+        assert!((t.error_literature_pct.unwrap() - 100.0 * (10.0 - 11.0) / 11.0).abs() < 1e-9);
+        assert_eq!(t.ranks_as_reference, Some(false));
+        assert_eq!(
+            l[0].metrics["draft_total_n"].error_literature_pct,
+            Some(0.0)
+        );
+        let text = crate::outputs::fidelity::report(&l);
+        assert!(text.contains("Reference: `tiny`"), "{text}");
     }
 }

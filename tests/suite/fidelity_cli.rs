@@ -78,6 +78,25 @@ fn bad_fidelity_studies_name_the_field() {
         err.contains("fidelity_study.speeds_m_s[0]") && err.contains("0.1"),
         "{err}"
     );
+    // A reference that is no level's preset name is refused with the names allowed.
+    let text = std::fs::read_to_string(study(
+        dir.path(),
+        "[[level]]\nfidelity = \"micro\"\nseeds = [1]\n",
+    ))
+    .unwrap()
+    .replace(
+        "output_dir = \"res\"",
+        "output_dir = \"res\"\nreference = \"tiny\"",
+    );
+    std::fs::write(dir.path().join("f.toml"), text).unwrap();
+    let out = run(dir.path(), &dir.path().join("f.toml"));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(
+        err.contains("fidelity_study.reference") && err.contains("allowed: micro"),
+        "{err}"
+    );
+    assert!(!dir.path().join("res").exists());
 }
 
 #[test]

@@ -134,6 +134,7 @@ fn the_fidelity_report_has_one_table_per_catalogue_metric() {
             soil: None,
             speeds_m_s: vec![1.0],
             output_dir: "o".into(),
+            reference: None,
         },
         level: vec![Level {
             fidelity: "tiny".into(),
