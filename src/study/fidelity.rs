@@ -341,6 +341,20 @@ mod tests {
         }
     }
 
+    /// Total draft of both designs at tiny and screening, two seeds each.
+    fn two_levels() -> Vec<Row> {
+        vec![
+            row("tiny", 1, "literature", 11.0, 1.0),
+            row("tiny", 1, "modified", 10.0, 1.0),
+            row("tiny", 2, "literature", 11.0, 3.0),
+            row("tiny", 2, "modified", 10.5, 3.0),
+            row("screening", 1, "literature", 9.0, 40.0),
+            row("screening", 1, "modified", 11.0, 40.0),
+            row("screening", 2, "literature", 11.0, 40.0),
+            row("screening", 2, "modified", 13.2, 40.0),
+        ]
+    }
+
     #[test]
     fn stat_is_mean_and_sample_std_and_one_value_cannot_resolve() {
         let s = Stat::of(&[1.0, 2.0, 3.0]).unwrap();
@@ -355,16 +369,7 @@ mod tests {
     /// reference resolves its Δ (paired Δ = +2, +2.2: t(0.975, 1) · SE = 12.706 · 0.1 = 1.27 < 2.1).
     #[test]
     fn summary_errors_ranking_and_cost() {
-        let rows = vec![
-            row("tiny", 1, "literature", 11.0, 1.0),
-            row("tiny", 1, "modified", 10.0, 1.0),
-            row("tiny", 2, "literature", 11.0, 3.0),
-            row("tiny", 2, "modified", 10.5, 3.0),
-            row("screening", 1, "literature", 9.0, 40.0),
-            row("screening", 1, "modified", 11.0, 40.0),
-            row("screening", 2, "literature", 11.0, 40.0),
-            row("screening", 2, "modified", 13.2, 40.0),
-        ];
+        let rows = two_levels();
         let l = summarise(&study(), &rows).unwrap();
         assert_eq!(l.len(), 2);
         assert!((l[0].wall_s_per_evaluation - 2.0).abs() < 1e-12);
@@ -398,16 +403,7 @@ mod tests {
     fn an_explicit_reference_need_not_be_the_last_level() {
         let mut s = study();
         s.fidelity_study.reference = Some("tiny".into());
-        let rows = vec![
-            row("tiny", 1, "literature", 11.0, 1.0),
-            row("tiny", 1, "modified", 10.0, 1.0),
-            row("tiny", 2, "literature", 11.0, 3.0),
-            row("tiny", 2, "modified", 10.5, 3.0),
-            row("screening", 1, "literature", 9.0, 40.0),
-            row("screening", 1, "modified", 11.0, 40.0),
-            row("screening", 2, "literature", 11.0, 40.0),
-            row("screening", 2, "modified", 13.2, 40.0),
-        ];
+        let rows = two_levels();
         let l = summarise(&s, &rows).unwrap();
         assert!(l[0].is_reference && !l[1].is_reference);
         assert!((l[1].speedup_vs_reference - 0.05).abs() < 1e-12);
