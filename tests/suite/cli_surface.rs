@@ -87,23 +87,41 @@ fn surface_writes_every_output_for_the_shipped_designs() {
     }
 }
 
+/// Every `.toml` under `dir` (relative to the crate root), recursively, sorted.
+fn tomls(dir: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut stack = vec![Path::new(env!("CARGO_MANIFEST_DIR")).join(dir)];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p.extension().is_some_and(|x| x == "toml") {
+                out.push(p.display().to_string());
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+/// Every shipped design, soil, fidelity, study and repose file under `configs/` and `studies/` passes
+/// `mbopt check`, so no shipped file drifts out of the schema or its ranges.
 #[test]
 fn check_accepts_every_shipped_config() {
-    for f in [
-        "configs/literature.toml",
-        "configs/modified.toml",
-        "configs/soil-paper.toml",
-        "configs/fidelity/screening.toml",
-        "configs/fidelity/standard.toml",
-        "configs/fidelity/paper.toml",
-    ] {
+    let files: Vec<String> = ["configs", "studies"]
+        .iter()
+        .flat_map(|d| tomls(d))
+        .collect();
+    assert!(files.len() >= 20, "{files:?}");
+    for f in &files {
         let o = mbopt(&["check", f]);
         assert!(
             o.status.success(),
             "{f}: {}",
             String::from_utf8_lossy(&o.stderr)
         );
-        assert!(String::from_utf8_lossy(&o.stdout).contains(": ok"));
+        assert!(String::from_utf8_lossy(&o.stdout).contains(": ok"), "{f}");
     }
 }
 
