@@ -1,10 +1,10 @@
 #!/usr/bin/env python3
 """How far the fidelity study's reference (fine-r4, R = 4 mm) is from finer spheres (fine-r3, R = 3 mm, same
 bed): per metric and design, both levels' means with their standard errors, the difference fine-r4 − fine-r3 in
-% of fine-r3 and its z (difference over the root sum of squares of the two SEs; each level has its own beds, so
-unpaired). A level's SE is its seed spread / √seeds; with one fine-r3 seed there is no spread, and fine-r4's seed
-spread stands in for that one bed's deviation (marked "SE from fine-r4's spread"). Then the paired Δ = modified −
-literature of both levels. Standard library only; from the repository root:
+% of fine-r3 and its two-sample t with the pooled seed spread (each level has its own beds, so unpaired; the
+bed-to-bed noise is taken to be the same at both R, which lets one fine-r3 seed be compared at all), resolved when
+|t| exceeds Student's t(0.975) at n₃ + n₄ − 2 degrees of freedom. Then the paired Δ = modified − literature of
+both levels. Standard library only; from the repository root:
 python3 results/fidelity-r3/convergence.py [results/fidelity/fidelity.json] > results/fidelity-r3/convergence.md"""
 import json
 import math
@@ -28,40 +28,42 @@ labels = {
 }
 
 
-def se(stat, proxy_std):
-    if stat["n"] >= 2:
-        return stat["std"] / math.sqrt(stat["n"]), False
-    return proxy_std, True
+T975 = [None, 12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228]
+
+
+def pooled_t(a, b):
+    """Two-sample t of a − b with the pooled sample spread, its degrees of freedom and the SE of a − b."""
+    dof = a["n"] + b["n"] - 2
+    var = ((a["n"] - 1) * a["std"] ** 2 + (b["n"] - 1) * b["std"] ** 2) / dof
+    se = math.sqrt(var * (1 / a["n"] + 1 / b["n"]))
+    return (a["mean"] - b["mean"]) / se if se > 0 else float("nan"), dof, se
 
 
 print("# fine-r4 (the reference, R = 4 mm) against fine-r3 (R = 3 mm), same 1 × 0.5 × 0.1 m bed, 1.0 m/s\n")
 print(
     f"From `{path}` (`python3 results/fidelity-r3/convergence.py`). fine-r4: seeds {r4['seeds']}; "
-    f"fine-r3: seeds {r3['seeds']}. Mean ± SE (seed spread / √seeds"
-    + ("; fine-r3 has one seed, so its SE is fine-r4's seed spread, the deviation one bed has)" if n3 < 2 else ")")
-    + ". z = (fine-r4 − fine-r3) / √(SE₄² + SE₃²); |z| > 2 is a resolved difference.\n"
+    f"fine-r3: seeds {r3['seeds']}. Mean ± seed spread (sample SD). t = (fine-r4 − fine-r3) / (s_pooled · "
+    "√(1/n₄ + 1/n₃)), the pooled spread taking both levels' bed-to-bed noise as equal; resolved when |t| > "
+    f"t(0.975, {len(r4['seeds']) + n3 - 2}) = {T975[len(r4['seeds']) + n3 - 2]}.\n"
 )
 print(f"Cost: fine-r3 {r3['particles']} spheres, {r3['particle_steps_per_evaluation']:.3e} moving particle-steps "
       f"per evaluation ({1 / r3['particle_steps_ratio_vs_reference']:.2f}× fine-r4's {r4['particle_steps_per_evaluation']:.3e}), "
       f"{r3['wall_s_per_evaluation']:.0f} s of ploughing per evaluation, bed "
       + (f"{r3['bed_prepare_s']:.0f} s" if r3.get("bed_prepare_s") else "cached")
       + " (wall times on the shared machine).\n")
-print("| metric | design | fine-r4 | fine-r3 | fine-r4 − fine-r3 [%] | z |")
-print("|---|---|---|---|---|---|")
+print("| metric | design | fine-r4 | fine-r3 | fine-r4 − fine-r3 [%] | t | resolved |")
+print("|---|---|---|---|---|---|---|")
 for key, (name, unit, p) in labels.items():
     for design in ["literature", "modified"]:
         a, b = r4["metrics"][key][design], r3["metrics"][key][design]
         if not a or not b:
             continue
-        sa, _ = se(a, a["std"])
-        sb, proxy = se(b, a["std"])
-        diff = a["mean"] - b["mean"]
-        z = diff / math.hypot(sa, sb) if math.hypot(sa, sb) > 0 else float("nan")
-        rel = 100 * diff / abs(b["mean"]) if b["mean"] else float("nan")
-        print(f"| {name} [{unit}] | {design} | {a['mean']:.{p}f} ± {sa:.{p}f} | {b['mean']:.{p}f} ± {sb:.{p}f}"
-              f"{'*' if proxy else ''} | {rel:+.1f} | {z:+.1f} |")
-if n3 < 2:
-    print("\n\\* SE from fine-r4's seed spread.")
+        t, dof, _ = pooled_t(a, b)
+        rel = 100 * (a["mean"] - b["mean"]) / abs(b["mean"]) if b["mean"] else float("nan")
+        sd = lambda x: f" ± {x['std']:.{p}f}" if x["n"] > 1 else ""
+        res = "yes" if abs(t) > T975[dof] else "no"
+        print(f"| {name} [{unit}] | {design} | {a['mean']:.{p}f}{sd(a)} | {b['mean']:.{p}f}{sd(b)} | {rel:+.1f} "
+              f"| {t:+.1f} | {res} |")
 print("\nΔ = modified − literature, paired by seed (mean, 95 % interval where there are ≥ 2 seeds):\n")
 print("| metric | fine-r4 Δ [95 % CI] | fine-r3 Δ | same sign | fine-r3's Δ inside fine-r4's interval |")
 print("|---|---|---|---|---|")
