@@ -154,22 +154,4 @@ impl FidelityStudyFile {
         }
         Ok(())
     }
-
-    /// Preset name of the reference level: `fidelity_study.reference`, else the last level's.
-    pub fn reference_name(&self) -> Result<String, ConfigError> {
-        if let Some(r) = &self.fidelity_study.reference {
-            return Ok(r.clone());
-        }
-        let last = self.level.last().ok_or_else(|| ConfigError::Invalid {
-            file: PathBuf::new(),
-            message: "a fidelity study needs at least one level".into(),
-        })?;
-        Ok(fidelity::resolve(&last.fidelity)
-            .map_err(|e| ConfigError::Invalid {
-                file: PathBuf::new(),
-                message: format!("field `level[{}].fidelity`: {e}", self.level.len() - 1),
-            })?
-            .fidelity
-            .name)
-    }
 }

@@ -135,7 +135,11 @@ pub fn summarise(study: &FidelityStudyFile, rows: &[Row]) -> Result<Vec<LevelSum
             .collect();
         (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
     };
-    let reference = &study.reference_name()?;
+    let last = &sections
+        .last()
+        .context("a fidelity study needs at least one level")?
+        .name;
+    let reference = study.fidelity_study.reference.as_ref().unwrap_or(last);
     // Mean over a level's evaluations of one cost measure.
     let level_mean = |level: &str, cost: fn(&Row) -> f64| {
         let v: Vec<f64> = rows.iter().filter(|r| r.level == level).map(cost).collect();
