@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """How far the fidelity study's reference (fine-r4, R = 4 mm) is from finer spheres (fine-r3, R = 3 mm, same
-bed): per metric and design, both levels' means with their standard errors, the difference fine-r4 − fine-r3 in
+bed): per metric and design, both levels' means with their seed spreads, the difference fine-r4 − fine-r3 in
 % of fine-r3 and its two-sample t with the pooled seed spread (each level has its own beds, so unpaired; the
 bed-to-bed noise is taken to be the same at both R, which lets one fine-r3 seed be compared at all), resolved when
 |t| exceeds Student's t(0.975) at n₃ + n₄ − 2 degrees of freedom. Then the paired Δ = modified − literature of
@@ -32,11 +32,16 @@ T975 = [None, 12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.
 
 
 def pooled_t(a, b):
-    """Two-sample t of a − b with the pooled sample spread, its degrees of freedom and the SE of a − b."""
+    """Two-sample t of a − b with the pooled sample spread, and its degrees of freedom."""
     dof = a["n"] + b["n"] - 2
     var = ((a["n"] - 1) * a["std"] ** 2 + (b["n"] - 1) * b["std"] ** 2) / dof
     se = math.sqrt(var * (1 / a["n"] + 1 / b["n"]))
-    return (a["mean"] - b["mean"]) / se if se > 0 else float("nan"), dof, se
+    return (a["mean"] - b["mean"]) / se if se > 0 else float("nan"), dof
+
+
+def mean_sd(x, p):
+    """`mean ± spread` (the spread only where there are two or more seeds)."""
+    return f"{x['mean']:.{p}f}" + (f" ± {x['std']:.{p}f}" if x["n"] > 1 else "")
 
 
 print("# fine-r4 (the reference, R = 4 mm) against fine-r3 (R = 3 mm), same 1 × 0.5 × 0.1 m bed, 1.0 m/s\n")
@@ -58,12 +63,10 @@ for key, (name, unit, p) in labels.items():
         a, b = r4["metrics"][key][design], r3["metrics"][key][design]
         if not a or not b:
             continue
-        t, dof, _ = pooled_t(a, b)
+        t, dof = pooled_t(a, b)
         rel = 100 * (a["mean"] - b["mean"]) / abs(b["mean"]) if b["mean"] else float("nan")
-        sd = lambda x: f" ± {x['std']:.{p}f}" if x["n"] > 1 else ""
         res = "yes" if abs(t) > T975[dof] else "no"
-        print(f"| {name} [{unit}] | {design} | {a['mean']:.{p}f}{sd(a)} | {b['mean']:.{p}f}{sd(b)} | {rel:+.1f} "
-              f"| {t:+.1f} | {res} |")
+        print(f"| {name} [{unit}] | {design} | {mean_sd(a, p)} | {mean_sd(b, p)} | {rel:+.1f} | {t:+.1f} | {res} |")
 print("\nΔ = modified − literature, paired by seed (mean, 95 % interval where there are ≥ 2 seeds):\n")
 print("| metric | fine-r4 Δ [95 % CI] | fine-r3 Δ | same sign | fine-r3's Δ inside fine-r4's interval |")
 print("|---|---|---|---|---|")

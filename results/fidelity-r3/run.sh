@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The fidelity study's R = 3 mm level (issue 20, item 6): studies/fidelity-r3.toml, both designs at 1.0 m/s on
-# seeds 1–4, each seed its own 1 × 0.5 × 0.1 m bed of ≈ 220 000 spheres. Hours of work (about 4 h per seed on
-# the 2 shared cores), so it runs in the background in RUN_DIR (default /work/runs/r3) from a copy of this
+# seeds 1–4, each seed its own 1 × 0.5 × 0.1 m bed of ≈ 220 000 spheres. Hours of work (about 1 h per seed on
+# 2 cores, results/fidelity-r3/README.md), so it runs in the background in RUN_DIR (default /work/runs/r3) from a copy of this
 # checkout's release binary, checkpointing every 10 min (bed and evaluation, *.ckpt in RUN_DIR): rerun this
 # script to continue a stopped run with the same result bits. Every 5 min a sample (UTC time, CPU time,
 # resident kB, elapsed, progress line) goes to RUN_DIR/progress.log. Finished evaluations are brought into the
